@@ -1,0 +1,49 @@
+"""The penalised cost J_total = J_tracking + J_battery + J_distance + J_altitude (+ J_stall).
+
+Terms and units (all dimensionless numbers once multiplied by their weights):
+- J_tracking = integral of d(t) dt over the horizon                        [km h]
+- J_battery  = lambda_soc max(0, SoC_floor - SoC_min)^2                    SoC in percentage points
+- J_distance = lambda_dist max(0, d_max - R)^2 + lambda_avg max(0, d_avg - d_avg_limit)^2   [km]
+- J_altitude = lambda_alt (integral of the band violation dt)^2 + lambda_count N_viol
+               violation in [km h]; N_viol = time outside the band in minutes (the number of
+               violating steps at the default 1-minute step, independent of the step)
+- J_stall    = lambda_stall (integral of max(0, CL / CL_max - 1) dt)^2      [h], only when
+               the scenario enables the stall penalty
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from . import kinematics as kin
+
+
+class CostWeights(NamedTuple):
+    lambda_soc: float  # per (percentage point)^2 below the SoC floor
+    lambda_dist: float  # per km^2 of maximum distance beyond the station radius
+    lambda_avg: float  # per km^2 of average distance beyond avg_limit_m
+    avg_limit_m: float  # average distance above which lambda_avg applies [m]
+    lambda_alt: float  # per (km h)^2 of integrated altitude-band violation
+    lambda_count: float  # per minute spent outside the altitude band
+    stall_penalty: bool  # add J_stall
+    lambda_stall: float  # per h^2 of integrated relative CL excess
+
+
+def cost_terms(summary, weights, min_soc, radius_m):
+    """Cost terms for one summary (S,) or a swarm of summaries (P, S); see the module doc."""
+    s = np.asarray(summary, dtype=float)
+    duration_s = s[..., kin.S_DURATION]
+    tracking = s[..., kin.S_DISTANCE_INTEGRAL] / 1000.0 / 3600.0
+    soc_short_pp = np.maximum(0.0, 100.0 * (min_soc - s[..., kin.S_SOC_MIN]))
+    battery = weights.lambda_soc * soc_short_pp**2
+    over_max_km = np.maximum(0.0, (s[..., kin.S_DISTANCE_MAX] - radius_m) / 1000.0)
+    avg_m = s[..., kin.S_DISTANCE_INTEGRAL] / duration_s
+    over_avg_km = np.maximum(0.0, (avg_m - weights.avg_limit_m) / 1000.0)
+    distance = weights.lambda_dist * over_max_km**2 + weights.lambda_avg * over_avg_km**2
+    violation_km_h = s[..., kin.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
+    altitude = weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., kin.S_ALTITUDE_VIOLATION_TIME] / 60.0
+    stall = np.zeros_like(tracking)
+    if weights.stall_penalty:
+        stall = weights.lambda_stall * (s[..., kin.S_STALL_INTEGRAL] / 3600.0) ** 2
+    total = tracking + battery + distance + altitude + stall
+    return {"tracking": tracking, "battery": battery, "distance": distance, "altitude": altitude, "stall": stall, "total": total}

@@ -1,0 +1,97 @@
+"""Mission metrics of a flown trajectory: station keeping, altitude, energy, stall.
+
+Time averages and integrals use the trajectory's steps (left Riemann sums over rows
+0..T-1, as the simulator integrates); extremes use every row including the final state.
+The energy ledger is recomputed here from the recorded powers and stored energies,
+independently of the simulator's accumulators:
+    solar in - consumed - curtailed - conversion losses + unserved = change of stored energy
+and its residual is reported relative to the energy throughput (solar in + consumed).
+"""
+
+import math
+
+import numpy as np
+
+from .cost import cost_terms
+
+
+def circular_mean_rad(angles_rad, weights=None):
+    """atan2(mean sin, mean cos), in [0, 2 pi); NaN when the resultant vanishes."""
+    a = np.asarray(angles_rad, dtype=float)
+    s = np.average(np.sin(a), weights=weights)
+    c = np.average(np.cos(a), weights=weights)
+    if math.hypot(s, c) < 1e-12:
+        return math.nan
+    return math.atan2(s, c) % (2 * math.pi)
+
+
+def energy_ledger(traj):
+    """Energy flows over the flight [Wh] and the ledger residual [Wh]."""
+    dt_h = traj.dt_s / 3600.0
+    steps = slice(0, traj.n_steps)
+    flows = {
+        "solar": float(np.sum(traj.solar_w[steps]) * dt_h),
+        "consumed": float(np.sum(traj.out_w[steps]) * dt_h),
+        "curtailed": float(np.sum(traj.curtailed_w[steps]) * dt_h),
+        "losses": float(np.sum(traj.loss_w[steps]) * dt_h),
+        "unserved": float(np.sum(traj.unserved_w[steps]) * dt_h),
+        "stored_change": float(traj.energy_wh[-1] - traj.energy_wh[0]),
+    }
+    flows["residual"] = (
+        flows["solar"] - flows["consumed"] - flows["curtailed"] - flows["losses"] + flows["unserved"] - flows["stored_change"]
+    )
+    return flows
+
+
+def compute_metrics(scenario, traj):
+    """Metrics of a trajectory as a dict whose keys carry their units."""
+    n = traj.n_steps
+    duration_s = n * traj.dt_s
+    dist = traj.distance_m
+    z = traj.altitude_m
+    st = scenario.station
+    band_violation = (z[:n] > st.altitude_max_m) | (z[:n] < st.altitude_min_m)
+    stalled = traj.cl[:n] > scenario.airframe.cl_max
+    ledger = energy_ledger(traj)
+    throughput = ledger["solar"] + ledger["consumed"]
+    terms = cost_terms(traj.summary, scenario.cost, scenario.battery.min_soc, st.radius_m)
+    min_soc_pct = 100.0 * float(np.min(traj.soc))
+    ground_speed = np.hypot(traj.ground_north_mps, traj.ground_east_mps)
+    metrics = {
+        "duration_h": duration_s / 3600.0,
+        "avg_distance_km": float(np.mean(dist[:n])) / 1000.0,
+        "max_distance_km": float(np.max(dist)) / 1000.0,
+        "final_distance_km": float(dist[-1]) / 1000.0,
+        "time_in_station_pct": 100.0 * float(np.mean(dist[:n] <= st.radius_m)),
+        "min_soc_pct": min_soc_pct,
+        "final_soc_pct": 100.0 * float(traj.soc[-1]),
+        "min_soc_time_h": float(traj.time_h[int(np.argmin(traj.soc))]),
+        "altitude_min_m": float(np.min(z)),
+        "altitude_max_m": float(np.max(z)),
+        "altitude_violation_s": float(np.sum(band_violation)) * traj.dt_s,
+        "stall_time_pct": 100.0 * float(np.mean(stalled)),
+        "max_cl": float(np.max(traj.cl[:n])),
+        "mean_airspeed_mps": float(np.mean(traj.airspeed_mps[:n])),
+        "mean_ground_speed_mps": float(np.mean(ground_speed[:n])),
+        "mean_heading_deg": math.degrees(circular_mean_rad(traj.heading_rad[:n])),
+        "guidance_active_pct": 100.0 * float(np.mean((traj.alpha[:n] > 0) | (traj.beta[:n] > 0))),
+        "solar_energy_kwh": ledger["solar"] / 1000.0,
+        "consumed_energy_kwh": ledger["consumed"] / 1000.0,
+        "curtailed_energy_kwh": ledger["curtailed"] / 1000.0,
+        "loss_energy_kwh": ledger["losses"] / 1000.0,
+        "unserved_energy_kwh": ledger["unserved"] / 1000.0,
+        "stored_energy_change_kwh": ledger["stored_change"] / 1000.0,
+        "energy_ledger_error_pct": 100.0 * abs(ledger["residual"]) / throughput if throughput > 0 else 0.0,
+        "battery_ok": bool(min_soc_pct >= 100.0 * scenario.battery.min_soc - 1e-9 and ledger["unserved"] == 0.0),
+        "altitude_ok": bool(not band_violation.any()),
+        "station_ok": bool(np.max(dist) <= st.radius_m),
+        "cost": float(terms["total"]),
+        "cost_tracking_km_h": float(terms["tracking"]),
+        "cost_battery": float(terms["battery"]),
+        "cost_distance": float(terms["distance"]),
+        "cost_altitude": float(terms["altitude"]),
+        "cost_stall": float(terms["stall"]),
+        "closed_loop": bool(traj.closed_loop),
+        "time_step_s": float(traj.dt_s),
+    }
+    return metrics

@@ -1,0 +1,336 @@
+"""Scenarios: every parameter of a planning problem, read from a TOML file with units.
+
+A physical quantity is written with its unit, ``mass = { value = 75.0, unit = "kg" }``;
+a compatible unit is converted (``unit = "kWh"`` for an energy, ``"deg"`` for an angle,
+``"%"`` for a fraction). Pure numbers (aspect ratio, CD0, cost weights, counts), switches
+and names are written plainly. Unknown sections or keys, a physical quantity without a
+unit and a unit of the wrong kind are errors. ``base = "seed"`` starts from a shipped
+scenario and overrides what the file gives.
+"""
+
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from importlib import resources
+from pathlib import Path
+from typing import NamedTuple
+
+from .aerodynamics import Airframe
+from .battery import Battery
+from .cost import CostWeights
+from .errors import InputError
+from .guidance import GuidanceParams
+from .planner import OptimizerSettings
+from .solar import HalfSineSun
+from .wind import LinearShearWind, WindField
+
+# unit -> (dimension, factor to the SI/base unit of that dimension)
+UNITS = {
+    "kg": ("mass", 1.0), "g": ("mass", 1e-3),
+    "m": ("length", 1.0), "km": ("length", 1e3), "ft": ("length", 0.3048),
+    "m2": ("area", 1.0),
+    "m/s": ("speed", 1.0), "km/h": ("speed", 1 / 3.6), "kn": ("speed", 1852 / 3600),
+    "W": ("power", 1.0), "kW": ("power", 1e3),
+    "Wh": ("energy", 1.0), "kWh": ("energy", 1e3), "J": ("energy", 1 / 3600), "MJ": ("energy", 1e6 / 3600),
+    "W/m2": ("irradiance", 1.0),
+    "s": ("time", 1.0), "min": ("time", 60.0), "h": ("time", 3600.0),
+    "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180),
+    "1": ("fraction", 1.0), "%": ("fraction", 0.01),
+    "1/s": ("shear", 1.0), "m/s/km": ("shear", 1e-3),
+    "rad/m": ("gain", 1.0), "deg/m": ("gain", math.pi / 180),
+}  # fmt: skip
+
+# Kinds of entry that are not physical quantities.
+NUMBER, INTEGER, BOOL, TEXT = "number", "integer", "bool", "text"
+
+# section -> key -> (kind, unit the model uses). Kind is a dimension from UNITS or one of the above.
+SCHEMA = {
+    "": {"name": (TEXT, None), "description": (TEXT, None), "base": (TEXT, None)},
+    "aircraft": {
+        "mass": ("mass", "kg"), "wing_area": ("area", "m2"), "aspect_ratio": (NUMBER, None),
+        "oswald_efficiency": (NUMBER, None), "cd0": (NUMBER, None), "cl_max": (NUMBER, None),
+        "prop_efficiency": ("fraction", "1"), "avionics_power": ("power", "W"),
+    },
+    "battery": {
+        "capacity": ("energy", "Wh"), "initial_soc": ("fraction", "1"), "min_soc": ("fraction", "1"),
+        "charge_efficiency": ("fraction", "1"), "discharge_efficiency": ("fraction", "1"),
+    },
+    "solar": {
+        "model": (TEXT, None), "panel_area": ("area", "m2"), "panel_efficiency": ("fraction", "1"),
+        "irradiance": ("irradiance", "W/m2"), "sunrise": ("time", "h"), "sunset": ("time", "h"),
+    },
+    "wind": {
+        "model": (TEXT, None), "base": ("speed", "m/s"), "amplitude": ("speed", "m/s"),
+        "phase": ("time", "h"), "period": ("time", "h"), "shear": ("shear", "1/s"),
+        "reference_altitude": ("length", "m"), "direction": ("angle", "rad"),
+    },
+    "station": {
+        "radius": ("length", "m"), "altitude_min": ("length", "m"), "altitude_max": ("length", "m"),
+        "initial_altitude": ("length", "m"), "target_altitude": ("length", "m"),
+    },
+    "bounds": {
+        "airspeed_min": ("speed", "m/s"), "airspeed_max": ("speed", "m/s"),
+        "pitch_min": ("angle", "rad"), "pitch_max": ("angle", "rad"),
+    },
+    "guidance": {
+        "enabled": (BOOL, None), "alpha_start": ("length", "m"), "alpha_full": ("length", "m"),
+        "kp": ("gain", "rad/m"), "beta_start": ("length", "m"), "beta_full": ("length", "m"),
+    },
+    "mission": {
+        "start_time": ("time", "h"), "duration": ("time", "h"), "segments": (INTEGER, None),
+        "time_step": ("time", "s"),
+    },
+    "cost": {
+        "lambda_soc": (NUMBER, None), "lambda_dist": (NUMBER, None), "lambda_avg": (NUMBER, None),
+        "avg_limit": ("length", "m"), "lambda_alt": (NUMBER, None), "lambda_count": (NUMBER, None),
+        "stall_penalty": (BOOL, None), "lambda_stall": (NUMBER, None),
+    },
+    "optimizer": {
+        "particles": (INTEGER, None), "iterations": (INTEGER, None), "inertia": (NUMBER, None),
+        "cognitive": (NUMBER, None), "social": (NUMBER, None), "velocity_clamp": ("fraction", "1"),
+        "guided_fraction": ("fraction", "1"), "guided_spread": ("fraction", "1"),
+        "refine_rounds": (INTEGER, None),
+    },
+}  # fmt: skip
+
+
+class Station(NamedTuple):
+    radius_m: float  # station-keeping radius (horizontal) [m]
+    altitude_min_m: float  # altitude band [m]
+    altitude_max_m: float
+    initial_altitude_m: float  # z at t = 0; the aircraft starts over the station [m]
+    target_altitude_m: float  # altitude the guidance layer holds [m]
+
+
+class Bounds(NamedTuple):
+    airspeed_min_mps: float
+    airspeed_max_mps: float
+    pitch_min_rad: float
+    pitch_max_rad: float
+
+
+class Mission(NamedTuple):
+    start_time_h: float  # time of day at t = 0 [h after local midnight]
+    duration_h: float  # planning horizon [h]
+    n_segments: int  # schedule segments over the horizon
+    time_step_s: float  # simulation step [s]
+    closed_loop: bool  # guidance layer on
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete planning problem. Construct it with ``load_scenario``; ``replace`` to vary it."""
+
+    name: str
+    description: str
+    airframe: Airframe
+    battery: Battery
+    sun: HalfSineSun
+    wind: WindField
+    station: Station
+    bounds: Bounds
+    guidance: GuidanceParams
+    mission: Mission
+    cost: CostWeights
+    optimizer: OptimizerSettings
+    source: str = ""
+
+    @property
+    def segment_h(self):
+        return self.mission.duration_h / self.mission.n_segments
+
+    def with_options(self, particles=None, iterations=None, segments=None, closed_loop=None):
+        """A copy with the optimiser/mission overrides that the CLIs offer (None keeps)."""
+        opt, mis = self.optimizer, self.mission
+        if particles is not None:
+            opt = opt._replace(n_particles=int(particles))
+        if iterations is not None:
+            opt = opt._replace(n_iterations=int(iterations))
+        if segments is not None:
+            mis = mis._replace(n_segments=int(segments))
+        if closed_loop is not None:
+            mis = mis._replace(closed_loop=bool(closed_loop))
+        out = replace(self, optimizer=opt, mission=mis)
+        out.validate()
+        return out
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self):
+        """Raise InputError naming the first parameter that is out of its physical range."""
+        a, b, s, st, bd, g, m, o = (self.airframe, self.battery, self.sun, self.station, self.bounds,
+                                    self.guidance, self.mission, self.optimizer)  # fmt: skip
+        checks = [
+            ("aircraft.mass", a.mass_kg > 0, "must be > 0"),
+            ("aircraft.wing_area", a.wing_area_m2 > 0, "must be > 0"),
+            ("aircraft.aspect_ratio", a.aspect_ratio > 0, "must be > 0"),
+            ("aircraft.oswald_efficiency", 0 < a.oswald_efficiency <= 1, "must be in (0, 1]"),
+            ("aircraft.cd0", a.cd0 > 0, "must be > 0"),
+            ("aircraft.cl_max", a.cl_max > 0, "must be > 0"),
+            ("aircraft.prop_efficiency", 0 < a.prop_efficiency <= 1, "must be in (0, 1]"),
+            ("aircraft.avionics_power", a.avionics_power_w >= 0, "must be >= 0"),
+            ("battery.capacity", b.capacity_wh > 0, "must be > 0"),
+            ("battery.initial_soc", 0 <= b.initial_soc <= 1, "must be in [0, 100] %"),
+            ("battery.min_soc", 0 <= b.min_soc < 1, "must be in [0, 100) %"),
+            ("battery.charge_efficiency", 0 < b.charge_efficiency <= 1, "must be in (0, 100] %"),
+            ("battery.discharge_efficiency", 0 < b.discharge_efficiency <= 1, "must be in (0, 100] %"),
+            ("solar.panel_area", s.panel_area_m2 >= 0, "must be >= 0"),
+            ("solar.panel_efficiency", 0 <= s.panel_efficiency <= 1, "must be in [0, 100] %"),
+            ("solar.irradiance", s.irradiance_wpm2 >= 0, "must be >= 0"),
+            ("solar.sunset", 0 <= s.sunrise_h < s.sunset_h <= 24, "needs 0 <= sunrise < sunset <= 24 h"),
+            ("station.radius", st.radius_m > 0, "must be > 0"),
+            ("station.altitude_max", st.altitude_min_m < st.altitude_max_m, "must exceed altitude_min"),
+            ("station.initial_altitude", st.altitude_min_m <= st.initial_altitude_m <= st.altitude_max_m,
+             "must lie in the altitude band"),
+            ("station.target_altitude", st.altitude_min_m <= st.target_altitude_m <= st.altitude_max_m,
+             "must lie in the altitude band"),
+            ("bounds.airspeed_min", 0 < bd.airspeed_min_mps < bd.airspeed_max_mps, "needs 0 < airspeed_min < airspeed_max"),
+            ("bounds.pitch_min", -math.pi / 2 < bd.pitch_min_rad <= bd.pitch_max_rad < math.pi / 2,
+             "needs -90 deg < pitch_min <= pitch_max < 90 deg"),
+            ("guidance.alpha_full", 0 <= g.alpha_start_m < g.alpha_full_m, "needs 0 <= alpha_start < alpha_full"),
+            ("guidance.beta_full", 0 <= g.beta_start_m < g.beta_full_m, "needs 0 <= beta_start < beta_full"),
+            ("guidance.kp", g.kp_rad_per_m >= 0, "must be >= 0"),
+            ("mission.duration", 0 < m.duration_h <= 24 * 31, "must be in (0, 744] h"),
+            ("mission.segments", 1 <= m.n_segments <= 1000, "must be in [1, 1000]"),
+            ("mission.time_step", 1 <= m.time_step_s <= 3600, "must be in [1, 3600] s"),
+            ("optimizer.particles", 2 <= o.n_particles <= 100000, "must be in [2, 100000]"),
+            ("optimizer.iterations", 0 <= o.n_iterations <= 1000000, "must be in [0, 1000000]"),
+            ("optimizer.velocity_clamp", 0 < o.velocity_clamp <= 1, "must be in (0, 100] %"),
+            ("optimizer.guided_fraction", 0 <= o.guided_fraction <= 1, "must be in [0, 100] %"),
+            ("optimizer.refine_rounds", o.refine_rounds >= 0, "must be >= 0"),
+        ]
+        for key, ok, why in checks:
+            if not ok:
+                raise InputError(f"{self.source or self.name}: {key}: {why}")
+        if g.pitch_min_rad != bd.pitch_min_rad or g.pitch_max_rad != bd.pitch_max_rad:
+            raise InputError(f"{self.source or self.name}: guidance pitch limits must equal bounds.pitch_min/max")
+
+
+def shipped_scenarios():
+    """Names of the scenarios that ship with the package."""
+    return sorted(p.name[:-5] for p in resources.files("aether_fdm.scenarios").iterdir() if p.name.endswith(".toml"))
+
+
+def _read_toml(name_or_path):
+    if str(name_or_path) in shipped_scenarios():
+        res = resources.files("aether_fdm.scenarios") / f"{name_or_path}.toml"
+        label, text = f"{name_or_path}.toml (shipped)", res.read_text(encoding="utf-8")
+    else:
+        path = Path(name_or_path)
+        label = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InputError(f"{label}: no such scenario file (shipped scenarios: {', '.join(shipped_scenarios())})") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{label}: cannot read scenario: {exc}") from None
+    try:
+        return label, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{label}: invalid TOML: {exc}") from None
+
+
+def _convert(label, key, kind, unit, raw):
+    where = f"{label}: {key}"
+    if kind == TEXT:
+        if not isinstance(raw, str):
+            raise InputError(f"{where}: expected a text value")
+        return raw
+    if kind == BOOL:
+        if not isinstance(raw, bool):
+            raise InputError(f"{where}: expected true or false")
+        return raw
+    if kind == INTEGER:
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise InputError(f"{where}: expected a whole number")
+        return raw
+    if kind == NUMBER:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+            raise InputError(f"{where}: expected a finite number")
+        return float(raw)
+    # a physical quantity: { value = ..., unit = "..." }
+    accepted = ", ".join(f'"{u}"' for u, (dim, _) in UNITS.items() if dim == kind)
+    if not isinstance(raw, dict):
+        raise InputError(f'{where}: missing unit; write {{ value = {raw!r}, unit = "{unit}" }} (units: {accepted})')
+    if set(raw) != {"value", "unit"}:
+        raise InputError(f"{where}: expected exactly the fields value and unit, got {sorted(raw)}")
+    value, given = raw["value"], raw["unit"]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{where}: value must be a finite number")
+    if given not in UNITS or UNITS[given][0] != kind:
+        raise InputError(f'{where}: unit "{given}" is not a unit of {kind} (use one of {accepted})')
+    return value * UNITS[given][1] / UNITS[unit][1]
+
+
+def _raw_tables(label, doc, depth=0):
+    """Flatten a TOML document (following ``base``) into {section: {key: raw}}."""
+    tables = {"": {k: v for k, v in doc.items() if not isinstance(v, dict) or k not in SCHEMA}}
+    for section, body in doc.items():
+        if section in SCHEMA and section and isinstance(body, dict):
+            tables[section] = dict(body)
+    for section, body in tables.items():
+        for key in body:
+            if key not in SCHEMA.get(section, {}):
+                where = f"{section}.{key}" if section else key
+                raise InputError(f"{label}: {where}: unknown {'key' if section or key in SCHEMA else 'section or key'}")
+    base = tables[""].get("base")
+    if base is None:
+        return tables
+    if depth > 4 or not isinstance(base, str):
+        raise InputError(f"{label}: base: must name a scenario (chains of at most 5)")
+    base_label, base_doc = _read_toml(base)
+    merged = _raw_tables(base_label, base_doc, depth + 1)
+    for section, body in tables.items():
+        merged.setdefault(section, {}).update(body)
+    merged[""].pop("base", None)
+    return merged
+
+
+def load_scenario(name_or_path="seed"):
+    """Load a shipped scenario by name (``"seed"``) or a TOML file by path."""
+    label, doc = _read_toml(name_or_path)
+    tables = _raw_tables(label, doc)
+    values = {}
+    for section, keys in SCHEMA.items():
+        for key, (kind, unit) in keys.items():
+            where = f"{section}.{key}" if section else key
+            if key not in tables.get(section, {}):
+                if key in ("base", "description"):
+                    continue
+                raise InputError(f"{label}: {where}: missing")
+            values[where] = _convert(label, where, kind, unit, tables[section][key])
+    v = values.get
+    if v("solar.model") != "half-sine":
+        raise InputError(f'{label}: solar.model: unknown model "{v("solar.model")}" (known: "half-sine")')
+    if v("wind.model") != "linear-shear":
+        raise InputError(f'{label}: wind.model: unknown model "{v("wind.model")}" (known: "linear-shear")')
+    if not v("wind.period") > 0:
+        raise InputError(f"{label}: wind.period: must be > 0")
+    return Scenario(
+        name=v("name"),
+        description=v("description", ""),
+        airframe=Airframe(v("aircraft.mass"), v("aircraft.wing_area"), v("aircraft.aspect_ratio"),
+                          v("aircraft.oswald_efficiency"), v("aircraft.cd0"), v("aircraft.cl_max"),
+                          v("aircraft.prop_efficiency"), v("aircraft.avionics_power")),
+        battery=Battery(v("battery.capacity"), v("battery.initial_soc"), v("battery.min_soc"),
+                        v("battery.charge_efficiency"), v("battery.discharge_efficiency")),
+        sun=HalfSineSun(v("solar.panel_area"), v("solar.panel_efficiency"), v("solar.irradiance"),
+                        v("solar.sunrise"), v("solar.sunset")),
+        wind=LinearShearWind(v("wind.base"), v("wind.amplitude"), v("wind.phase"), v("wind.period"),
+                             v("wind.shear"), v("wind.reference_altitude"), v("wind.direction")),
+        station=Station(v("station.radius"), v("station.altitude_min"), v("station.altitude_max"),
+                        v("station.initial_altitude"), v("station.target_altitude")),
+        bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max")),
+        guidance=GuidanceParams(v("guidance.alpha_start"), v("guidance.alpha_full"), v("guidance.kp"),
+                                v("guidance.beta_start"), v("guidance.beta_full"), v("station.target_altitude"),
+                                v("bounds.pitch_min"), v("bounds.pitch_max")),
+        mission=Mission(v("mission.start_time"), v("mission.duration"), v("mission.segments"),
+                        v("mission.time_step"), v("guidance.enabled")),
+        cost=CostWeights(v("cost.lambda_soc"), v("cost.lambda_dist"), v("cost.lambda_avg"), v("cost.avg_limit"),
+                         v("cost.lambda_alt"), v("cost.lambda_count"), v("cost.stall_penalty"), v("cost.lambda_stall")),
+        optimizer=OptimizerSettings(v("optimizer.particles"), v("optimizer.iterations"), v("optimizer.inertia"),
+                             v("optimizer.cognitive"), v("optimizer.social"), v("optimizer.velocity_clamp"),
+                             v("optimizer.guided_fraction"), v("optimizer.guided_spread"), v("optimizer.refine_rounds")),
+        source=label,
+    )  # fmt: skip

@@ -1,0 +1,1 @@
+"""Scenario files shipped with the package (``aether_fdm.scenario.load_scenario(name)``)."""

@@ -1,0 +1,131 @@
+"""Files: atomic writes, the output folder, schedule JSON, trajectory and convergence CSV.
+
+An output folder is filled in a hidden staging folder beside it and moved into place
+only when every file is written, so a failed run leaves no half-written outputs.
+"""
+
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+# trajectory.csv: (header with unit, channel, scale from SI, formatter)
+_DEG = 180.0 / math.pi
+TRAJECTORY_COLUMNS = (
+    ("t_h", "time_h", 1.0), ("x_km", "x_m", 1e-3), ("y_km", "y_m", 1e-3), ("z_m", "altitude_m", 1.0),
+    ("distance_km", "distance_m", 1e-3), ("airspeed_mps", "airspeed_mps", 1.0), ("heading_deg", "heading_rad", _DEG),
+    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", None, 1.0), ("ground_north_mps", "ground_north_mps", 1.0),
+    ("ground_east_mps", "ground_east_mps", 1.0), ("climb_mps", "climb_mps", 1.0), ("wind_mps", None, 1.0),
+    ("wind_north_mps", "wind_north_mps", 1.0), ("wind_east_mps", "wind_east_mps", 1.0),
+    ("density_kgpm3", "density_kgpm3", 1.0), ("cl", "cl", 1.0), ("cd", "cd", 1.0), ("drag_n", "drag_n", 1.0),
+    ("p_solar_w", "solar_w", 1.0), ("p_prop_w", "prop_w", 1.0), ("p_out_w", "out_w", 1.0),
+    ("p_curtailed_w", "curtailed_w", 1.0), ("p_loss_w", "loss_w", 1.0), ("p_unserved_w", "unserved_w", 1.0),
+    ("energy_kwh", "energy_wh", 1e-3), ("soc_pct", "soc", 100.0), ("guidance_alpha", "alpha", 1.0),
+    ("guidance_beta", "beta", 1.0), ("segment", "segment", 1.0),
+)  # fmt: skip
+
+
+def trajectory_table(traj):
+    """(header, (T + 1, C) array) of trajectory.csv, in the units its header names."""
+    cols = []
+    for _, channel, scale in TRAJECTORY_COLUMNS:
+        if channel is None:
+            pair = ("ground_north_mps", "ground_east_mps") if len(cols) < 10 else ("wind_north_mps", "wind_east_mps")
+            cols.append(np.hypot(getattr(traj, pair[0]), getattr(traj, pair[1])))
+        else:
+            cols.append(getattr(traj, channel) * scale)
+    return [c[0] for c in TRAJECTORY_COLUMNS], np.column_stack(cols)
+
+
+def trajectory_csv_text(traj):
+    header, table = trajectory_table(traj)
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, table, delimiter=",", fmt="%.10g")
+    return buf.getvalue()
+
+
+def convergence_csv_text(plan):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["iteration", "phase", "evaluations", "best_cost", "mean_cost"])
+    for i, (phase, nfev, best, mean) in enumerate(zip(plan.phase, plan.nfev_history, plan.history, plan.mean_history)):
+        w.writerow([i, phase, int(nfev), repr(float(best)), "" if np.isnan(mean) else repr(float(mean))])
+    return buf.getvalue()
+
+
+def json_text(doc):
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def write_atomic(path, data):
+    """Write text or bytes to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_schedule(path, schedule, **extra):
+    """Write a schedule file atomically; ``extra`` adds optional top-level keys."""
+    write_atomic(path, json_text(schedule.to_dict(**extra)))
+
+
+def check_output_dir(out_dir, names, force):
+    """Refuse to overwrite files a user already has, unless ``force``."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: --out exists and is not a folder")
+    clashes = [n for n in names if (out / n).exists()]
+    if clashes and not force:
+        raise InputError(f"{out}: would overwrite {', '.join(clashes)}; choose another --out or pass --force")
+
+
+class OutputDir:
+    """Collects files in a staging folder; ``commit()`` moves them into ``path`` at once."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.staging = Path(tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}.staging-"))
+
+    def file(self, name):
+        """Path inside the staging folder, for writers that take a path (figures)."""
+        return self.staging / name
+
+    def write(self, name, data):
+        write_atomic(self.staging / name, data)
+
+    def commit(self):
+        if not self.path.exists():
+            os.rename(self.staging, self.path)
+            return self.path
+        for item in sorted(self.staging.iterdir()):
+            os.replace(item, self.path / item.name)
+        self.staging.rmdir()
+        return self.path
+
+    def discard(self):
+        shutil.rmtree(self.staging, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.discard()
+        return False
