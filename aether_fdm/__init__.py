@@ -14,6 +14,8 @@ Frame: x north, y east, z up; heading is the compass heading (clockwise from nor
 time in hours from local midnight. Angles inside are radians, degrees only in files.
 """
 
+__version__ = "0.1.0"
+
 from .errors import InputError
 from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate
 from .metrics import compute_metrics

@@ -66,11 +66,18 @@ def json_text(doc):
     return json.dumps(doc, indent=2, allow_nan=False) + "\n"
 
 
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_atomic(path, data):
     """Write text or bytes to ``path`` through a temporary file and a rename."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         with os.fdopen(fd, "wb") as f:
             f.write(data.encode("utf-8") if isinstance(data, str) else data)
         os.replace(tmp, path)
@@ -102,6 +109,7 @@ class OutputDir:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.staging = Path(tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}.staging-"))
+        os.chmod(self.staging, 0o777 & ~_umask())
 
     def file(self, name):
         """Path inside the staging folder, for writers that take a path (figures)."""

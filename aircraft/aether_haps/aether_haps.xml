@@ -126,6 +126,10 @@
 
   <aerodynamics>
 
+    <!-- alpha range searched by the JSBSim trim (FGTrimAxis uses these limits); the lift table
+         peaks at alpha = 10 deg (CL_max = 1.4), past which the trim would find a second, stalled root -->
+    <alphalimits unit="DEG"> <min> -8.0 </min> <max> 10.0 </max> </alphalimits>
+
     <!-- ===== Model CL (own function; aero/cl-squared is NOT used: it is 0 when qbar < 1 psf,
          and qbar at 20 km / 25 m/s is only 28 Pa = 0.58 psf) ===== -->
     <function name="aero/cl-haps">
@@ -264,9 +268,9 @@
 
     <axis name="ROLL">
       <function name="aero/moment/Roll_beta">
-        <description>Cl_beta = -0.15 /rad (effective dihedral of the flexed wing)</description>
+        <description>Cl_beta = -0.20 /rad (effective dihedral of the flexed wing, ~8 deg)</description>
         <product> <property>aero/qbar-psf</property> <property>metrics/Sw-sqft</property> <property>metrics/bw-ft</property>
-          <value> -0.15 </value> <property>aero/beta-rad</property> </product>
+          <value> -0.20 </value> <property>aero/beta-rad</property> </product>
       </function>
       <function name="aero/moment/Roll_p">
         <description>Cl_p = -0.75 /rad (roll damping)</description>
@@ -324,9 +328,9 @@
           <value> 0.045 </value> <property>aero/beta-rad</property> </product>
       </function>
       <function name="aero/moment/Yaw_r">
-        <description>Cn_r = -0.09 /rad (yaw damping)</description>
+        <description>Cn_r = -0.11 /rad (yaw damping: fin, wing profile and induced drag)</description>
         <product> <property>aero/qbar-psf</property> <property>metrics/Sw-sqft</property> <property>metrics/bw-ft</property>
-          <value> -0.09 </value> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
+          <value> -0.11 </value> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
       </function>
       <function name="aero/moment/Yaw_p">
         <description>Cn_p = -CL/8 /rad (adverse yaw due to roll rate)</description>

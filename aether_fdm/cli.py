@@ -1,0 +1,116 @@
+"""Shared pieces of the command-line tools: options, errors, output folders, the summary."""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .errors import InputError
+from .storage import OutputDir, check_output_dir, json_text, trajectory_csv_text
+
+EXIT_INPUT = 2  # bad input: one-line error, nothing written
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors that point to --help."""
+
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def nonnegative_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def add_common(parser):
+    parser.add_argument("--scenario", metavar="NAME|PATH", help="shipped scenario name or TOML file (default: seed)")
+    parser.add_argument("--out", metavar="DIR", type=Path, help="output folder (default: runs/<scenario>-<kind>-<time>)")
+    parser.add_argument("--force", action="store_true", help="overwrite outputs already in --out")
+    parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    parser.add_argument("--version", action="version", version=f"aether_fdm {__version__}")
+
+
+def default_out(scenario_name, kind):
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path("runs") / f"{scenario_name}-{kind}-{stamp}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
+
+
+def run(main, argv):
+    """Call ``main(argv)``; bad input becomes one line on stderr and exit status 2."""
+    try:
+        return main(argv)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("interrupted: nothing written", file=sys.stderr)
+        return 130
+
+
+def write_outputs(out_dir, force, files, scenario, traj, metrics, plan=None, schedule=None, figures=True):
+    """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically."""
+    figs = {}
+    if figures:
+        from .plots import figures as make_figures  # matplotlib only when figures are drawn
+
+        figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
+    names = list(files) + ["trajectory.csv", "metrics.json"]
+    check_output_dir(out_dir, names + list(figs), force)
+    with OutputDir(out_dir) as out:
+        for name, text in files.items():
+            out.write(name, text)
+        out.write("trajectory.csv", trajectory_csv_text(traj))
+        out.write("metrics.json", json_text(metrics))
+        for name, fig in figs.items():
+            fig.savefig(out.file(name), dpi=110)
+        return out.commit()
+
+
+def _ok(flag):
+    return "OK  " if flag else "FAIL"
+
+
+def summary_table(scenario, metrics):
+    """The document's mission success indicators, as lines of text."""
+    m, st = metrics, scenario.station
+    t_min = m["min_soc_time_h"]
+    stall_note = "penalised" if scenario.cost.stall_penalty else "not penalised"
+    return "\n".join([
+        "Mission success indicators",
+        f"  Battery          {_ok(m['battery_ok'])}  min SoC {m['min_soc_pct']:.1f} % at "
+        f"{int(t_min) % 24:02d}:{int(round(60 * (t_min % 1))) % 60:02d} (day {int(t_min // 24) + 1}), "
+        f"final {m['final_soc_pct']:.1f} % (floor {100 * scenario.battery.min_soc:g} %)",
+        f"  Altitude         {_ok(m['altitude_ok'])}  {m['altitude_min_m'] / 1000:.2f} - {m['altitude_max_m'] / 1000:.2f} km "
+        f"(band {st.altitude_min_m / 1000:g} - {st.altitude_max_m / 1000:g} km), {m['altitude_violation_s']:.0f} s outside",
+        f"  Station-keeping  {_ok(m['station_ok'])}  avg {m['avg_distance_km']:.2f} km, max {m['max_distance_km']:.2f} km, "
+        f"TWR50 {m['time_in_station_pct']:.1f} % (radius {st.radius_m / 1000:g} km)",
+        f"  Stall                  {m['stall_time_pct']:.1f} % of the time above CL_max {scenario.airframe.cl_max:g} "
+        f"(max CL {m['max_cl']:.2f}, {stall_note})",
+        f"  Energy                 solar {m['solar_energy_kwh']:.2f} kWh, consumed {m['consumed_energy_kwh']:.2f} kWh, "
+        f"curtailed {m['curtailed_energy_kwh']:.2f} kWh, ledger error {m['energy_ledger_error_pct']:.1e} %",
+        f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
+    ])  # fmt: skip

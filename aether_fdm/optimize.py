@@ -1,0 +1,84 @@
+"""``python -m aether_fdm.optimize``: optimise a station-keeping schedule and write its report."""
+
+import argparse
+import sys
+
+from . import __version__
+from .cli import Parser, add_common, default_out, nonnegative_int, positive_int, run, summary_table, write_outputs
+from .kinematics import simulate
+from .metrics import compute_metrics
+from .planner import optimize
+from .scenario import load_scenario
+from .storage import check_output_dir, convergence_csv_text, json_text
+
+EXAMPLES = """
+examples:
+  python -m aether_fdm.optimize                          # seed scenario, seed 0, runs/seed-plan-<time>/
+  python -m aether_fdm.optimize --seed 3 --out runs/s3   # reproducible bit for bit
+  python -m aether_fdm.optimize --particles 96 --iterations 300 --segments 24
+  python -m aether_fdm.optimize --scenario my_haps.toml  # a scenario file (see README)
+
+writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
+fig1_convergence.png, fig2_energy.png, fig3_trajectory.png, fig4_distributions.png.
+exit status: 0 done, 2 bad input (nothing written).
+"""
+
+
+def parser():
+    p = Parser(
+        prog="python -m aether_fdm.optimize",
+        description="Optimise a 24 h station-keeping schedule (PSO on the kinematic model) and report it.",
+        epilog=EXAMPLES,
+        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(prog, max_help_position=32),
+    )
+    add_common(p)
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default: 0)")
+    p.add_argument("--particles", type=positive_int, help="swarm size (default: the scenario's)")
+    p.add_argument("--iterations", type=nonnegative_int, help="PSO iterations (default: the scenario's)")
+    p.add_argument("--segments", type=positive_int, help="schedule segments over the horizon (default: the scenario's)")
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    scenario = load_scenario(args.scenario or "seed").with_options(args.particles, args.iterations, args.segments)
+    out_dir = args.out or default_out(scenario.name, "plan")
+    check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        total = scenario.optimizer.n_iterations + scenario.optimizer.refine_rounds
+        bar = tqdm(total=total, desc="optimising", unit="it", file=sys.stderr, dynamic_ncols=True, disable=None)
+
+    def progress(iteration, best):
+        if bar is not None:
+            bar.update(iteration - bar.n)
+            bar.set_postfix_str(f"cost {best:.4g}")
+
+    try:
+        plan = optimize(scenario, seed=args.seed, callback=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    traj = simulate(scenario, plan.schedule)
+    metrics = compute_metrics(scenario, traj)
+    report = {"scenario": scenario.name, "scenario_source": scenario.source, "seed": plan.seed,
+              "evaluations": plan.nfev, "pso_cost": plan.pso_fun, **metrics}  # fmt: skip
+    keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
+    best = plan.schedule.to_dict(
+        scenario=scenario.name, seed=plan.seed, generator=f"aether_fdm {__version__}",
+        metrics={k: metrics[k] for k in keep},
+    )  # fmt: skip
+    files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}
+    out = write_outputs(out_dir, args.force, files, scenario, traj, report, plan=plan, figures=not args.no_figures)
+    if not args.quiet:
+        print(f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
+              f"seed {plan.seed}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s")  # fmt: skip
+        print(summary_table(scenario, metrics))
+        print(f"wrote {out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run(main, sys.argv[1:]))
