@@ -4,8 +4,8 @@ Notebook use, one or two calls a step::
 
     import aether_fdm as ae
     scenario = ae.load_scenario("seed")
-    plan = ae.optimize(scenario, seed=1)           # PSO + refinement -> PlanResult
-    traj = ae.simulate(scenario, plan.schedule)    # kinematic flight -> Trajectory
+    plan = ae.optimize_schedule(scenario, seed=1)          # PSO + refinement -> PlanResult
+    traj = ae.simulate_schedule(scenario, plan.schedule)   # kinematic flight -> Trajectory
     metrics = ae.compute_metrics(scenario, traj)   # dict of metrics, units in the keys
     ae.save_schedule("best.json", plan.schedule)
     fig = ae.plot_energy(scenario, traj)
@@ -17,9 +17,9 @@ time in hours from local midnight. Angles inside are radians, degrees only in fi
 __version__ = "0.1.0"
 
 from .errors import InputError
-from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate
+from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate_schedule
 from .metrics import compute_metrics
-from .planner import PlanResult, optimize, upwind_schedule
+from .planner import PlanResult, optimize_schedule, upwind_schedule
 # from .plots import plot_convergence, plot_distributions, plot_energy, plot_trajectory
 from .scenario import Scenario, load_scenario, shipped_scenarios
 from .schedule import Schedule, load_schedule
@@ -27,7 +27,7 @@ from .storage import save_schedule
 
 __all__ = [
     "CHANNELS", "InputError", "PlanResult", "Scenario", "Schedule", "Trajectory",
-    "compute_metrics", "fly_swarm", "load_scenario", "load_schedule", "optimize",
+    "compute_metrics", "fly_swarm", "load_scenario", "load_schedule", "optimize_schedule",
     "plot_convergence", "plot_distributions", "plot_energy", "plot_trajectory",
-    "save_schedule", "shipped_scenarios", "simulate", "upwind_schedule",
+    "save_schedule", "shipped_scenarios", "simulate_schedule", "upwind_schedule",
 ]  # fmt: skip

@@ -63,6 +63,8 @@ def run(main, argv):
     """Call ``main(argv)``; bad input becomes one line on stderr and exit status 2."""
     try:
         return main(argv)
+    except SystemExit as exc:  # argparse: --help, --version and option errors
+        return exc.code
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT

@@ -181,7 +181,7 @@ class Trajectory:
         return self.data.shape[0] - 1
 
 
-def simulate(scenario, schedule, closed_loop=None):
+def simulate_schedule(scenario, schedule, closed_loop=None):
     """Fly one schedule in the kinematic model; returns a Trajectory."""
     summary, traj = fly_swarm(scenario, schedule.controls()[None], schedule.segment_h, closed_loop, record=True)
     if closed_loop is None:

@@ -5,9 +5,9 @@ import sys
 
 from . import __version__
 from .cli import Parser, add_common, default_out, nonnegative_int, positive_int, run, summary_table, write_outputs
-from .kinematics import simulate
+from .kinematics import simulate_schedule
 from .metrics import compute_metrics
-from .planner import optimize
+from .planner import optimize_schedule
 from .scenario import load_scenario
 from .storage import check_output_dir, convergence_csv_text, json_text
 
@@ -57,11 +57,11 @@ def main(argv=None):
             bar.set_postfix_str(f"cost {best:.4g}")
 
     try:
-        plan = optimize(scenario, seed=args.seed, callback=progress)
+        plan = optimize_schedule(scenario, seed=args.seed, callback=progress)
     finally:
         if bar is not None:
             bar.close()
-    traj = simulate(scenario, plan.schedule)
+    traj = simulate_schedule(scenario, plan.schedule)
     metrics = compute_metrics(scenario, traj)
     report = {"scenario": scenario.name, "scenario_source": scenario.source, "seed": plan.seed,
               "evaluations": plan.nfev, "pso_cost": plan.pso_fun, **metrics}  # fmt: skip

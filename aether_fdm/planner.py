@@ -75,7 +75,7 @@ def swarm_cost(scenario, segment_h, closed_loop=None):
 
 @dataclass(frozen=True)
 class PlanResult:
-    """Outcome of ``optimize``: the best schedule and how the search got there.
+    """Outcome of ``optimize_schedule``: the best schedule and how the search got there.
 
     ``history`` has one best cost per PSO iteration (index 0 = initial swarm) followed by
     one per refinement round; ``phase`` says which ("pso" / "refine"); ``nfev_history`` is
@@ -112,7 +112,7 @@ def initial_swarm(scenario, n_segments, rng):
     return guided
 
 
-def optimize(scenario, seed=0, callback=None):
+def optimize_schedule(scenario, seed=0, callback=None):
     """Optimise a schedule for ``scenario``; ``seed`` makes the run reproducible bit for bit.
 
     ``callback(iteration, best_cost)`` is called after each PSO iteration and refinement

@@ -4,7 +4,7 @@ import argparse
 import sys
 
 from .cli import Parser, add_common, default_out, run, summary_table, write_outputs
-from .kinematics import simulate
+from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .scenario import load_scenario, shipped_scenarios
 from .schedule import read_schedule_document, schedule_from_dict
@@ -41,7 +41,7 @@ def main(argv=None):
     scenario = load_scenario(args.scenario or (named if named in shipped_scenarios() else "seed"))
     schedule = schedule_from_dict(doc, args.schedule, scenario)
     closed_loop = False if args.open_loop else None
-    traj = simulate(scenario, schedule, closed_loop=closed_loop)
+    traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop)
     metrics = compute_metrics(scenario, traj)
     report = {"scenario": scenario.name, "scenario_source": scenario.source, "schedule": str(args.schedule), **metrics}
     out_dir = args.out or default_out(scenario.name, "sim")

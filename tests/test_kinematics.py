@@ -25,7 +25,7 @@ def constant(v, heading_deg, pitch_deg, hours=2.0, segments=1):
 
 
 def test_zero_wind_straight_flight_covers_v_t(seed):
-    traj = kin.simulate(still_air(seed), constant(25.0, 90.0, 0.0, hours=2.0), closed_loop=False)
+    traj = kin.simulate_schedule(still_air(seed), constant(25.0, 90.0, 0.0, hours=2.0), closed_loop=False)
     assert traj.y_m[-1] == pytest.approx(25.0 * 7200.0, rel=1e-12)  # heading 090 flies east
     assert abs(traj.x_m[-1]) < 1e-6 and traj.altitude_m[-1] == 20000.0
 
@@ -33,7 +33,7 @@ def test_zero_wind_straight_flight_covers_v_t(seed):
 def test_constant_schedule_open_loop_matches_hand_computation(seed):
     # 3 h from midnight (no sun), heading 180 into the seed wind, level at 20 km
     v, hours = 22.0, 3.0
-    traj = kin.simulate(seed, constant(v, 180.0, 0.0, hours=hours, segments=3), closed_loop=False)
+    traj = kin.simulate_schedule(seed, constant(v, 180.0, 0.0, hours=hours, segments=3), closed_loop=False)
     t = np.arange(traj.n_steps) * traj.dt_s / 3600.0
     wind = 20.0 + 5.0 * np.sin(2 * math.pi * (t - 6.0) / 24.0)  # at 20 km
     x_hand = np.sum(wind - v) * traj.dt_s
@@ -47,7 +47,7 @@ def test_constant_schedule_open_loop_matches_hand_computation(seed):
 
 
 def test_climb_at_constant_pitch_and_heading_90_moves_east(seed):
-    traj = kin.simulate(still_air(seed), constant(30.0, 90.0, 3.0, hours=0.5), closed_loop=False)
+    traj = kin.simulate_schedule(still_air(seed), constant(30.0, 90.0, 3.0, hours=0.5), closed_loop=False)
     assert traj.altitude_m[-1] - 20000.0 == pytest.approx(30.0 * math.sin(math.radians(3.0)) * 1800.0)
     assert traj.y_m[-1] == pytest.approx(30.0 * math.cos(math.radians(3.0)) * 1800.0)
 
@@ -58,13 +58,13 @@ def test_swarm_call_matches_single_calls(seed):
     controls = base + rng.normal(0.0, 1.0, (5, 12, 3)) * [2.0, 0.3, 0.02]
     summary, trajs = kin.fly_swarm(seed, controls, 2.0, record=True)
     for p in range(5):
-        single = kin.simulate(seed, Schedule.from_controls(controls[p], 2.0))
+        single = kin.simulate_schedule(seed, Schedule.from_controls(controls[p], 2.0))
         assert np.array_equal(single.summary, summary[p])
         np.testing.assert_array_equal(single.data[:, 1:], trajs[p][:, 1:])
 
 
 def test_summary_and_metrics_agree(seed):
-    traj = kin.simulate(seed, upwind_schedule(seed))
+    traj = kin.simulate_schedule(seed, upwind_schedule(seed))
     m = compute_metrics(seed, traj)
     s = traj.summary
     assert m["avg_distance_km"] == pytest.approx(s[kin.S_DISTANCE_INTEGRAL] / s[kin.S_DURATION] / 1000.0, rel=1e-12)
@@ -75,7 +75,7 @@ def test_summary_and_metrics_agree(seed):
 
 
 def test_upwind_schedule_holds_station_and_reproduces_document_energy(seed):
-    m = compute_metrics(seed, kin.simulate(seed, upwind_schedule(seed)))
+    m = compute_metrics(seed, kin.simulate_schedule(seed, upwind_schedule(seed)))
     assert m["avg_distance_km"] < 1.5 and m["station_ok"] and m["altitude_ok"]
     assert m["solar_energy_kwh"] == pytest.approx(84.2, abs=0.1)
     assert 21 <= m["consumed_energy_kwh"] <= 33  # physics notes: the document's fixed-heading day
@@ -88,7 +88,7 @@ def test_energy_ledger_closes_with_saturation_losses_and_an_empty_battery(seed, 
     bat = seed.battery._replace(charge_efficiency=eta, discharge_efficiency=eta)
     for capacity_wh, soc0 in [(50000.0, 0.5), (4000.0, 0.2)]:  # the small battery fills and empties
         sc = replace(seed, battery=bat._replace(capacity_wh=capacity_wh, initial_soc=soc0))
-        traj = kin.simulate(sc, constant(33.0, 200.0, 0.0, hours=48.0, segments=24))
+        traj = kin.simulate_schedule(sc, constant(33.0, 200.0, 0.0, hours=48.0, segments=24))
         m = compute_metrics(sc, traj)
         flows = energy_ledger(traj)
         assert m["energy_ledger_error_pct"] < 1e-9
@@ -101,8 +101,8 @@ def test_energy_ledger_closes_with_saturation_losses_and_an_empty_battery(seed, 
 def test_guidance_brings_a_drifting_aircraft_back(seed):
     # heading north with the wind: open loop drifts away, closed loop turns back at 30-45 km
     sched = constant(30.0, 0.0, 0.0, hours=24.0, segments=12)
-    open_m = compute_metrics(seed, kin.simulate(seed, sched, closed_loop=False))
-    closed = kin.simulate(seed, sched, closed_loop=True)
+    open_m = compute_metrics(seed, kin.simulate_schedule(seed, sched, closed_loop=False))
+    closed = kin.simulate_schedule(seed, sched, closed_loop=True)
     closed_m = compute_metrics(seed, closed)
     assert open_m["max_distance_km"] > 1000
     # it settles where the blended heading cancels the wind, inside the 45 km full-blend ring

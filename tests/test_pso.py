@@ -7,7 +7,7 @@ import pytest
 
 from aether_fdm import kinematics as kin
 from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import optimize, search_box, swarm_cost
+from aether_fdm.planner import optimize_schedule, search_box, swarm_cost
 from aether_fdm.pso import PSOOptions, compass_search, compute_position, difference, minimize
 
 
@@ -60,16 +60,16 @@ def test_planner_improves_a_poor_schedule_and_meets_every_constraint(seed):
     cost = swarm_cost(sc, sc.segment_h)
     poor = np.tile([30.0, 0.0, 0.0], 12)  # flies north with the wind
     poor_cost = cost(poor[None])[0]
-    plan = optimize(sc, seed=3)
+    plan = optimize_schedule(sc, seed=3)
     assert plan.fun < 1e-3 * poor_cost and plan.fun <= plan.pso_fun
-    m = compute_metrics(sc, kin.simulate(sc, plan.schedule))
+    m = compute_metrics(sc, kin.simulate_schedule(sc, plan.schedule))
     assert m["battery_ok"] and m["altitude_ok"] and m["station_ok"]
     assert m["avg_distance_km"] < 2.0 and m["cost"] == pytest.approx(plan.fun)
 
 
 def test_same_seed_same_plan_different_seed_different_plan(seed):
     sc = seed.with_options(particles=32, iterations=60)
-    a, b, c = optimize(sc, seed=7), optimize(sc, seed=7), optimize(sc, seed=8)
+    a, b, c = optimize_schedule(sc, seed=7), optimize_schedule(sc, seed=7), optimize_schedule(sc, seed=8)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.history, b.history)
     assert not np.array_equal(a.x, c.x)
 
@@ -78,7 +78,7 @@ def test_stall_penalty_keeps_the_plan_above_stall(seed):
     from dataclasses import replace
 
     sc = replace(seed, cost=seed.cost._replace(stall_penalty=True)).with_options(particles=24, iterations=60)
-    free = compute_metrics(seed, kin.simulate(seed, optimize(seed.with_options(particles=24, iterations=60), seed=1).schedule))
-    held = compute_metrics(sc, kin.simulate(sc, optimize(sc, seed=1).schedule))
+    free = compute_metrics(seed, kin.simulate_schedule(seed, optimize_schedule(seed.with_options(particles=24, iterations=60), seed=1).schedule))
+    held = compute_metrics(sc, kin.simulate_schedule(sc, optimize_schedule(sc, seed=1).schedule))
     assert free["stall_time_pct"] > 30
     assert held["stall_time_pct"] < 0.2 * free["stall_time_pct"] and held["max_cl"] < 1.1 * seed.airframe.cl_max

@@ -37,7 +37,9 @@
     attitude: elevator = -(PI(theta_cmd - theta) - kq (q - q_turn)) x gain-schedule
               aileron  =  (PI(phi_cmd - phi) - kp p) x gain-schedule
     heading:  phi_cmd = clip(atan(V k_psi wrap(psi_sp - psi) / g), +-bank-limit)
-    yaw:      rudder = -(kr (g sin(phi)/V - r) + kbeta beta)   (turn coordination + yaw damper)
+    bank command rate-limited to ap/bank-rate-limit-rad_sec (0.05 rad/s)
+    yaw:      rudder = -(gain-schedule (kr (g sin(phi)/V - r) + kbeta beta) + k_ari aileron)
+              (turn coordination + yaw damper + aileron-rudder interconnect)
     gain-schedule = clip(28 Pa / qbar, 0.5, 2)
 -->
 <system name="autopilot">
@@ -49,6 +51,7 @@
   <property value="0.0">    ap/heading-setpoint-rad </property>
   <property value="1.15">   ap/stall-margin </property>
   <property value="0.2618"> ap/bank-limit-rad </property>
+  <property value="0.05">   ap/bank-rate-limit-rad_sec </property>
   <property value="0.14">   ap/flight-path-limit-rad </property>
   <property value="0.13">   ap/alpha-limit-rad </property>
   <property value="40.0">   ap/airspeed-max-mps </property>
@@ -78,7 +81,8 @@
   <property value="0.05">  ap/gains/phi-ki </property>       <!-- 1/s -->
   <property value="0.5">   ap/gains/p-kd </property>         <!-- rad aileron per rad/s roll rate -->
   <property value="2.0">   ap/gains/r-kd </property>         <!-- rad rudder per rad/s yaw-rate error -->
-  <property value="1.0">   ap/gains/beta-k </property>       <!-- rad rudder per rad sideslip -->
+  <property value="3.0">   ap/gains/beta-k </property>       <!-- rad rudder per rad sideslip -->
+  <property value="0.5">   ap/gains/ari-k </property>        <!-- aileron-rudder interconnect, rad rudder per rad aileron -->
 
   <!-- ================================================================== -->
   <channel name="ap-sensors">
@@ -442,6 +446,12 @@
       </function>
     </fcs_function>
 
+    <!-- gentle roll-in: bank command rate limited (ap/bank-rate-limit-rad_sec) -->
+    <actuator name="ap/bank-cmd-smooth-rad">
+      <input> ap/bank-cmd-rad </input>
+      <rate_limit> ap/bank-rate-limit-rad_sec </rate_limit>
+    </actuator>
+
     <fcs_function name="ap/bank-cmd-raw-abs">
       <function> <abs> <property>ap/bank-cmd-raw-rad</property> </abs> </function>
     </fcs_function>
@@ -451,7 +461,7 @@
     </switch>
 
     <fcs_function name="ap/roll-error-rad">
-      <function> <difference> <property>ap/bank-cmd-rad</property> <property>attitude/phi-rad</property> </difference> </function>
+      <function> <difference> <property>ap/bank-cmd-smooth-rad</property> <property>attitude/phi-rad</property> </difference> </function>
     </fcs_function>
 
     <pid name="ap/roll-pi">
@@ -491,12 +501,18 @@
         <max> <value>-1</value> <min> <value>1</value>
           <product>
             <value>-2.2918</value>  <!-- -1 / 0.436 rad (25 deg); positive rudder = nose left -->
-            <property>ap/gain-schedule</property>
             <sum>
-              <product> <property>ap/gains/r-kd</property>
-                <difference> <property>ap/yaw-rate-cmd-rad_sec</property> <property>velocities/r-rad_sec</property> </difference>
+              <product>
+                <property>ap/gain-schedule</property>
+                <sum>
+                  <product> <property>ap/gains/r-kd</property>
+                    <difference> <property>ap/yaw-rate-cmd-rad_sec</property> <property>velocities/r-rad_sec</property> </difference>
+                  </product>
+                  <product> <property>ap/gains/beta-k</property> <property>aero/beta-rad</property> </product>
+                </sum>
               </product>
-              <product> <property>ap/gains/beta-k</property> <property>aero/beta-rad</property> </product>
+              <!-- ARI: right aileron (+) gets right (nose-right = negative) rudder -->
+              <product> <property>ap/gains/ari-k</property> <value>0.349</value> <property>ap/aileron-cmd-norm</property> </product>
             </sum>
           </product>
         </min> </max>

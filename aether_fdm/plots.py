@@ -1,0 +1,404 @@
+"""Figures of a planned and flown mission: convergence and schedule, energy, trajectory, statistics.
+
+Pure plotting at the edge of the package: every function takes results (Scenario,
+PlanResult or Schedule, Trajectory, metrics dict) and returns a ``matplotlib.figure.Figure``
+built without pyplot, so it works headless and in threads; writing files is the caller's
+job (``fig.savefig(path, dpi=110)``). On screen: hours from local midnight, km for
+distances and altitudes, degrees for angles, kW and kWh, SoC in %. The frame is x north,
+y east: maps put east on the horizontal axis and north on the vertical one.
+"""
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MultipleLocator
+
+from .metrics import circular_mean_rad, compute_metrics
+
+DPI = 110  # the resolution the figures are laid out for
+MAX_3D_POINTS = 1500  # a 3-D line is drawn slowly; decimate to this many vertices
+OK_COLOR, FAIL_COLOR = "#2e8b57", "#c62828"
+LIMIT_COLOR = "#d62728"
+SOLAR_COLOR, OUT_COLOR, NET_COLOR, CURTAILED_COLOR = "#e0a800", "#d62728", "#2ca02c", "#7f7f7f"
+PATH_COLOR, START_COLOR, END_COLOR = "#1f77b4", "#2ca02c", "#ff7f0e"
+
+
+# ---------------------------------------------------------------------------- helpers
+
+
+def _time_axis(ax, time_h, label=True):
+    """Hours on the x axis over the flown span, a tick every 3 h (coarser for long flights)."""
+    t0, t1 = float(time_h[0]), float(time_h[-1])
+    step = next((s for s in (3, 6, 12, 24, 48, 96) if (t1 - t0) / s <= 12), 168)
+    ax.set_xlim(t0, t1)
+    ax.xaxis.set_major_locator(MultipleLocator(step))
+    ax.grid(alpha=0.3)
+    if label:
+        ax.set_xlabel("Time [h from local midnight]")
+
+
+def _fit_to_data(ax, values, limits, axis="y"):
+    """Scale one axis to the data and to the limits near it, and mark every limit.
+
+    ``limits`` are (value, label) pairs. A limit within one data span of the data is a dashed
+    line in view; a farther one (the 50 km radius of a 2 km loiter) is named by an arrow at
+    the edge of the axes, so the data stays readable.
+    """
+    lo, hi = float(np.min(values)), float(np.max(values))
+    span = hi - lo
+    near = [(v, text) for v, text in limits if lo - span <= v <= hi + span]
+    v_min, v_max = min([lo] + [v for v, _ in near]), max([hi] + [v for v, _ in near])
+    pad = 0.05 * (v_max - v_min) or 0.05 * abs(v_max) or 1.0
+    (ax.set_xlim if axis == "x" else ax.set_ylim)(v_min - pad, v_max + pad)
+    line = ax.axvline if axis == "x" else ax.axhline
+    for v, text in limits:
+        if (v, text) in near:
+            line(v, color=LIMIT_COLOR, ls="--", lw=1.3, label=text)
+            continue
+        above = v > hi
+        if axis == "x":
+            xy, ha, va, arrow = ((0.98, 0.96), "right", "top", "\u2192") if above else ((0.02, 0.96), "left", "top", "\u2190")
+        else:
+            xy, ha, va, arrow = ((0.98, 0.96), "right", "top", "\u2191") if above else ((0.98, 0.04), "right", "bottom", "\u2193")
+        ax.text(*xy, f"{text} {arrow}", transform=ax.transAxes, ha=ha, va=va, color=LIMIT_COLOR, fontsize=8.5)
+
+
+def _decimate(n_rows, max_points):
+    """Row indices, at most about ``max_points`` of them, always keeping the first and last."""
+    step = max(1, math.ceil(n_rows / max_points))
+    return np.unique(np.r_[np.arange(0, n_rows, step), n_rows - 1])
+
+
+def _cumulative_kwh(power_w, traj):
+    """Energy [kWh] integrated up to each row (left Riemann sums, as the simulator integrates)."""
+    steps = np.asarray(power_w[: traj.n_steps]) * traj.dt_s / 3.6e6
+    return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _loop(traj):
+    return "closed loop" if traj.closed_loop else "open loop"
+
+
+def _title(fig, scenario, what, traj=None):
+    extra = f" ({traj.n_steps * traj.dt_s / 3600:g} h, {_loop(traj)})" if traj is not None else ""
+    fig.suptitle(f"{scenario.name}: {what}{extra}", fontsize=13, weight="bold")
+
+
+# ---------------------------------------------------------------------------- figure 1
+
+
+def _convergence_panel(ax, plan):
+    """Best cost per iteration on a log axis: PSO, then refinement; the swarm mean faintly."""
+    it = np.arange(len(plan.history))
+    pso = np.array(plan.phase) == "pso"
+    last_pso = int(np.flatnonzero(pso)[-1])
+    ax.plot(it[pso], plan.mean_history[pso], color=PATH_COLOR, alpha=0.3, lw=1, label="PSO swarm mean")
+    ax.plot(it[pso], plan.history[pso], color=PATH_COLOR, lw=2, label="PSO best")
+    if not pso.all():  # refinement continues from the PSO's best
+        ax.plot(it[last_pso:], plan.history[last_pso:], color="#9467bd", lw=2, label="compass refinement")
+        ax.axvline(last_pso, color="0.5", ls=":", lw=1)
+    ax.set_yscale("log")
+    ax.set_xlim(0, max(1, it[-1]))
+    ax.set_xlabel("Iteration (PSO, then refinement rounds)")
+    ax.set_ylabel("Cost J [-] (log scale)")
+    ax.set_title(f"Convergence: J = {plan.fun:.4g} after {plan.nfev} evaluations ({plan.wall_s:.1f} s)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="upper right", fontsize=9)
+
+
+def _schedule_panels(axes, scenario, schedule):
+    """Airspeed, heading and pitch per segment as steps over the time of day, with bounds."""
+    b = scenario.bounds
+    edges = scenario.mission.start_time_h + np.arange(schedule.n_segments + 1) * schedule.segment_h
+    panels = [
+        (schedule.airspeed_mps, "Airspeed [m/s]", [b.airspeed_min_mps, b.airspeed_max_mps]),
+        (np.degrees(schedule.heading_rad) % 360.0, "Heading [deg]", []),
+        (np.degrees(schedule.pitch_rad), "Pitch [deg]", [math.degrees(b.pitch_min_rad), math.degrees(b.pitch_max_rad)]),
+    ]
+    for ax, (values, label, bounds) in zip(axes, panels):
+        ax.stairs(values, edges, color=PATH_COLOR, lw=2, baseline=None)
+        for v in bounds:
+            ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=1.2)
+        ax.set_ylabel(label)
+        _time_axis(ax, edges, label=ax is axes[-1])
+    axes[0].set_title(f"Optimised schedule: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
+    axes[1].set_ylim(0, 360)
+    axes[1].yaxis.set_major_locator(MultipleLocator(90))
+    pad = 0.1 * (b.pitch_max_rad - b.pitch_min_rad) or math.radians(1)
+    axes[2].set_ylim(math.degrees(b.pitch_min_rad - pad), math.degrees(b.pitch_max_rad + pad))
+
+
+def _indicator_panel(ax, scenario, metrics):
+    """Pass/fail of the three mission constraints and the key metrics, as text."""
+    m, st = metrics, scenario.station
+    radius_km = st.radius_m / 1000.0
+    ax.axis("off")
+    ax.set_title("Mission success indicators", loc="left", weight="bold")
+    checks = [
+        ("Battery", "battery_ok", f"min SoC {m['min_soc_pct']:.1f} % vs floor {100 * scenario.battery.min_soc:.0f} %"),
+        ("Altitude", "altitude_ok", f"{m['altitude_violation_s'] / 60:.0f} min outside "
+                                    f"{st.altitude_min_m / 1000:g}-{st.altitude_max_m / 1000:g} km"),
+        ("Station-keeping", "station_ok", f"max {m['max_distance_km']:.1f} km vs radius {radius_km:g} km"),
+    ]  # fmt: skip
+    for i, (name, key, detail) in enumerate(checks):
+        y = 0.9 - 0.13 * i
+        ok = bool(m[key])
+        ax.text(0.0, y, name, fontsize=12, weight="bold", va="center", transform=ax.transAxes)
+        ax.text(0.42, y, "OK" if ok else "FAIL", gid=f"indicator-{key}", fontsize=12, weight="bold", color="white",
+                va="center", ha="center", transform=ax.transAxes,
+                bbox=dict(boxstyle="round,pad=0.3", facecolor=OK_COLOR if ok else FAIL_COLOR, edgecolor="none"))  # fmt: skip
+        ax.text(0.52, y, detail, fontsize=9, va="center", transform=ax.transAxes)
+    rows = [
+        ("Avg distance", f"{m['avg_distance_km']:.2f} km"),
+        ("Max distance", f"{m['max_distance_km']:.2f} km"),
+        (f"Time within {radius_km:g} km (TWR{radius_km:g})", f"{m['time_in_station_pct']:.1f} %"),
+        ("Min SoC", f"{m['min_soc_pct']:.1f} % at {m['min_soc_time_h']:.1f} h"),
+        ("Final SoC", f"{m['final_soc_pct']:.1f} %"),
+        ("Altitude range", f"{m['altitude_min_m'] / 1000:.2f} - {m['altitude_max_m'] / 1000:.2f} km"),
+        (f"Stall time (CL > {scenario.airframe.cl_max:g})", f"{m['stall_time_pct']:.1f} %"),
+        ("Energy ledger error", f"{m['energy_ledger_error_pct']:.1e} %"),
+        ("Cost J", f"{m['cost']:.4g}"),
+    ]
+    text = "\n".join(f"{name:<28}{value}" for name, value in rows)
+    ax.text(0.0, 0.48, text, family="monospace", fontsize=9.5, va="top", linespacing=1.5, transform=ax.transAxes)
+
+
+def plot_convergence(scenario, metrics, plan=None, schedule=None):
+    """Figure 1: convergence of the search, the optimised schedule and the mission indicators.
+
+    With ``plan`` (a PlanResult) its schedule is shown and its convergence plotted; without
+    one, pass ``schedule`` and the figure shows the schedule and indicators only.
+    ``metrics`` is ``compute_metrics`` of the flown schedule.
+    """
+    if plan is None and schedule is None:
+        raise ValueError("plot_convergence needs a plan or a schedule")
+    schedule = plan.schedule if plan is not None else schedule
+    fig = Figure(figsize=(14, 8.5), layout="constrained")
+    grid = fig.add_gridspec(3, 2, width_ratios=(1.1, 1))
+    right = [fig.add_subplot(grid[0, 1])]
+    right += [fig.add_subplot(grid[i, 1], sharex=right[0]) for i in (1, 2)]
+    _schedule_panels(right, scenario, schedule)
+    if plan is not None:
+        _convergence_panel(fig.add_subplot(grid[0:2, 0]), plan)
+        _indicator_panel(fig.add_subplot(grid[2, 0]), scenario, metrics)
+    else:
+        _indicator_panel(fig.add_subplot(grid[:, 0]), scenario, metrics)
+    seed = f", seed {plan.seed}" if plan is not None else ""
+    _title(fig, scenario, f"optimisation and control schedule{seed}")
+    return fig
+
+
+# ---------------------------------------------------------------------------- figure 2
+
+
+def plot_energy(scenario, traj, metrics=None):
+    """Figure 2: powers [kW], cumulative energies [kWh] and SoC [%] over the flight.
+
+    Net power is solar minus power out (before curtailment); the SoC is shaded green where
+    it is positive (charging, or full) and red where negative (discharging).
+    """
+    if metrics is None:
+        metrics = compute_metrics(scenario, traj)
+    t, n = traj.time_h, traj.n_steps
+    net_kw = (traj.solar_w - traj.out_w) / 1000.0
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    power, energy, soc = fig.subplots(3, 1, sharex=True)
+
+    power.plot(t, traj.solar_w / 1000, color=SOLAR_COLOR, lw=2, label="solar in")
+    power.plot(t, traj.out_w / 1000, color=OUT_COLOR, lw=1.5, label="power out (propulsion + avionics)")
+    power.plot(t, net_kw, color=NET_COLOR, lw=1.5, label="net (solar - out)")
+    power.axhline(0, color="k", lw=0.8)
+    power.set_ylabel("Power [kW]")
+    power.set_title(f"Power balance: peak solar {traj.solar_w.max() / 1000:.1f} kW, "
+                    f"mean power out {np.mean(traj.out_w[:n]) / 1000:.2f} kW")
+    power.legend(loc="upper left", fontsize=9)
+
+    flows = [("solar in", traj.solar_w, SOLAR_COLOR), ("consumed", traj.out_w, OUT_COLOR),
+             ("curtailed (battery full)", traj.curtailed_w, CURTAILED_COLOR)]  # fmt: skip
+    for name, p_w, color in flows:
+        e = _cumulative_kwh(p_w, traj)
+        energy.plot(t, e, color=color, lw=2, label=f"{name}: {e[-1]:.1f} kWh")
+    energy.set_ylabel("Cumulative energy [kWh]")
+    energy.set_title(f"Cumulative energy: stored {metrics['stored_energy_change_kwh']:+.1f} kWh, "
+                     f"ledger error {metrics['energy_ledger_error_pct']:.1e} %")
+    energy.legend(loc="upper left", fontsize=9)
+
+    soc_pct = 100.0 * traj.soc
+    floor_pct = 100.0 * scenario.battery.min_soc
+    # Row k's power acts over [t_k, t_k+1): shade steps forward, over the integrated rows only.
+    for sign, color, name in ((1, NET_COLOR, "charging (net > 0)"), (-1, OUT_COLOR, "discharging (net < 0)")):
+        where = np.r_[sign * net_kw[:n] > 0, False]
+        soc.fill_between(t, 0, 100, where=where, step="post", color=color, alpha=0.15, lw=0, label=name)
+    soc.plot(t, soc_pct, color="k", lw=1.8, label="state of charge")
+    soc.axhline(floor_pct, color=LIMIT_COLOR, ls="--", lw=1.3, label=f"SoC floor {floor_pct:g} %")
+    i_min = int(np.argmin(soc_pct))
+    soc.plot(t[i_min], soc_pct[i_min], "v", color=LIMIT_COLOR, ms=8)
+    soc.set_ylim(0, 105)
+    soc.set_ylabel("State of charge [%]")
+    soc.set_title(f"Battery ({scenario.battery.capacity_wh / 1000:g} kWh): min SoC {metrics['min_soc_pct']:.1f} % "
+                  f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %")
+    soc.legend(loc="lower right", fontsize=8.5, ncol=2)
+    for ax in (power, energy, soc):
+        _time_axis(ax, t, label=ax is soc)
+    _title(fig, scenario, "energy", traj)
+    return fig
+
+
+# ---------------------------------------------------------------------------- figure 3
+
+
+def _station_circle(ax, radius_km):
+    a = np.linspace(0.0, 2 * math.pi, 361)
+    ax.plot(radius_km * np.sin(a), radius_km * np.cos(a), color=LIMIT_COLOR, ls="--", lw=1.5,
+            label=f"station radius {radius_km:g} km")  # fmt: skip
+
+
+def plot_trajectory(scenario, traj, metrics=None):
+    """Figure 3: 3-D path, top-down view in the station circle, altitude and distance vs time.
+
+    The 3-D view is scaled to the path (decimated for speed); the top-down view always holds
+    the station circle, however far the path drifts.
+    """
+    if metrics is None:
+        metrics = compute_metrics(scenario, traj)
+    st = scenario.station
+    t = traj.time_h
+    east, north, alt = traj.y_m / 1000, traj.x_m / 1000, traj.altitude_m / 1000
+    fig = Figure(figsize=(13, 10), layout="constrained")
+    grid = fig.add_gridspec(2, 2)
+
+    ax3 = fig.add_subplot(grid[0, 0], projection="3d")
+    k = _decimate(len(t), MAX_3D_POINTS)
+    ax3.plot(east[k], north[k], alt[k], color=PATH_COLOR, lw=1.2)
+    ax3.scatter([east[0]], [north[0]], [alt[0]], color=START_COLOR, s=50, depthshade=False)
+    ax3.scatter([east[-1]], [north[-1]], [alt[-1]], color=END_COLOR, s=50, marker="s", depthshade=False)
+    ax3.set_xlabel("East [km]")
+    ax3.set_ylabel("North [km]")
+    ax3.set_zlabel("Altitude [km]")
+    ax3.set_title("3-D path (scaled to the path)")
+
+    top = fig.add_subplot(grid[0, 1])
+    _station_circle(top, st.radius_m / 1000)
+    top.plot(east, north, color=PATH_COLOR, lw=1.2, label="path")
+    top.plot(east[0], north[0], "o", color=START_COLOR, ms=9, label="start")
+    top.plot(east[-1], north[-1], "s", color=END_COLOR, ms=8, label="end")
+    top.plot(0, 0, "+", color="k", ms=10)
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("East [km]")
+    top.set_ylabel("North [km]")
+    top.set_title(f"Top-down view: max {metrics['max_distance_km']:.1f} km from the station")
+    top.grid(alpha=0.3)
+    top.legend(loc="best", fontsize=9)
+
+    alt_ax = fig.add_subplot(grid[1, 0])
+    alt_ax.axhspan(st.altitude_min_m / 1000, st.altitude_max_m / 1000, color=NET_COLOR, alpha=0.1, lw=0)
+    alt_ax.plot(t, alt, color=PATH_COLOR, lw=1.5)
+    alt_ax.axhline(st.target_altitude_m / 1000, color="0.4", ls=":", lw=1)
+    _fit_to_data(alt_ax, alt, [(st.altitude_min_m / 1000, f"min {st.altitude_min_m / 1000:g} km"),
+                               (st.altitude_max_m / 1000, f"max {st.altitude_max_m / 1000:g} km")])  # fmt: skip
+    alt_ax.set_ylabel("Altitude [km]")
+    alt_ax.set_title(f"Altitude (band shaded, target {st.target_altitude_m / 1000:g} km dotted)")
+    _time_axis(alt_ax, t)
+
+    dist_ax = fig.add_subplot(grid[1, 1], sharex=alt_ax)
+    dist_ax.plot(t, traj.distance_m / 1000, color=PATH_COLOR, lw=1.5)
+    _fit_to_data(dist_ax, np.r_[0.0, traj.distance_m / 1000], [(st.radius_m / 1000, f"radius {st.radius_m / 1000:g} km")])
+    dist_ax.set_ylabel("Distance from station [km]")
+    dist_ax.set_title(f"Station-keeping error: mean {metrics['avg_distance_km']:.2f} km, "
+                      f"{metrics['time_in_station_pct']:.0f} % in station")  # fmt: skip
+    _time_axis(dist_ax, t)
+    _title(fig, scenario, "trajectory", traj)
+    return fig
+
+
+# ---------------------------------------------------------------------------- figure 4
+
+
+def _histogram(ax, values, traj, xlabel, limits=(), color=PATH_COLOR, label=None):
+    """Time spent [h] per bin of ``values`` (one weight dt per integrated step)."""
+    edges = np.histogram_bin_edges(values, bins=40)
+    # one polygon per histogram ("stepfilled"): 40 bar patches per panel draw ten times slower
+    ax.hist(values, bins=edges, weights=np.full(len(values), traj.dt_s / 3600), histtype="stepfilled",
+            color=color, alpha=0.75, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Time [h]")
+    ax.grid(alpha=0.3)
+    if limits is not None:
+        _fit_to_data(ax, edges, list(limits), axis="x")
+
+
+def plot_distributions(scenario, traj, metrics=None):
+    """Figure 4: time spent per bin of distance, altitude, SoC, speeds and heading, limits marked.
+
+    Histograms use the integrated steps 0..T-1 (as the metrics do), weighted by the step,
+    so bar heights are hours.
+    """
+    if metrics is None:
+        metrics = compute_metrics(scenario, traj)
+    n, st, b = traj.n_steps, scenario.station, scenario.bounds
+    steps = slice(0, n)
+    fig = Figure(figsize=(14, 8), layout="constrained")
+    (dist, alt, soc), (speed, climb, heading) = fig.subplots(2, 3)
+
+    r_km = st.radius_m / 1000
+    _histogram(dist, traj.distance_m[steps] / 1000, traj, "Distance from station [km]", [(r_km, f"radius {r_km:g} km")])
+    dist.set_title(f"Distance: mean {metrics['avg_distance_km']:.2f} km, max {metrics['max_distance_km']:.2f} km")
+
+    z_lo, z_hi = st.altitude_min_m / 1000, st.altitude_max_m / 1000
+    _histogram(alt, traj.altitude_m[steps] / 1000, traj, "Altitude [km]", [(z_lo, f"min {z_lo:g} km"), (z_hi, f"max {z_hi:g} km")])
+    alt.set_title(f"Altitude: {metrics['altitude_violation_s'] / 60:.0f} min outside the band")
+
+    floor = 100 * scenario.battery.min_soc
+    _histogram(soc, 100 * traj.soc[steps], traj, "State of charge [%]", [(floor, f"floor {floor:g} %")], color=NET_COLOR)
+    soc.set_title(f"SoC: min {metrics['min_soc_pct']:.1f} %")
+
+    ground = np.hypot(traj.ground_north_mps, traj.ground_east_mps)[steps]
+    air = traj.airspeed_mps[steps]
+    both = np.r_[air, ground]
+    edges = np.histogram_bin_edges(both, bins=40)
+    w = np.full(n, traj.dt_s / 3600)
+    speed.hist(air, bins=edges, weights=w, histtype="stepfilled", color=PATH_COLOR, alpha=0.6, label="airspeed")
+    speed.hist(ground, bins=edges, weights=w, histtype="stepfilled", color=END_COLOR, alpha=0.6, label="ground speed")
+    speed.set_xlabel("Speed [m/s]")
+    speed.set_ylabel("Time [h]")
+    speed.grid(alpha=0.3)
+    _fit_to_data(speed, edges, [(b.airspeed_min_mps, "airspeed bounds"), (b.airspeed_max_mps, "")], axis="x")
+    speed.legend(loc="upper center", fontsize=8.5)
+    speed.set_title(f"Speeds: mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s")
+
+    vz_max = b.airspeed_max_mps * math.sin(b.pitch_max_rad)  # steepest climb the bounds allow
+    vz_min = b.airspeed_max_mps * math.sin(b.pitch_min_rad)
+    _histogram(climb, traj.climb_mps[steps], traj, "Vertical speed [m/s]",
+               [(vz_min, f"{vz_min:.1f} m/s"), (vz_max, f"{vz_max:.1f} m/s")], color="#8c564b")  # fmt: skip
+    climb.set_title("Vertical speed (limits: V_max sin(pitch bounds))")
+
+    psi_deg = np.degrees(traj.heading_rad[steps]) % 360
+    _histogram(heading, psi_deg, traj, "Heading [deg]", limits=None, color="#9467bd")
+    heading.set_xlim(0, 360)
+    heading.xaxis.set_major_locator(MultipleLocator(90))
+    mean_deg = math.degrees(circular_mean_rad(traj.heading_rad[steps]))
+    if math.isfinite(mean_deg):
+        heading.axvline(mean_deg, color="k", ls=":", lw=1.5, label=f"circular mean {mean_deg:.0f} deg")
+        heading.legend(loc="upper right", fontsize=8.5)
+    heading.set_title("Heading flown (after guidance)")
+    _title(fig, scenario, "distributions", traj)
+    return fig
+
+
+# ---------------------------------------------------------------------------- all four
+
+
+def figures(scenario, traj, metrics, plan=None, schedule=None):
+    """The figures by file name, for ``fig.savefig(out / name, dpi=DPI)``.
+
+    Figure 1 plots the convergence only when ``plan`` is given; without one it shows
+    ``schedule`` and the indicators, and is left out when there is no schedule either.
+    """
+    figs = {}
+    if plan is not None or schedule is not None:
+        figs["fig1_convergence.png"] = plot_convergence(scenario, metrics, plan=plan, schedule=schedule)
+    figs["fig2_energy.png"] = plot_energy(scenario, traj, metrics)
+    figs["fig3_trajectory.png"] = plot_trajectory(scenario, traj, metrics)
+    figs["fig4_distributions.png"] = plot_distributions(scenario, traj, metrics)
+    return figs
