@@ -20,14 +20,14 @@ from .errors import InputError
 from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate_schedule
 from .metrics import compute_metrics
 from .planner import PlanResult, optimize_schedule, upwind_schedule
-# from .plots import plot_convergence, plot_distributions, plot_energy, plot_trajectory
+from .plots import figures, plot_convergence, plot_distributions, plot_energy, plot_trajectory
 from .scenario import Scenario, load_scenario, shipped_scenarios
 from .schedule import Schedule, load_schedule
 from .storage import save_schedule
 
 __all__ = [
     "CHANNELS", "InputError", "PlanResult", "Scenario", "Schedule", "Trajectory",
-    "compute_metrics", "fly_swarm", "load_scenario", "load_schedule", "optimize_schedule",
+    "compute_metrics", "figures", "fly_swarm", "load_scenario", "load_schedule", "optimize_schedule",
     "plot_convergence", "plot_distributions", "plot_energy", "plot_trajectory",
     "save_schedule", "shipped_scenarios", "simulate_schedule", "upwind_schedule",
 ]  # fmt: skip

@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import MultipleLocator
+from matplotlib.ticker import MaxNLocator, MultipleLocator
 
-from .metrics import circular_mean_rad, compute_metrics
+from .metrics import compute_metrics
 
 DPI = 110  # the resolution the figures are laid out for
 MAX_3D_POINTS = 1500  # a 3-D line is drawn slowly; decimate to this many vertices
@@ -27,13 +27,18 @@ PATH_COLOR, START_COLOR, END_COLOR = "#1f77b4", "#2ca02c", "#ff7f0e"
 # ---------------------------------------------------------------------------- helpers
 
 
+def _grid(ax, y_ticks=5):
+    """Light grid and at most ``y_ticks`` y ticks (tick labels are most of the drawing time)."""
+    ax.grid(alpha=0.3)
+    ax.yaxis.set_major_locator(MaxNLocator(y_ticks))
+
+
 def _time_axis(ax, time_h, label=True):
     """Hours on the x axis over the flown span, a tick every 3 h (coarser for long flights)."""
     t0, t1 = float(time_h[0]), float(time_h[-1])
-    step = next((s for s in (3, 6, 12, 24, 48, 96) if (t1 - t0) / s <= 12), 168)
+    step = next((s for s in (3, 6, 12, 24, 48, 96) if (t1 - t0) / s <= 8), 168)
     ax.set_xlim(t0, t1)
     ax.xaxis.set_major_locator(MultipleLocator(step))
-    ax.grid(alpha=0.3)
     if label:
         ax.set_xlabel("Time [h from local midnight]")
 
@@ -42,26 +47,30 @@ def _fit_to_data(ax, values, limits, axis="y"):
     """Scale one axis to the data and to the limits near it, and mark every limit.
 
     ``limits`` are (value, label) pairs. A limit within one data span of the data is a dashed
-    line in view; a farther one (the 50 km radius of a 2 km loiter) is named by an arrow at
-    the edge of the axes, so the data stays readable.
+    line, labelled where it is drawn; a farther one (the 50 km radius of a 2 km loiter) is
+    named by an arrow at the edge of the axes, so the data stays readable.
     """
     lo, hi = float(np.min(values)), float(np.max(values))
-    span = hi - lo
-    near = [(v, text) for v, text in limits if lo - span <= v <= hi + span]
-    v_min, v_max = min([lo] + [v for v, _ in near]), max([hi] + [v for v, _ in near])
+    near = [v for v, _ in limits if lo - (hi - lo) <= v <= hi + (hi - lo)]
+    v_min, v_max = min([lo, *near]), max([hi, *near])
     pad = 0.05 * (v_max - v_min) or 0.05 * abs(v_max) or 1.0
     (ax.set_xlim if axis == "x" else ax.set_ylim)(v_min - pad, v_max + pad)
-    line = ax.axvline if axis == "x" else ax.axhline
+    style = dict(color=LIMIT_COLOR, fontsize=8.5, textcoords="offset points")
     for v, text in limits:
-        if (v, text) in near:
-            line(v, color=LIMIT_COLOR, ls="--", lw=1.3, label=text)
-            continue
-        above = v > hi
-        if axis == "x":
-            xy, ha, va, arrow = ((0.98, 0.96), "right", "top", "\u2192") if above else ((0.02, 0.96), "left", "top", "\u2190")
+        if v in near and axis == "x":
+            ax.axvline(v, color=LIMIT_COLOR, ls="--", lw=1.3)
+            right_half = v > (v_min + v_max) / 2
+            ax.annotate(text, (v, 1), xycoords=("data", "axes fraction"), xytext=(-3 if right_half else 3, -3),
+                        ha="right" if right_half else "left", va="top", **style)  # fmt: skip
+        elif v in near:
+            ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=1.3)
+            ax.annotate(text, (1, v), xycoords=("axes fraction", "data"), xytext=(-3, 2), ha="right", va="bottom", **style)
+        elif axis == "x":  # off-scale: an arrow at the side where the limit lies
+            ax.annotate(f"{text} \u2192" if v > hi else f"\u2190 {text}", (1 if v > hi else 0, 1), xycoords="axes fraction",
+                        xytext=(-4 if v > hi else 4, -4), ha="right" if v > hi else "left", va="top", **style)  # fmt: skip
         else:
-            xy, ha, va, arrow = ((0.98, 0.96), "right", "top", "\u2191") if above else ((0.98, 0.04), "right", "bottom", "\u2193")
-        ax.text(*xy, f"{text} {arrow}", transform=ax.transAxes, ha=ha, va=va, color=LIMIT_COLOR, fontsize=8.5)
+            ax.annotate(f"{text} \u2191" if v > hi else f"{text} \u2193", (1, 1 if v > hi else 0), xycoords="axes fraction",
+                        xytext=(-4, -4 if v > hi else 4), ha="right", va="top" if v > hi else "bottom", **style)  # fmt: skip
 
 
 def _decimate(n_rows, max_points):
@@ -76,12 +85,10 @@ def _cumulative_kwh(power_w, traj):
     return np.concatenate([[0.0], np.cumsum(steps)])
 
 
-def _loop(traj):
-    return "closed loop" if traj.closed_loop else "open loop"
-
-
 def _title(fig, scenario, what, traj=None):
-    extra = f" ({traj.n_steps * traj.dt_s / 3600:g} h, {_loop(traj)})" if traj is not None else ""
+    """Figure title: scenario, content and, for a flight, its length and guidance mode."""
+    loop = "closed loop" if traj is not None and traj.closed_loop else "open loop"
+    extra = f" ({traj.n_steps * traj.dt_s / 3600:g} h, {loop})" if traj is not None else ""
     fig.suptitle(f"{scenario.name}: {what}{extra}", fontsize=13, weight="bold")
 
 
@@ -103,11 +110,11 @@ def _convergence_panel(ax, plan):
     ax.set_xlabel("Iteration (PSO, then refinement rounds)")
     ax.set_ylabel("Cost J [-] (log scale)")
     ax.set_title(f"Convergence: J = {plan.fun:.4g} after {plan.nfev} evaluations ({plan.wall_s:.1f} s)")
-    ax.grid(alpha=0.3, which="both")
+    ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=9)
 
 
-def _schedule_panels(axes, scenario, schedule):
+def _schedule_panels(axes, scenario, schedule, what):
     """Airspeed, heading and pitch per segment as steps over the time of day, with bounds."""
     b = scenario.bounds
     edges = scenario.mission.start_time_h + np.arange(schedule.n_segments + 1) * schedule.segment_h
@@ -117,51 +124,65 @@ def _schedule_panels(axes, scenario, schedule):
         (np.degrees(schedule.pitch_rad), "Pitch [deg]", [math.degrees(b.pitch_min_rad), math.degrees(b.pitch_max_rad)]),
     ]
     for ax, (values, label, bounds) in zip(axes, panels):
-        ax.stairs(values, edges, color=PATH_COLOR, lw=2, baseline=None)
         for v in bounds:
             ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=1.2)
+        ax.stairs(values, edges, color=PATH_COLOR, lw=2.2, baseline=None, zorder=3)  # above a bound it sits on
         ax.set_ylabel(label)
+        _grid(ax)
         _time_axis(ax, edges, label=ax is axes[-1])
-    axes[0].set_title(f"Optimised schedule: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
-    axes[1].set_ylim(0, 360)
+    axes[0].set_title(f"{what}: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
+    axes[1].set_ylim(-15, 375)  # north (0 or 360 deg) clear of the frame
     axes[1].yaxis.set_major_locator(MultipleLocator(90))
     pad = 0.1 * (b.pitch_max_rad - b.pitch_min_rad) or math.radians(1)
     axes[2].set_ylim(math.degrees(b.pitch_min_rad - pad), math.degrees(b.pitch_max_rad + pad))
 
 
 def _indicator_panel(ax, scenario, metrics):
-    """Pass/fail of the three mission constraints and the key metrics, as text."""
+    """Pass/fail of the three mission constraints and the key metrics, as a text block.
+
+    Placed in points from the panel's left edge and centred vertically, so it reads the same
+    in any panel size; the pass/fail labels carry the gid ``indicator-<metric key>``.
+    """
     m, st = metrics, scenario.station
-    radius_km = st.radius_m / 1000.0
-    ax.axis("off")
-    ax.set_title("Mission success indicators", loc="left", weight="bold")
+    r_km = st.radius_m / 1000.0
     checks = [
-        ("Battery", "battery_ok", f"min SoC {m['min_soc_pct']:.1f} % vs floor {100 * scenario.battery.min_soc:.0f} %"),
+        ("Battery", "battery_ok", f"min SoC {m['min_soc_pct']:.1f} % vs floor {100 * scenario.battery.min_soc:g} %"),
         ("Altitude", "altitude_ok", f"{m['altitude_violation_s'] / 60:.0f} min outside "
                                     f"{st.altitude_min_m / 1000:g}-{st.altitude_max_m / 1000:g} km"),
-        ("Station-keeping", "station_ok", f"max {m['max_distance_km']:.1f} km vs radius {radius_km:g} km"),
+        ("Station-keeping", "station_ok", f"max {m['max_distance_km']:.1f} km vs radius {r_km:g} km"),
     ]  # fmt: skip
-    for i, (name, key, detail) in enumerate(checks):
-        y = 0.9 - 0.13 * i
-        ok = bool(m[key])
-        ax.text(0.0, y, name, fontsize=12, weight="bold", va="center", transform=ax.transAxes)
-        ax.text(0.42, y, "OK" if ok else "FAIL", gid=f"indicator-{key}", fontsize=12, weight="bold", color="white",
-                va="center", ha="center", transform=ax.transAxes,
-                bbox=dict(boxstyle="round,pad=0.3", facecolor=OK_COLOR if ok else FAIL_COLOR, edgecolor="none"))  # fmt: skip
-        ax.text(0.52, y, detail, fontsize=9, va="center", transform=ax.transAxes)
-    rows = [
+    station = [
         ("Avg distance", f"{m['avg_distance_km']:.2f} km"),
         ("Max distance", f"{m['max_distance_km']:.2f} km"),
-        (f"Time within {radius_km:g} km (TWR{radius_km:g})", f"{m['time_in_station_pct']:.1f} %"),
+        (f"Time within {r_km:g} km (TWR{r_km:g})", f"{m['time_in_station_pct']:.1f} %"),
+        ("Altitude range", f"{m['altitude_min_m'] / 1000:.2f}-{m['altitude_max_m'] / 1000:.2f} km"),
+        (f"Stall time (CL > {scenario.airframe.cl_max:g})", f"{m['stall_time_pct']:.1f} %"),
+    ]
+    energy = [
         ("Min SoC", f"{m['min_soc_pct']:.1f} % at {m['min_soc_time_h']:.1f} h"),
         ("Final SoC", f"{m['final_soc_pct']:.1f} %"),
-        ("Altitude range", f"{m['altitude_min_m'] / 1000:.2f} - {m['altitude_max_m'] / 1000:.2f} km"),
-        (f"Stall time (CL > {scenario.airframe.cl_max:g})", f"{m['stall_time_pct']:.1f} %"),
         ("Energy ledger error", f"{m['energy_ledger_error_pct']:.1e} %"),
         ("Cost J", f"{m['cost']:.4g}"),
     ]
-    text = "\n".join(f"{name:<28}{value}" for name, value in rows)
-    ax.text(0.0, 0.48, text, family="monospace", fontsize=9.5, va="top", linespacing=1.5, transform=ax.transAxes)
+    top = (96 + 14.5 * len(station)) / 2  # half the block's height [pt]
+
+    def put(x_pt, y_pt, text, **kw):  # y_pt: points below the block's top
+        ax.annotate(text, (0, 0.5), xytext=(x_pt, top - y_pt), xycoords="axes fraction",
+                    textcoords="offset points", va="top", **kw)  # fmt: skip
+
+    ax.axis("off")
+    put(0, 0, "Mission success indicators", fontsize=12, weight="bold")
+    for i, (name, key, detail) in enumerate(checks):
+        ok = bool(m[key])
+        y = 26 + 22 * i
+        put(0, y, name, fontsize=11.5, weight="bold")
+        put(150, y, "OK" if ok else "FAIL", gid=f"indicator-{key}", fontsize=11, weight="bold", color="white", ha="center",
+            bbox=dict(boxstyle="round,pad=0.25", facecolor=OK_COLOR if ok else FAIL_COLOR, edgecolor="none"))  # fmt: skip
+        put(185, y + 1, detail, fontsize=9.5)
+    for x, rows in ((0, station), (255, energy)):
+        width = max(len(name) for name, _ in rows) + 2
+        text = "\n".join(f"{name:<{width}}{value}" for name, value in rows)
+        put(x, 96, text, family="monospace", fontsize=9.5, linespacing=1.5)
 
 
 def plot_convergence(scenario, metrics, plan=None, schedule=None):
@@ -174,18 +195,20 @@ def plot_convergence(scenario, metrics, plan=None, schedule=None):
     if plan is None and schedule is None:
         raise ValueError("plot_convergence needs a plan or a schedule")
     schedule = plan.schedule if plan is not None else schedule
-    fig = Figure(figsize=(14, 8.5), layout="constrained")
-    grid = fig.add_gridspec(3, 2, width_ratios=(1.1, 1))
-    right = [fig.add_subplot(grid[0, 1])]
-    right += [fig.add_subplot(grid[i, 1], sharex=right[0]) for i in (1, 2)]
-    _schedule_panels(right, scenario, schedule)
+    fig = Figure(figsize=(14, 8.5 if plan is not None else 6.5), layout="constrained")
+    left, right = fig.add_gridspec(1, 2, width_ratios=(1.1, 1))  # columns laid out independently
+    right = right.subgridspec(3, 1)
+    axes = [fig.add_subplot(right[0])]
+    axes += [fig.add_subplot(right[i], sharex=axes[0]) for i in (1, 2)]
+    _schedule_panels(axes, scenario, schedule, "Optimised schedule" if plan is not None else "Schedule")
     if plan is not None:
-        _convergence_panel(fig.add_subplot(grid[0:2, 0]), plan)
-        _indicator_panel(fig.add_subplot(grid[2, 0]), scenario, metrics)
+        left = left.subgridspec(2, 1, height_ratios=(2.1, 1))
+        _convergence_panel(fig.add_subplot(left[0]), plan)
+        _indicator_panel(fig.add_subplot(left[1]), scenario, metrics)
+        _title(fig, scenario, f"optimisation and control schedule, seed {plan.seed}")
     else:
-        _indicator_panel(fig.add_subplot(grid[:, 0]), scenario, metrics)
-    seed = f", seed {plan.seed}" if plan is not None else ""
-    _title(fig, scenario, f"optimisation and control schedule{seed}")
+        _indicator_panel(fig.add_subplot(left), scenario, metrics)
+        _title(fig, scenario, "control schedule and mission indicators")
     return fig
 
 
@@ -226,10 +249,11 @@ def plot_energy(scenario, traj, metrics=None):
 
     soc_pct = 100.0 * traj.soc
     floor_pct = 100.0 * scenario.battery.min_soc
-    # Row k's power acts over [t_k, t_k+1): shade steps forward, over the integrated rows only.
+    # Row k's power acts over [t_k, t_k+1): a run of rows i..j is shaded from t_i to t_j+1.
     for sign, color, name in ((1, NET_COLOR, "charging (net > 0)"), (-1, OUT_COLOR, "discharging (net < 0)")):
-        where = np.r_[sign * net_kw[:n] > 0, False]
-        soc.fill_between(t, 0, 100, where=where, step="post", color=color, alpha=0.15, lw=0, label=name)
+        on = sign * net_kw[:n] > 0
+        soc.fill_between(t, 0, 100, where=np.r_[on, False] | np.r_[False, on], step="post",
+                         color=color, alpha=0.15, lw=0, label=name)  # fmt: skip
     soc.plot(t, soc_pct, color="k", lw=1.8, label="state of charge")
     soc.axhline(floor_pct, color=LIMIT_COLOR, ls="--", lw=1.3, label=f"SoC floor {floor_pct:g} %")
     i_min = int(np.argmin(soc_pct))
@@ -240,6 +264,7 @@ def plot_energy(scenario, traj, metrics=None):
                   f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %")
     soc.legend(loc="lower right", fontsize=8.5, ncol=2)
     for ax in (power, energy, soc):
+        _grid(ax)
         _time_axis(ax, t, label=ax is soc)
     _title(fig, scenario, "energy", traj)
     return fig
@@ -269,6 +294,10 @@ def plot_trajectory(scenario, traj, metrics=None):
     grid = fig.add_gridspec(2, 2)
 
     ax3 = fig.add_subplot(grid[0, 0], projection="3d")
+    half = max(np.ptp(east), np.ptp(north), 1e-3) / 2  # one horizontal scale: the path's true shape
+    for set_lim, v in ((ax3.set_xlim, east), (ax3.set_ylim, north)):
+        mid = (v.min() + v.max()) / 2
+        set_lim(mid - half, mid + half)
     k = _decimate(len(t), MAX_3D_POINTS)
     ax3.plot(east[k], north[k], alt[k], color=PATH_COLOR, lw=1.2)
     ax3.scatter([east[0]], [north[0]], [alt[0]], color=START_COLOR, s=50, depthshade=False)
@@ -277,6 +306,8 @@ def plot_trajectory(scenario, traj, metrics=None):
     ax3.set_ylabel("North [km]")
     ax3.set_zlabel("Altitude [km]")
     ax3.set_title("3-D path (scaled to the path)")
+    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
 
     top = fig.add_subplot(grid[0, 1])
     _station_circle(top, st.radius_m / 1000)
@@ -288,8 +319,9 @@ def plot_trajectory(scenario, traj, metrics=None):
     top.set_xlabel("East [km]")
     top.set_ylabel("North [km]")
     top.set_title(f"Top-down view: max {metrics['max_distance_km']:.1f} km from the station")
-    top.grid(alpha=0.3)
-    top.legend(loc="best", fontsize=9)
+    _grid(top)
+    top.xaxis.set_major_locator(MaxNLocator(6))
+    top.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=9)
 
     alt_ax = fig.add_subplot(grid[1, 0])
     alt_ax.axhspan(st.altitude_min_m / 1000, st.altitude_max_m / 1000, color=NET_COLOR, alpha=0.1, lw=0)
@@ -298,6 +330,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     _fit_to_data(alt_ax, alt, [(st.altitude_min_m / 1000, f"min {st.altitude_min_m / 1000:g} km"),
                                (st.altitude_max_m / 1000, f"max {st.altitude_max_m / 1000:g} km")])  # fmt: skip
     alt_ax.set_ylabel("Altitude [km]")
+    _grid(alt_ax)
     alt_ax.set_title(f"Altitude (band shaded, target {st.target_altitude_m / 1000:g} km dotted)")
     _time_axis(alt_ax, t)
 
@@ -305,6 +338,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     dist_ax.plot(t, traj.distance_m / 1000, color=PATH_COLOR, lw=1.5)
     _fit_to_data(dist_ax, np.r_[0.0, traj.distance_m / 1000], [(st.radius_m / 1000, f"radius {st.radius_m / 1000:g} km")])
     dist_ax.set_ylabel("Distance from station [km]")
+    _grid(dist_ax)
     dist_ax.set_title(f"Station-keeping error: mean {metrics['avg_distance_km']:.2f} km, "
                       f"{metrics['time_in_station_pct']:.0f} % in station")  # fmt: skip
     _time_axis(dist_ax, t)
@@ -315,21 +349,25 @@ def plot_trajectory(scenario, traj, metrics=None):
 # ---------------------------------------------------------------------------- figure 4
 
 
-def _histogram(ax, values, traj, xlabel, limits=(), color=PATH_COLOR, label=None):
-    """Time spent [h] per bin of ``values`` (one weight dt per integrated step)."""
-    edges = np.histogram_bin_edges(values, bins=40)
-    # one polygon per histogram ("stepfilled"): 40 bar patches per panel draw ten times slower
+def _histogram(ax, values, traj, xlabel, limits, color=PATH_COLOR, label=None, bins=40):
+    """Time spent [h] per bin of ``values``, one weight dt per integrated step.
+
+    ``limits`` as for ``_fit_to_data``, or None to leave the x axis alone.
+    """
+    edges = np.histogram_bin_edges(values, bins=bins)
+    # "stepfilled": one polygon per histogram, much cheaper to draw than a patch per bar
     ax.hist(values, bins=edges, weights=np.full(len(values), traj.dt_s / 3600), histtype="stepfilled",
-            color=color, alpha=0.75, label=label)
+            color=color, alpha=0.6, label=label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel("Time [h]")
-    ax.grid(alpha=0.3)
+    _grid(ax)
+    ax.xaxis.set_major_locator(MaxNLocator(6))
     if limits is not None:
         _fit_to_data(ax, edges, list(limits), axis="x")
 
 
 def plot_distributions(scenario, traj, metrics=None):
-    """Figure 4: time spent per bin of distance, altitude, SoC, speeds and heading, limits marked.
+    """Figure 4: time spent per bin of distance, altitude, SoC, speeds and vertical speed.
 
     Histograms use the integrated steps 0..T-1 (as the metrics do), weighted by the step,
     so bar heights are hours.
@@ -339,49 +377,39 @@ def plot_distributions(scenario, traj, metrics=None):
     n, st, b = traj.n_steps, scenario.station, scenario.bounds
     steps = slice(0, n)
     fig = Figure(figsize=(14, 8), layout="constrained")
-    (dist, alt, soc), (speed, climb, heading) = fig.subplots(2, 3)
+    grid = fig.add_gridspec(2, 6)
+    dist, alt, soc = (fig.add_subplot(grid[0, 2 * i : 2 * i + 2]) for i in range(3))
+    speed, climb = (fig.add_subplot(grid[1, 3 * i : 3 * i + 3]) for i in range(2))
 
     r_km = st.radius_m / 1000
     _histogram(dist, traj.distance_m[steps] / 1000, traj, "Distance from station [km]", [(r_km, f"radius {r_km:g} km")])
     dist.set_title(f"Distance: mean {metrics['avg_distance_km']:.2f} km, max {metrics['max_distance_km']:.2f} km")
 
     z_lo, z_hi = st.altitude_min_m / 1000, st.altitude_max_m / 1000
-    _histogram(alt, traj.altitude_m[steps] / 1000, traj, "Altitude [km]", [(z_lo, f"min {z_lo:g} km"), (z_hi, f"max {z_hi:g} km")])
+    band = [(z_lo, f"min {z_lo:g} km"), (z_hi, f"max {z_hi:g} km")]
+    _histogram(alt, traj.altitude_m[steps] / 1000, traj, "Altitude [km]", band)
     alt.set_title(f"Altitude: {metrics['altitude_violation_s'] / 60:.0f} min outside the band")
 
     floor = 100 * scenario.battery.min_soc
     _histogram(soc, 100 * traj.soc[steps], traj, "State of charge [%]", [(floor, f"floor {floor:g} %")], color=NET_COLOR)
-    soc.set_title(f"SoC: min {metrics['min_soc_pct']:.1f} %")
+    soc.set_title(f"SoC: min {metrics['min_soc_pct']:.1f} %, final {metrics['final_soc_pct']:.1f} %")
 
+    # Ground speed = airspeed + wind: both on one axis, against the airspeed bounds.
     ground = np.hypot(traj.ground_north_mps, traj.ground_east_mps)[steps]
-    air = traj.airspeed_mps[steps]
-    both = np.r_[air, ground]
-    edges = np.histogram_bin_edges(both, bins=40)
-    w = np.full(n, traj.dt_s / 3600)
-    speed.hist(air, bins=edges, weights=w, histtype="stepfilled", color=PATH_COLOR, alpha=0.6, label="airspeed")
-    speed.hist(ground, bins=edges, weights=w, histtype="stepfilled", color=END_COLOR, alpha=0.6, label="ground speed")
-    speed.set_xlabel("Speed [m/s]")
-    speed.set_ylabel("Time [h]")
-    speed.grid(alpha=0.3)
-    _fit_to_data(speed, edges, [(b.airspeed_min_mps, "airspeed bounds"), (b.airspeed_max_mps, "")], axis="x")
-    speed.legend(loc="upper center", fontsize=8.5)
-    speed.set_title(f"Speeds: mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s")
+    edges = np.histogram_bin_edges(np.r_[traj.airspeed_mps[steps], ground], bins=60)
+    _histogram(speed, traj.airspeed_mps[steps], traj, "Speed [m/s]", None, label="airspeed", bins=edges)
+    bounds = [(b.airspeed_min_mps, f"min airspeed {b.airspeed_min_mps:g} m/s"),
+              (b.airspeed_max_mps, f"max {b.airspeed_max_mps:g} m/s")]  # fmt: skip
+    _histogram(speed, ground, traj, "Speed [m/s]", bounds, color=END_COLOR, label="ground speed", bins=edges)
+    speed.legend(loc="center right", fontsize=9)
+    speed.set_title(f"Speeds: mean airspeed {metrics['mean_airspeed_mps']:.1f} m/s, "
+                    f"mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s")  # fmt: skip
 
-    vz_max = b.airspeed_max_mps * math.sin(b.pitch_max_rad)  # steepest climb the bounds allow
+    vz_max = b.airspeed_max_mps * math.sin(b.pitch_max_rad)  # steepest climb and descent the bounds allow
     vz_min = b.airspeed_max_mps * math.sin(b.pitch_min_rad)
     _histogram(climb, traj.climb_mps[steps], traj, "Vertical speed [m/s]",
                [(vz_min, f"{vz_min:.1f} m/s"), (vz_max, f"{vz_max:.1f} m/s")], color="#8c564b")  # fmt: skip
-    climb.set_title("Vertical speed (limits: V_max sin(pitch bounds))")
-
-    psi_deg = np.degrees(traj.heading_rad[steps]) % 360
-    _histogram(heading, psi_deg, traj, "Heading [deg]", limits=None, color="#9467bd")
-    heading.set_xlim(0, 360)
-    heading.xaxis.set_major_locator(MultipleLocator(90))
-    mean_deg = math.degrees(circular_mean_rad(traj.heading_rad[steps]))
-    if math.isfinite(mean_deg):
-        heading.axvline(mean_deg, color="k", ls=":", lw=1.5, label=f"circular mean {mean_deg:.0f} deg")
-        heading.legend(loc="upper right", fontsize=8.5)
-    heading.set_title("Heading flown (after guidance)")
+    climb.set_title("Vertical speed (limits: max airspeed x sin(pitch bounds))")
     _title(fig, scenario, "distributions", traj)
     return fig
 
@@ -390,7 +418,7 @@ def plot_distributions(scenario, traj, metrics=None):
 
 
 def figures(scenario, traj, metrics, plan=None, schedule=None):
-    """The figures by file name, for ``fig.savefig(out / name, dpi=DPI)``.
+    """The figures by file name, to be written with ``fig.savefig(out / name, dpi=DPI)``.
 
     Figure 1 plots the convergence only when ``plan`` is given; without one it shows
     ``schedule`` and the indicators, and is left out when there is no schedule either.

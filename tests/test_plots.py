@@ -1,0 +1,170 @@
+"""The four figures: real PNGs of the laid-out size, indicators that follow the metrics,
+panels that show what the metrics count."""
+
+import struct
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+from matplotlib.image import imread
+
+from aether_fdm import plots
+from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.metrics import compute_metrics
+from aether_fdm.planner import optimize_schedule, upwind_schedule
+from aether_fdm.schedule import Schedule
+
+NAMES = ["fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png"]
+
+
+@pytest.fixture(scope="module")
+def planned(seed):
+    scenario = seed.with_options(particles=8, iterations=3)
+    plan = optimize_schedule(scenario, seed=1)
+    traj = simulate_schedule(scenario, plan.schedule)
+    return scenario, plan, traj, compute_metrics(scenario, traj)
+
+
+@pytest.fixture(scope="module")
+def drifting(seed):
+    """Open loop, flying north at 35 m/s with the wind: thousands of km off station, level."""
+    scenario = seed.with_options(closed_loop=False)
+    n = scenario.mission.n_segments
+    schedule = Schedule(scenario.segment_h, np.full(n, 35.0), np.zeros(n), np.zeros(n))
+    traj = simulate_schedule(scenario, schedule)
+    return scenario, schedule, traj, compute_metrics(scenario, traj)
+
+
+def png_size(path):
+    """(width, height) from the PNG signature and IHDR chunk."""
+    head = path.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR", f"{path.name} is not a PNG"
+    return struct.unpack(">II", head[16:24])
+
+
+def save_and_check(figs, tmp_path):
+    for name, fig in figs.items():
+        path = tmp_path / name
+        fig.savefig(path, dpi=plots.DPI)
+        width, height = (round(v * plots.DPI) for v in fig.get_size_inches())
+        assert png_size(path) == (width, height)
+        pixels = imread(path)
+        assert pixels.shape[:2] == (height, width)
+        drawn = np.mean(np.any(pixels[..., :3] < 0.9, axis=-1))  # share of pixels that are not white
+        assert 0.03 < drawn < 0.9, f"{name}: {drawn:.1%} of the image is drawn"
+
+
+def indicator(fig, key):
+    (label,) = fig.findobj(lambda a: a.get_gid() == f"indicator-{key}")
+    return label.get_text(), label.get_bbox_patch().get_facecolor()[:3]
+
+
+def axes_with(fig, xlabel):
+    (ax,) = [ax for ax in fig.axes if ax.name == "rectilinear" and ax.get_xlabel() == xlabel]
+    return ax
+
+
+def test_four_figures_of_an_optimisation_are_real_pngs(planned, tmp_path):
+    scenario, plan, traj, metrics = planned
+    figs = plots.figures(scenario, traj, metrics, plan=plan)
+    assert list(figs) == NAMES
+    save_and_check(figs, tmp_path)
+    conv = axes_with(figs["fig1_convergence.png"], "Iteration (PSO, then refinement rounds)")
+    assert conv.get_yscale() == "log"
+    lines = {line.get_label(): line for line in conv.get_lines()}
+    assert {"PSO best", "PSO swarm mean", "compass refinement"} <= set(lines)
+    assert lines["compass refinement"].get_ydata()[-1] == pytest.approx(plan.fun)
+
+
+def test_indicators_follow_the_metrics(planned, drifting):
+    green, red = to_rgb(plots.OK_COLOR), to_rgb(plots.FAIL_COLOR)
+    scenario, schedule, traj, metrics = drifting
+    assert not metrics["station_ok"] and metrics["altitude_ok"]
+    fig = plots.plot_convergence(scenario, metrics, schedule=schedule)
+    assert indicator(fig, "station_ok")[0] == "FAIL"
+    assert np.allclose(indicator(fig, "station_ok")[1], red)
+    assert indicator(fig, "altitude_ok")[0] == "OK"
+    assert np.allclose(indicator(fig, "altitude_ok")[1], green)
+    # the same schedule with every constraint met reads OK throughout
+    scenario, plan, traj, metrics = planned
+    fig = plots.plot_convergence(scenario, {**metrics, "battery_ok": True, "altitude_ok": True, "station_ok": True}, plan)
+    assert [indicator(fig, k)[0] for k in ("battery_ok", "altitude_ok", "station_ok")] == ["OK"] * 3
+
+
+def test_drifting_open_loop_flight_keeps_the_station_circle_in_view(drifting, tmp_path):
+    scenario, schedule, traj, metrics = drifting
+    figs = plots.figures(scenario, traj, metrics, schedule=schedule)
+    assert list(figs) == NAMES
+    save_and_check(figs, tmp_path)
+    top = axes_with(figs["fig3_trajectory.png"], "East [km]")
+    (circle,) = [line for line in top.get_lines() if line.get_label().startswith("station radius")]
+    assert np.max(np.hypot(circle.get_xdata(), circle.get_ydata())) == pytest.approx(50.0)
+    assert top.get_ylim()[1] >= traj.x_m[-1] / 1000 > 4000  # north is up, and the end is in view
+    assert top.get_ylim()[0] <= -50.0 or top.get_xlim()[0] <= -50.0  # and so is the circle
+
+
+def test_energy_panels_integrate_like_the_metrics(planned):
+    scenario, _, traj, metrics = planned
+    fig = plots.plot_energy(scenario, traj)  # metrics computed when not given
+    energy = next(ax for ax in fig.axes if ax.get_ylabel() == "Cumulative energy [kWh]")
+    final = {line.get_label().split(":")[0]: line.get_ydata()[-1] for line in energy.get_lines()}
+    assert final["solar in"] == pytest.approx(metrics["solar_energy_kwh"], rel=1e-12)
+    assert final["consumed"] == pytest.approx(metrics["consumed_energy_kwh"], rel=1e-12)
+    assert final["curtailed (battery full)"] == pytest.approx(metrics["curtailed_energy_kwh"], rel=1e-12)
+
+
+def test_histograms_count_the_integrated_steps_in_hours(planned):
+    scenario, _, traj, metrics = planned
+    fig = plots.plot_distributions(scenario, traj, metrics)
+    (polygon,) = axes_with(fig, "Distance from station [km]").patches
+    x, y = polygon.get_xy().T
+    area = 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))  # shoelace: sum of h * bin width
+    hours = area / ((x.max() - x.min()) / 40)
+    assert hours == pytest.approx(traj.n_steps * traj.dt_s / 3600, rel=1e-9)  # T steps, not T + 1 rows
+
+
+def test_three_days_without_a_plan(seed, tmp_path):
+    scenario = replace(seed, mission=seed.mission._replace(duration_h=72.0, n_segments=36))
+    schedule = upwind_schedule(scenario)
+    traj = simulate_schedule(scenario, schedule)
+    figs = plots.figures(scenario, traj, compute_metrics(scenario, traj), schedule=schedule)
+    save_and_check(figs, tmp_path)
+    for ax in figs["fig2_energy.png"].axes:
+        assert ax.get_xlim() == (0.0, 72.0)
+    path3d = next(ax for ax in figs["fig3_trajectory.png"].axes if ax.name == "3d").get_lines()[0]
+    assert len(path3d.get_data_3d()[0]) <= plots.MAX_3D_POINTS + 1 < traj.n_steps  # decimated
+    without = plots.figures(scenario, traj, compute_metrics(scenario, traj))
+    assert list(without) == NAMES[1:]
+    with pytest.raises(ValueError, match="plan or a schedule"):
+        plots.plot_convergence(scenario, {})
+
+
+def test_figures_are_drawn_without_pyplot():
+    code = (
+        "import sys, io\n"
+        "from aether_fdm import plots\n"
+        "from aether_fdm.scenario import load_scenario\n"
+        "from aether_fdm.planner import upwind_schedule\n"
+        "from aether_fdm.kinematics import simulate_schedule\n"
+        "from aether_fdm.metrics import compute_metrics\n"
+        "sc = load_scenario('seed'); s = upwind_schedule(sc); t = simulate_schedule(sc, s)\n"
+        "for fig in plots.figures(sc, t, compute_metrics(sc, t), schedule=s).values():\n"
+        "    fig.savefig(io.BytesIO(), dpi=plots.DPI)\n"
+        "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot was imported'\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+
+
+def test_far_limits_are_named_at_the_edge(planned):
+    # a 2 km loiter in a 50 km station: the distance axis follows the data, the radius is an arrow
+    scenario, _, traj, metrics = planned
+    assert metrics["max_distance_km"] < 25.0
+    fig = plots.plot_trajectory(scenario, traj, metrics)
+    dist = next(ax for ax in fig.axes if ax.get_ylabel() == "Distance from station [km]")
+    assert dist.get_ylim()[1] < 50.0
+    assert any(t.get_text() == "radius 50 km \u2191" for t in dist.texts)
+    assert dist.get_ylim()[1] == pytest.approx(1.05 * metrics["max_distance_km"], rel=1e-9)  # 5 % headroom
