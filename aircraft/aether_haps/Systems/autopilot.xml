@@ -1,46 +1,60 @@
 <?xml version="1.0"?>
 <!--
   Aether HAPS autopilot (runs inside JSBSim at the physics rate). SI units, angles in rad.
+  IMPORTANT: call fdm.set_dt(dt) BEFORE fdm.load_model(): JSBSim FCS components (filters,
+  PID integrators, rate limiters) take the time step when they are built. Check
+  ap/diag/fcs-clock-ratio == 1 after a few seconds of flight.
 
-  SET-POINTS / SETTINGS (written by the wrapper; declared here with their defaults).
-  NOTE: fdm.run_ic() resets these declared properties to the defaults below: write them
-  AFTER run_ic() / trim.
+  SET-POINTS / SETTINGS (written by the wrapper; declared below with their defaults, so they
+  exist right after loading; measured: run_ic() and do_simple_trim keep the values written).
     ap/engage                    0/1   0 = manual (fcs/*-cmd-norm, used for trimming), 1 = autopilot
     ap/airspeed-setpoint-mps     m/s   TRUE airspeed set-point
     ap/flight-path-setpoint-rad  rad   air-relative flight-path angle gamma, v_z = V sin(gamma)
     ap/heading-setpoint-rad      rad   compass heading psi (clockwise from north, 0..2 pi)
     ap/stall-margin              -     airspeed floor = margin x V_stall(rho, bank)   (1.15)
     ap/bank-limit-rad            rad   bank angle limit (0.2618 = 15 deg)
+    ap/bank-rate-limit-rad_sec   rad/s rate limit of the bank command (0.05 = 2.9 deg/s)
     ap/flight-path-limit-rad     rad   |gamma command| limit (0.14 = 8 deg)
+    ap/flight-path-rate-limit-rad_sec  rad/s  rate limit of the gamma command (0.01 = 0.57 deg/s)
     ap/alpha-limit-rad           rad   pitch command limited to gamma + alpha-limit (0.13 = 7.4 deg, CL 1.33)
     ap/airspeed-max-mps          m/s   airspeed ceiling (40)
     ap/accel-limit-mps2          m/s2  |commanded dV/dt| limit (0.25)
+    ap/gains/*                         loop gains (see below), writable at run time
   FLAGS / DIAGNOSTICS (read by the wrapper):
-    ap/stall-protection-active   0/1   airspeed set-point below margin x V_stall, floor in use
+    ap/stall-protection-active   0/1   airspeed set-point below margin x V_stall: the floor is flown
     ap/alpha-limit-active        0/1   pitch command clipped by the angle-of-attack limiter
     ap/bank-limit-active         0/1   heading loop asks for more bank than ap/bank-limit-rad
-    ap/throttle-saturated        0/1   throttle demand at its top (incl. electrical limits) or at 0
-    ap/throttle-saturated-high   0/1   throttle at its top (not enough power for the command)
-    ap/speed-priority            0..1  1 = pitch controls airspeed only (power saturated/unavailable)
-    ap/v-stall-mps, ap/v-min-mps, ap/airspeed-cmd-mps, ap/gamma-rad, ap/vt-mps, ap/bank-cmd-rad,
-    ap/pitch-cmd-rad, ap/throttle-cmd-norm, ap/heading-error-rad ...
+    ap/flight-path-limited-by-power 0/1 gamma set-point outside what the available power allows
+                                       (above: not enough power; below: steeper than the power-off glide)
+    ap/throttle-saturated        0/1   throttle at its top (incl. electrical limits) or at 0
+    ap/throttle-saturated-high   0/1   throttle at its top
+    ap/speed-priority            0..1  1 = pitch controls airspeed only (no power, underspeed, or
+                                       throttle at 0 with too much energy)
+    ap/v-stall-mps, ap/v-min-mps, ap/airspeed-cmd-mps, ap/gamma-rad, ap/gamma-cmd-rad, ap/vt-mps,
+    ap/bank-cmd-rad, ap/pitch-cmd-rad, ap/throttle-cmd-norm, ap/heading-error-rad, ap/diag/fcs-clock-ratio
 
   STRUCTURE
     sensors: TAS V, rho, gamma = asin(hdot/V), dV/dt = (V - lag(V, 0.5 s))/0.5 s
     stall protection: V_stall = sqrt(2 m g n / (rho S CLmax)), n = 1/cos(phi);
                       V_cmd = min(max(V_sp, margin V_stall), V_max)
-    TECS: dV/dt_cmd = clip(kv (V_cmd - V), +-a_max);  gamma_cmd = clip(gamma_sp, +-gamma_max)
-      throttle = feed-forward [D_polar(V, rho, n) V + m g V (gamma_cmd + dVdt_cmd/g)] / (eta_p P_rated)
-                 + PI( m g V/(eta_p P_rated) x [(gamma_cmd + dVdt_cmd/g) - (gamma + dVdt/g)] )
-      pitch    = gamma_cmd + alpha_ff(CL_req) + PI( w (gamma_cmd - gamma) - (dVdt_cmd - dVdt)/g )
-                 w = 1 - speed-priority; clipped at gamma + alpha-limit and +-0.3 rad
+    TECS: dV/dt_cmd = clip(kv (V_cmd - V), +-a_max)
+      gamma_cmd = rate_limit(clip(gamma_sp, max(-gamma_lim, gamma_min_power), min(gamma_lim, gamma_max_power)))
+        gamma_max_power = (0.97 throttle_max - throttle_level)/throttle_per_rad - dVdt_cmd/g
+        gamma_min_power = -throttle_level/throttle_per_rad - dVdt_cmd/g   (power-off glide)
+        throttle_level = D_polar(V, rho, n) V / (eta_p P_rated), throttle_per_rad = m g V / (eta_p P_rated)
+      throttle position = throttle_level + throttle_per_rad (gamma_cmd + dVdt_cmd/g)
+                          + PI( throttle_per_rad [(gamma_cmd + dVdt_cmd/g) - (gamma + dVdt/g)] )
+        demand sent to the FCS = position / power-available-norm (the FCS multiplies it back)
+      pitch    = gamma_ff + alpha_ff(CL_req) + PI( (1-sp) (gamma_cmd - gamma) - (1+sp) (dVdt_cmd - dVdt)/g )
+                 sp = speed-priority (0..1, lag 1 s); gamma_ff = gamma_cmd, or min(gamma_cmd, -CD/CL) in
+                 speed priority; clipped at gamma + alpha-limit and +-0.3 rad
     attitude: elevator = -(PI(theta_cmd - theta) - kq (q - q_turn)) x gain-schedule
-              aileron  =  (PI(phi_cmd - phi) - kp p) x gain-schedule
-    heading:  phi_cmd = clip(atan(V k_psi wrap(psi_sp - psi) / g), +-bank-limit)
-    bank command rate-limited to ap/bank-rate-limit-rad_sec (0.05 rad/s)
+              aileron  =  (P(phi_cmd - phi) - kp p) x gain-schedule
+    heading:  phi_cmd = rate_limit(clip(atan(V k_psi wrap(psi_sp - psi) / g), +-bank-limit))
     yaw:      rudder = -(gain-schedule (kr (g sin(phi)/V - r) + kbeta beta) + k_ari aileron)
               (turn coordination + yaw damper + aileron-rudder interconnect)
     gain-schedule = clip(28 Pa / qbar, 0.5, 2)
+    All integrators are reset while ap/engage = 0 (bumpless engage after a trim).
 -->
 <system name="autopilot">
 
@@ -53,6 +67,7 @@
   <property value="0.2618"> ap/bank-limit-rad </property>
   <property value="0.05">   ap/bank-rate-limit-rad_sec </property>
   <property value="0.14">   ap/flight-path-limit-rad </property>
+  <property value="0.01">   ap/flight-path-rate-limit-rad_sec </property>
   <property value="0.13">   ap/alpha-limit-rad </property>
   <property value="40.0">   ap/airspeed-max-mps </property>
   <property value="0.25">   ap/accel-limit-mps2 </property>
@@ -68,7 +83,7 @@
   <property value="0.86">   ap/const/eta-prop </property>
 
   <!-- ===== gains ===== -->
-  <property value="0.10">  ap/gains/speed-kv </property>     <!-- 1/s: dV/dt command per m/s error -->
+  <property value="0.15">  ap/gains/speed-kv </property>     <!-- 1/s: dV/dt command per m/s error -->
   <property value="1.0">   ap/gains/thr-kp </property>       <!-- throttle PI on energy-rate error (in throttle units) -->
   <property value="0.15">  ap/gains/thr-ki </property>       <!-- 1/s -->
   <property value="1.0">   ap/gains/bal-kp </property>       <!-- rad pitch per rad energy-balance error -->
@@ -76,16 +91,41 @@
   <property value="2.0">   ap/gains/theta-kp </property>     <!-- rad elevator per rad pitch error -->
   <property value="0.3">   ap/gains/theta-ki </property>     <!-- 1/s -->
   <property value="1.0">   ap/gains/q-kd </property>         <!-- rad elevator per rad/s pitch rate -->
-  <property value="0.08">  ap/gains/heading-k </property>    <!-- 1/s: turn rate command per rad heading error -->
-  <property value="1.5">   ap/gains/phi-kp </property>       <!-- rad aileron per rad bank error -->
-  <property value="0.05">  ap/gains/phi-ki </property>       <!-- 1/s -->
+  <property value="0.12">  ap/gains/heading-k </property>    <!-- 1/s: turn rate command per rad heading error -->
+  <property value="2.0">   ap/gains/phi-kp </property>       <!-- rad aileron per rad bank error -->
+  <property value="0.0">   ap/gains/phi-ki </property>       <!-- 1/s (0: an integrator winds up in the roll-out and slows the heading capture) -->
   <property value="0.5">   ap/gains/p-kd </property>         <!-- rad aileron per rad/s roll rate -->
   <property value="2.0">   ap/gains/r-kd </property>         <!-- rad rudder per rad/s yaw-rate error -->
   <property value="3.0">   ap/gains/beta-k </property>       <!-- rad rudder per rad sideslip -->
   <property value="0.5">   ap/gains/ari-k </property>        <!-- aileron-rudder interconnect, rad rudder per rad aileron -->
 
+  <property value="1.0">   ap/diag/one </property>
+
   <!-- ================================================================== -->
   <channel name="ap-sensors">
+
+    <!-- DIAGNOSTIC for a JSBSim trap: FCS components (filters, PIDs, rate limiters) take the
+         time step at LOAD time. Call fdm.set_dt() BEFORE fdm.load_model(). If the step is
+         changed after loading, ap/diag/fcs-clock-ratio != 1 (e.g. 0.5 when loaded at the
+         default 1/120 s and run at 1/60 s) and every filter / integrator is mis-scaled. -->
+    <switch name="ap/diag/clock-trigger">
+      <default value="0"/>
+      <test value="-1"> simulation/sim-time-sec lt 1.0e-9 </test>  <!-- reset during run_ic / trim -->
+    </switch>
+    <pid name="ap/diag/fcs-clock-s">
+      <input> ap/diag/one </input>
+      <ki type="rect"> 1.0 </ki>
+      <trigger> ap/diag/clock-trigger </trigger>
+    </pid>
+    <fcs_function name="ap/diag/fcs-clock-ratio">
+      <function>
+        <ifthen>
+          <gt> <property>simulation/sim-time-sec</property> <value>0.5</value> </gt>
+          <quotient> <property>ap/diag/fcs-clock-s</property> <property>simulation/sim-time-sec</property> </quotient>
+          <value> 1.0 </value>
+        </ifthen>
+      </function>
+    </fcs_function>
 
     <fcs_function name="ap/vt-mps">
       <function> <max> <value>1.0</value> <product> <property>velocities/vt-fps</property> <value>0.3048</value> </product> </max> </function>
@@ -164,6 +204,10 @@
   <!-- ================================================================== -->
   <channel name="ap-tecs">
 
+    <fcs_function name="ap/airspeed-error-mps">
+      <function> <difference> <property>ap/airspeed-cmd-mps</property> <property>ap/vt-mps</property> </difference> </function>
+    </fcs_function>
+
     <fcs_function name="ap/vdot-cmd-mps2">
       <function>
         <max> <product> <value>-1</value> <property>ap/accel-limit-mps2</property> </product>
@@ -174,25 +218,6 @@
           </min>
         </max>
       </function>
-    </fcs_function>
-
-    <fcs_function name="ap/gamma-cmd-rad">
-      <function>
-        <max> <product> <value>-1</value> <property>ap/flight-path-limit-rad</property> </product>
-          <min> <property>ap/flight-path-limit-rad</property> <property>ap/flight-path-setpoint-rad</property> </min>
-        </max>
-      </function>
-    </fcs_function>
-
-    <!-- specific total energy rate (rad): gamma + dV/dt / g -->
-    <fcs_function name="ap/energy-rate-cmd">
-      <function> <sum> <property>ap/gamma-cmd-rad</property> <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
-    </fcs_function>
-    <fcs_function name="ap/energy-rate">
-      <function> <sum> <property>ap/gamma-rad</property> <quotient> <property>ap/vdot-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
-    </fcs_function>
-    <fcs_function name="ap/energy-rate-error">
-      <function> <difference> <property>ap/energy-rate-cmd</property> <property>ap/energy-rate</property> </difference> </function>
     </fcs_function>
 
     <!-- throttle per rad of specific energy rate: m g V / (eta_p P_rated) -->
@@ -214,19 +239,92 @@
       </function>
     </fcs_function>
 
-    <!-- level-flight throttle from the drag polar + climb/acceleration term -->
+    <!-- level-flight throttle position from the drag polar: D V / (eta_p P_rated) -->
+    <fcs_function name="ap/throttle-level-norm">
+      <function>
+        <quotient>
+          <product>
+            <property>ap/qbar-pa</property> <property>ap/const/wing-area-m2</property> <property>ap/vt-mps</property>
+            <sum> <property>ap/const/cd0</property>
+              <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
+            </sum>
+          </product>
+          <product> <property>ap/const/eta-prop</property> <property>systems/electrical/rated-shaft-power-w</property> </product>
+        </quotient>
+      </function>
+    </fcs_function>
+
+    <!-- flight-path angles reachable with the power available (drag-polar model, 3 % margin):
+         gamma_max = (0.97 throttle_max - throttle_level)/throttle_per_rad - dVdt_cmd/g
+         gamma_min = (0 - throttle_level)/throttle_per_rad - dVdt_cmd/g   (power-off glide) -->
+    <fcs_function name="ap/gamma-max-power-rad">
+      <function>
+        <difference>
+          <quotient>
+            <difference>
+              <product> <value>0.97</value> <property>systems/electrical/throttle-max-norm</property> </product>
+              <property>ap/throttle-level-norm</property>
+            </difference>
+            <property>ap/throttle-per-rad</property>
+          </quotient>
+          <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient>
+        </difference>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gamma-min-power-rad">
+      <function>
+        <difference>
+          <quotient>
+            <product> <value>-1</value> <property>ap/throttle-level-norm</property> </product>
+            <property>ap/throttle-per-rad</property>
+          </quotient>
+          <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient>
+        </difference>
+      </function>
+    </fcs_function>
+
+    <fcs_function name="ap/gamma-cmd-clipped-rad">
+      <function>
+        <max>
+          <product> <value>-1</value> <property>ap/flight-path-limit-rad</property> </product>
+          <property>ap/gamma-min-power-rad</property>
+          <min>
+            <property>ap/flight-path-limit-rad</property>
+            <property>ap/gamma-max-power-rad</property>
+            <property>ap/flight-path-setpoint-rad</property>
+          </min>
+        </max>
+      </function>
+    </fcs_function>
+
+    <switch name="ap/flight-path-limited-by-power">
+      <default value="0"/>
+      <test value="1"> ap/flight-path-setpoint-rad gt ap/gamma-max-power-rad </test>
+      <test value="1"> ap/flight-path-setpoint-rad lt ap/gamma-min-power-rad </test>
+    </switch>
+
+    <!-- flight-path command rate limited (ap/flight-path-rate-limit-rad_sec): no overshoot on steps -->
+    <actuator name="ap/gamma-cmd-rad">
+      <input> ap/gamma-cmd-clipped-rad </input>
+      <rate_limit> ap/flight-path-rate-limit-rad_sec </rate_limit>
+    </actuator>
+
+    <!-- specific total energy rate (rad): gamma + dV/dt / g -->
+    <fcs_function name="ap/energy-rate-cmd">
+      <function> <sum> <property>ap/gamma-cmd-rad</property> <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
+    </fcs_function>
+    <fcs_function name="ap/energy-rate">
+      <function> <sum> <property>ap/gamma-rad</property> <quotient> <property>ap/vdot-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
+    </fcs_function>
+    <fcs_function name="ap/energy-rate-error">
+      <function> <difference> <property>ap/energy-rate-cmd</property> <property>ap/energy-rate</property> </difference> </function>
+    </fcs_function>
+
+    <!-- throttle position feed-forward: level flight + climb/acceleration term -->
     <fcs_function name="ap/throttle-ff">
       <function>
         <sum>
-          <quotient>
-            <product>
-              <property>ap/qbar-pa</property> <property>ap/const/wing-area-m2</property> <property>ap/vt-mps</property>
-              <sum> <property>ap/const/cd0</property>
-                <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
-              </sum>
-            </product>
-            <product> <property>ap/const/eta-prop</property> <property>systems/electrical/rated-shaft-power-w</property> </product>
-          </quotient>
+          <property>ap/throttle-level-norm</property>
           <product> <property>ap/throttle-per-rad</property> <property>ap/energy-rate-cmd</property> </product>
         </sum>
       </function>
@@ -263,19 +361,24 @@
       <input> ap/throttle-pi </input>
     </summer>
 
+    <!-- ap/throttle-raw is the desired throttle POSITION; the FCS multiplies the demand by
+         power-available-norm, so the demand is divided by it (clipped to 0..1) -->
     <fcs_function name="ap/throttle-cmd-norm">
-      <function> <max> <value>0</value> <min> <value>1</value> <property>ap/throttle-raw</property> </min> </max> </function>
+      <function>
+        <max> <value>0</value> <min> <value>1</value>
+          <quotient> <property>ap/throttle-raw</property>
+            <max> <value>0.01</value> <property>systems/electrical/power-available-norm</property> </max>
+          </quotient>
+        </min> </max>
+      </function>
     </fcs_function>
 
     <switch name="ap/throttle-saturated-high">
       <default value="0"/>
       <test value="1"> systems/electrical/throttle-max-norm lt 0.001 </test>
       <test value="1"> ap/throttle-raw ge 1.0 </test>
-      <test value="1"> ap/throttle-limited-request ge systems/electrical/throttle-max-norm </test>
+      <test value="1"> ap/throttle-raw ge systems/electrical/throttle-max-norm </test>
     </switch>
-    <fcs_function name="ap/throttle-limited-request">
-      <function> <product> <property>ap/throttle-raw</property> <property>systems/electrical/power-available-norm</property> </product> </function>
-    </fcs_function>
 
     <switch name="ap/throttle-saturated">
       <default value="0"/>
@@ -287,10 +390,11 @@
          throttle at zero and too fast, or no power at all -->
     <switch name="ap/speed-priority-target">
       <default value="0"/>
+      <test value="0"> ap/engage lt 0.5 </test>
       <test value="1"> systems/electrical/throttle-max-norm lt 0.02 </test>
       <test logic="AND" value="1">
         ap/throttle-saturated-high eq 1
-        ap/energy-rate-error gt 0
+        ap/airspeed-error-mps gt 1.0
       </test>
       <test logic="AND" value="1">
         ap/throttle-raw le 0.0
@@ -299,10 +403,10 @@
     </switch>
     <lag_filter name="ap/speed-priority">
       <input> ap/speed-priority-target </input>
-      <c1> 0.5 </c1>
+      <c1> 1.0 </c1>
     </lag_filter>
 
-    <!-- energy balance: gamma vs speed -->
+    <!-- energy balance: gamma vs speed; in speed priority the speed term gets weight 2 -->
     <fcs_function name="ap/balance-error">
       <function>
         <difference>
@@ -310,11 +414,44 @@
             <difference> <value>1.0</value> <property>ap/speed-priority</property> </difference>
             <difference> <property>ap/gamma-cmd-rad</property> <property>ap/gamma-rad</property> </difference>
           </product>
-          <quotient>
-            <difference> <property>ap/vdot-cmd-mps2</property> <property>ap/vdot-mps2</property> </difference>
-            <value>9.80665</value>
-          </quotient>
+          <product>
+            <sum> <value>1.0</value> <property>ap/speed-priority</property> </sum>
+            <quotient>
+              <difference> <property>ap/vdot-cmd-mps2</property> <property>ap/vdot-mps2</property> </difference>
+              <value>9.80665</value>
+            </quotient>
+          </product>
         </difference>
+      </function>
+    </fcs_function>
+
+    <!-- power-off glide path angle from the drag polar: gamma_glide = -CD/CL -->
+    <fcs_function name="ap/gamma-glide-rad">
+      <function>
+        <product> <value>-1</value>
+          <quotient>
+            <sum> <property>ap/const/cd0</property>
+              <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
+            </sum>
+            <max> <value>0.1</value> <property>ap/cl-required</property> </max>
+          </quotient>
+        </product>
+      </function>
+    </fcs_function>
+
+    <!-- flight-path feed-forward for the pitch command: gamma command, or the glide angle in speed priority -->
+    <fcs_function name="ap/gamma-ff-rad">
+      <function>
+        <sum>
+          <product>
+            <difference> <value>1.0</value> <property>ap/speed-priority</property> </difference>
+            <property>ap/gamma-cmd-rad</property>
+          </product>
+          <product>
+            <property>ap/speed-priority</property>
+            <min> <property>ap/gamma-cmd-rad</property> <property>ap/gamma-glide-rad</property> </min>
+          </product>
+        </sum>
       </function>
     </fcs_function>
 
@@ -346,7 +483,7 @@
     </fcs_function>
 
     <summer name="ap/pitch-cmd-raw-rad">
-      <input> ap/gamma-cmd-rad </input>
+      <input> ap/gamma-ff-rad </input>
       <input> ap/alpha-ff-rad </input>
       <input> ap/balance-pi </input>
     </summer>
