@@ -1,0 +1,184 @@
+"""Planner benchmark: simulator throughput, optimisation time and quality against peers.
+
+Prints, in one run:
+  (a) compiled swarm simulator throughput [particle-steps/s], 64 particles, 1-min steps,
+      on all cores and on one core;
+  (b) the same swarm flown by a straightforward per-particle Python loop, and the ratio;
+  (c) wall time of the default optimisation and of the whole default command;
+  (d) best seed-scenario cost at an equal budget of evaluations for this planner, a plain
+      PSO (same update rule, random start, no refinement), pyswarms' GlobalBestPSO and
+      scipy's differential_evolution: median over 5 seeds.
+Needs the bench extra: pip install ".[bench]".   Usage: python scripts/bench_planner.py [--quick]
+"""
+
+import argparse
+import logging
+import math
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+
+import numba
+import numpy as np
+
+from aether_fdm import kinematics as kin
+from aether_fdm.aerodynamics import flight_power
+from aether_fdm.atmosphere import density_scalar
+from aether_fdm.battery import battery_step
+from aether_fdm.guidance import guidance
+from aether_fdm.metrics import compute_metrics
+from aether_fdm.planner import optimize_schedule, search_box, swarm_cost, upwind_schedule
+from aether_fdm.pso import PSOOptions, minimize
+from aether_fdm.scenario import load_scenario
+from aether_fdm.solar import solar_power_w
+from aether_fdm.wind import wind_velocity
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def python_loop(scenario, controls, segment_h):
+    """The obvious implementation: one particle at a time, one step at a time, in Python,
+    calling the package's physics as plain Python (``.py_func``, no compilation)."""
+    dens, power, sun, bat, guide, wind = (f.py_func for f in (density_scalar, flight_power, solar_power_w,
+                                                               battery_step, guidance, wind_velocity))  # fmt: skip
+    st, b, m = scenario.station, scenario.battery, scenario.mission
+    n_steps = kin.step_count(controls.shape[1] * segment_h, m.time_step_s)
+    dt_s = controls.shape[1] * segment_h * 3600.0 / n_steps
+    results = []
+    for c in controls:
+        x, y, z, e = 0.0, 0.0, st.initial_altitude_m, b.initial_soc * b.capacity_wh
+        dist_int = 0.0
+        for k in range(n_steps):
+            t_h = m.start_time_h + k * dt_s / 3600.0
+            seg = min(int(k * dt_s / (segment_h * 3600.0)), len(c) - 1)
+            v, psi, theta, _, _ = guide(scenario.guidance, c[seg, 0], c[seg, 1], c[seg, 2], x, y, z)
+            w_n, w_e = wind(scenario.wind.kind, scenario.wind.params, x, y, z, t_h)
+            out_w = power(scenario.airframe, dens(z), v, theta)[4]
+            e = bat(b, e, sun(scenario.sun, t_h), out_w, dt_s / 3600.0)[0]
+            dist_int += math.hypot(x, y) * dt_s
+            x += (v * math.cos(theta) * math.cos(psi) + w_n) * dt_s
+            y += (v * math.cos(theta) * math.sin(psi) + w_e) * dt_s
+            z += v * math.sin(theta) * dt_s
+        results.append((x, y, z, e, dist_int))
+    return results
+
+
+def bench_simulator(scenario, repeats):
+    rng = np.random.default_rng(0)
+    base = upwind_schedule(scenario).controls()
+    controls = base + rng.normal(0.0, 1.0, (64, 12, 3)) * [2.0, 0.3, 0.02]
+    kin.fly_swarm(scenario, controls, 2.0)  # compile / load cache
+    steps = 64 * kin.step_count(24.0, scenario.mission.time_step_s)
+    threads = numba.get_num_threads()
+    t_all = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+    numba.set_num_threads(1)
+    t_one = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+    numba.set_num_threads(threads)
+    n_py = 2
+    t_py = median_time(lambda: python_loop(scenario, controls[:n_py], 2.0), 3)
+    # the plain loop is the same model: check it lands where the compiled one does
+    summary, traj = kin.fly_swarm(scenario, controls[:n_py], 2.0, record=True)
+    for p, (x, y, z, e, dist_int) in enumerate(python_loop(scenario, controls[:n_py], 2.0)):
+        assert abs(x - traj[p, -1, kin.C_X]) < 1e-6 and abs(e - traj[p, -1, kin.C_ENERGY]) < 1e-6
+    rate_all, rate_one = steps / t_all, steps / t_one
+    rate_py = n_py * steps / 64 / t_py
+    print("(a) compiled swarm simulator, 64 particles x 1440 one-minute steps (median of %d)" % repeats)
+    print(f"    {threads} threads: {t_all * 1e3:8.2f} ms per swarm  {rate_all / 1e6:8.2f} M particle-steps/s")
+    print(f"    1 thread : {t_one * 1e3:8.2f} ms per swarm  {rate_one / 1e6:8.2f} M particle-steps/s")
+    print("(b) per-particle Python loop (same physics, interpreted), median of 3")
+    print(f"    {rate_py / 1e3:8.2f} k particle-steps/s   compiled/Python = {rate_all / rate_py:,.0f}x "
+          f"({rate_one / rate_py:,.0f}x on one thread)")  # fmt: skip
+
+
+def bench_optimisation(scenario, seeds):
+    times, plans = [], []
+    optimize_schedule(scenario, seed=0)  # warm
+    for s in seeds:
+        plan = optimize_schedule(scenario, seed=s)
+        times.append(plan.wall_s)
+        plans.append(plan)
+    o = scenario.optimizer
+    print(f"(c) default optimisation ({o.n_particles} particles x {o.n_iterations} iterations + {o.refine_rounds} "
+          f"refinement rounds, {plans[0].nfev} schedules x 1440 steps)")  # fmt: skip
+    print(f"    optimisation wall time: median {statistics.median(times):.3f} s over seeds {list(seeds)} "
+          f"(min {min(times):.3f}, max {max(times):.3f})")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "aether_fdm.optimize", "--quiet", "--force", "--out", tmp]
+        subprocess.run(cmd, check=True)  # warm caches
+        walls = []
+        for _ in range(3):
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True)
+            walls.append(time.perf_counter() - t)
+    print(f"    whole command `python -m aether_fdm.optimize` (figures included): median {statistics.median(walls):.2f} s of 3")
+    return plans
+
+
+def bench_quality(scenario, plans, seeds):
+    budget = plans[0].nfev
+    seg_h = scenario.segment_h
+    lower, upper, circular = search_box(scenario, scenario.mission.n_segments)
+    cost = swarm_cost(scenario, seg_h)
+    o = scenario.optimizer
+    rows = {"this planner (PSO + physics start + compass search)": [p.fun for p in plans]}
+    avg_km = [compute_metrics(scenario, kin.simulate_schedule(scenario, p.schedule))["avg_distance_km"] for p in plans]
+    feasible = [compute_metrics(scenario, kin.simulate_schedule(scenario, p.schedule)) for p in plans]
+    feasible = [m["battery_ok"] and m["altitude_ok"] and m["station_ok"] for m in feasible]
+    n_plain_it = budget // o.n_particles - 1
+    plain = [minimize(cost, lower, upper, PSOOptions(o.n_particles, n_plain_it), np.random.default_rng(s),
+                      circular=circular).fun for s in seeds]  # fmt: skip
+    rows["plain PSO (document's rule, random start, same budget)"] = plain
+    try:
+        import pyswarms
+
+        logging.getLogger("pyswarms").setLevel(logging.ERROR)
+        ps = []
+        for s in seeds:
+            np.random.seed(s)  # pyswarms draws from numpy's global generator
+            opt = pyswarms.single.GlobalBestPSO(o.n_particles, lower.size, {"w": 0.5, "c1": 1.5, "c2": 1.5},
+                                                bounds=(lower, upper))  # fmt: skip
+            ps.append(opt.optimize(cost, n_plain_it + 1, verbose=False)[0])
+        rows["pyswarms GlobalBestPSO (w 0.5, c1 c2 1.5)"] = ps
+    except ImportError:
+        print("    pyswarms not installed (pip install '.[bench]'): skipped")
+    from scipy.optimize import differential_evolution
+
+    popsize = 2  # population = 2 x 36 = 72
+    maxiter = budget // (popsize * lower.size) - 1
+    de = []
+    for s in seeds:
+        res = differential_evolution(lambda x: cost(np.atleast_2d(x.T)), list(zip(lower, upper)), popsize=popsize,
+                                     maxiter=maxiter, seed=s, polish=False, vectorized=True, updating="deferred", tol=0)  # fmt: skip
+        de.append(res.fun)
+    rows["scipy differential_evolution (polish off)"] = de
+    print(f"(d) best seed-scenario cost at an equal budget of {budget} evaluations, median over seeds {list(seeds)}")
+    for name, values in rows.items():
+        print(f"    {name:<56s} median {statistics.median(values):14.4f}   ({', '.join(f'{v:.4g}' for v in values)})")
+    print(f"    this planner: average distance median {statistics.median(avg_km):.3f} km "
+          f"({', '.join(f'{v:.3f}' for v in avg_km)}), every constraint met in {sum(feasible)} of {len(feasible)} runs")  # fmt: skip
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and seeds (a smoke run)")
+    args = ap.parse_args()
+    scenario = load_scenario("seed")
+    seeds = range(2) if args.quick else range(5)
+    print(f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores")
+    bench_simulator(scenario, 5 if args.quick else 30)
+    plans = bench_optimisation(scenario, seeds)
+    bench_quality(scenario, plans, seeds)
+
+
+if __name__ == "__main__":
+    main()
