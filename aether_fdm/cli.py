@@ -73,19 +73,23 @@ def run(main, argv):
         return 130
 
 
-def write_outputs(out_dir, force, files, scenario, traj, metrics, plan=None, schedule=None, figures=True):
-    """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically."""
+def write_outputs(out_dir, force, files, scenario, traj, metrics, plan=None, schedule=None, figures=True,
+                  extra_figures=None, csv_every=1):  # fmt: skip
+    """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
+    ``extra_figures()`` returns more {name: figure} when figures are drawn."""
     figs = {}
     if figures:
         from .plots import figures as make_figures  # matplotlib only when figures are drawn
 
         figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
+        if extra_figures is not None:
+            figs.update(extra_figures())
     names = list(files) + ["trajectory.csv", "metrics.json"]
     check_output_dir(out_dir, names + list(figs), force)
     with OutputDir(out_dir) as out:
         for name, text in files.items():
             out.write(name, text)
-        out.write("trajectory.csv", trajectory_csv_text(traj))
+        out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
         out.write("metrics.json", json_text(metrics))
         for name, fig in figs.items():
             fig.savefig(out.file(name), dpi=110)

@@ -131,11 +131,12 @@ def step_count(duration_h, time_step_s):
     return max(1, int(round(duration_h * 3600.0 / time_step_s)))
 
 
-def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False):
+def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hours=None):
     """Fly P schedules at once.
 
     controls: (P, K, 3) array of (airspeed [m/s], heading [rad], pitch [rad]) per segment,
-    each segment ``segment_h`` hours long; the horizon is K segment_h.
+    each segment ``segment_h`` hours long; the horizon is ``hours``, by default K segment_h
+    (past the last segment its command holds).
     Returns (summary (P, len(SUMMARY)), trajectory (P, T + 1, len(CHANNELS)) or None).
     """
     controls = np.ascontiguousarray(controls, dtype=float)
@@ -144,8 +145,9 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False):
     n_p, n_seg = controls.shape[:2]
     if closed_loop is None:
         closed_loop = scenario.mission.closed_loop
-    n_steps = step_count(n_seg * segment_h, scenario.mission.time_step_s)
-    dt_s = n_seg * segment_h * 3600.0 / n_steps
+    horizon_h = n_seg * segment_h if hours is None else float(hours)
+    n_steps = step_count(horizon_h, scenario.mission.time_step_s)
+    dt_s = horizon_h * 3600.0 / n_steps
     trajectory = np.empty((n_p, n_steps + 1, len(CHANNELS)) if record else (0, 0, len(CHANNELS)))
     summary = np.empty((n_p, len(SUMMARY)))
     st, b = scenario.station, scenario.battery
@@ -159,20 +161,24 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False):
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A flown schedule: ``data`` (T + 1, len(CHANNELS)) in SI units, and its summary.
+    """A flown schedule: ``data`` (T + 1, len(channels)) in SI units, and its summary.
 
     Every channel is an attribute (``traj.altitude_m``, ``traj.soc`` ...); ``dt_s`` is the
-    step, ``closed_loop`` whether the guidance layer was on.
+    step, ``closed_loop`` whether the guidance layer was on. The kinematic model records
+    ``CHANNELS``; the 6-DoF flight records more channels after the same ones.
     """
 
     data: np.ndarray
     summary: np.ndarray
     dt_s: float
     closed_loop: bool
+    channels: tuple = CHANNELS
 
     def __getattr__(self, name):
+        if name.startswith("__") or name in ("data", "channels"):  # not set yet (copy, unpickling)
+            raise AttributeError(name)
         try:
-            return self.data[:, CHANNELS.index(name)]
+            return self.data[:, self.channels.index(name)]
         except ValueError:
             raise AttributeError(name) from None
 
@@ -181,9 +187,34 @@ class Trajectory:
         return self.data.shape[0] - 1
 
 
-def simulate_schedule(scenario, schedule, closed_loop=None):
-    """Fly one schedule in the kinematic model; returns a Trajectory."""
-    summary, traj = fly_swarm(scenario, schedule.controls()[None], schedule.segment_h, closed_loop, record=True)
+def summarize(scenario, data, dt_s, channels=CHANNELS):
+    """The flight summary of a recorded trajectory, as the simulator accumulates it
+    (for trajectories flown elsewhere, e.g. in 6-DoF)."""
+    col = {name: data[:, channels.index(name)] for name in ("distance_m", "altitude_m", "soc", "cl")}
+    n = data.shape[0] - 1
+    st = scenario.station
+    d, z, cl = col["distance_m"], col["altitude_m"], col["cl"]
+    violation = np.maximum(0.0, np.maximum(z[:n] - st.altitude_max_m, st.altitude_min_m - z[:n]))
+    excess = np.where(cl[:n] > scenario.airframe.cl_max, cl[:n] / scenario.airframe.cl_max - 1.0, 0.0)
+    out = np.empty(len(SUMMARY))
+    out[S_DURATION] = n * dt_s
+    out[S_DISTANCE_INTEGRAL] = np.sum(d[:n]) * dt_s
+    out[S_DISTANCE_MAX] = np.max(d)
+    out[S_TIME_IN_STATION] = np.count_nonzero(d[:n] <= st.radius_m) * dt_s
+    out[S_SOC_MIN] = np.min(col["soc"])
+    out[S_ALTITUDE_VIOLATION_INTEGRAL] = np.sum(violation) * dt_s
+    out[S_ALTITUDE_VIOLATION_TIME] = np.count_nonzero(violation > 0) * dt_s
+    out[S_STALL_TIME] = np.count_nonzero(excess > 0) * dt_s
+    out[S_STALL_INTEGRAL] = np.sum(excess) * dt_s
+    out[S_ALTITUDE_MIN], out[S_ALTITUDE_MAX] = np.min(z), np.max(z)
+    out[S_SOC_FINAL] = col["soc"][-1]
+    return out
+
+
+def simulate_schedule(scenario, schedule, closed_loop=None, hours=None):
+    """Fly one schedule in the kinematic model (for ``hours``, default its horizon)."""
+    summary, traj = fly_swarm(scenario, schedule.controls()[None], schedule.segment_h, closed_loop, True, hours)
     if closed_loop is None:
         closed_loop = scenario.mission.closed_loop
-    return Trajectory(traj[0], summary[0], schedule.duration_h * 3600.0 / (traj.shape[1] - 1), bool(closed_loop))
+    horizon_h = schedule.duration_h if hours is None else float(hours)
+    return Trajectory(traj[0], summary[0], horizon_h * 3600.0 / (traj.shape[1] - 1), bool(closed_loop))

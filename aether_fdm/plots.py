@@ -36,7 +36,7 @@ def _grid(ax, y_ticks=5):
 def _time_axis(ax, time_h, label=True):
     """Hours on the x axis over the flown span, a tick every 3 h (coarser for long flights)."""
     t0, t1 = float(time_h[0]), float(time_h[-1])
-    step = next((s for s in (3, 6, 12, 24, 48, 96) if (t1 - t0) / s <= 8), 168)
+    step = next((s for s in (0.25, 0.5, 1, 2, 3, 6, 12, 24, 48, 96) if (t1 - t0) / s <= 8), 168)
     ax.set_xlim(t0, t1)
     ax.xaxis.set_major_locator(MultipleLocator(step))
     if label:
@@ -430,3 +430,52 @@ def figures(scenario, traj, metrics, plan=None, schedule=None):
     figs["fig3_trajectory.png"] = plot_trajectory(scenario, traj, metrics)
     figs["fig4_distributions.png"] = plot_distributions(scenario, traj, metrics)
     return figs
+
+
+# ---------------------------------------------------------------------------- 6-DoF vs kinematic
+
+_PERIOD_COLORS = {"stall protection": "#9467bd", "bank limit": "#17becf", "power limit": "#e377c2",
+                  "empty battery": "#7f7f7f"}  # fmt: skip
+
+
+def plot_comparison(scenario, report, series):
+    """6-DoF flight against the kinematic replay of the same schedule (``compare.compare_flights``):
+    distance, altitude, airspeed and SoC for both, the separation of the two tracks, and the
+    periods where the aircraft could not follow the command."""
+    fig = Figure(figsize=(13, 11), layout="constrained")
+    axes = fig.subplots(3, 2, sharex=True).ravel()
+    t = series["time_h"]
+    panels = [("distance_km", "Distance from station [km]", 1.0), ("altitude_m", "Altitude [km]", 1e-3),
+              ("airspeed_mps", "True airspeed [m/s]", 1.0), ("soc_pct", "State of charge [%]", 1.0)]  # fmt: skip
+    for ax, (key, label, scale) in zip(axes, panels):
+        ax.plot(t, series[f"kinematic_{key}"] * scale, color=PATH_COLOR, lw=1.6, label="kinematic")
+        ax.plot(t, series[f"fdm_{key}"] * scale, color=END_COLOR, lw=1.2, label="6-DoF (JSBSim)")
+        d = report["differences"][key]
+        unit = label[label.index("[") + 1 : -1]
+        ax.set_title(f"RMS difference {d['rms'] * scale:.3g} {unit}, max {d['max_abs'] * scale:.3g} {unit}", fontsize=10)
+        ax.set_ylabel(label)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        _grid(ax)
+    axes[0].legend(loc="upper left", fontsize=9)
+    sep = axes[4]
+    sep.plot(t, series["separation_km"], color="#8c564b")
+    s = report["differences"]["separation_km"]
+    sep.set_title(f"Separation of the tracks: RMS {s['rms']:.2f} km, max {s['max_abs']:.2f} km", fontsize=10)
+    sep.set_ylabel("Horizontal separation [km]")
+    _grid(sep)
+    per = axes[5]
+    reasons = list(_PERIOD_COLORS)
+    for p in report["could_not_follow"]:
+        row = reasons.index(p["reason"])
+        per.broken_barh([(p["start_h"], max(p["end_h"] - p["start_h"], 1e-3))], (row - 0.4, 0.8),
+                        color=_PERIOD_COLORS[p["reason"]])  # fmt: skip
+    per.set_yticks(range(len(reasons)), [f"{r} ({report['could_not_follow_pct'][r]:.0f} %)" for r in reasons])
+    per.set_ylim(-0.6, len(reasons) - 0.4)
+    per.set_title("Could not follow the command (share of the flight)", fontsize=10)
+    per.grid(alpha=0.3, axis="x")
+    for ax in axes[4:]:
+        _time_axis(ax, t)
+    lost = " - aircraft LOST" if report["lost"] else ""
+    fig.suptitle(f"{scenario.name}: 6-DoF flight vs kinematic replay ({report['horizon_h']:g} h){lost}",
+                 fontsize=13, weight="bold", color=FAIL_COLOR if report["lost"] else "black")  # fmt: skip
+    return fig

@@ -38,6 +38,7 @@ UNITS = {
     "1": ("fraction", 1.0), "%": ("fraction", 0.01),
     "1/s": ("shear", 1.0), "m/s/km": ("shear", 1e-3),
     "rad/m": ("gain", 1.0), "deg/m": ("gain", math.pi / 180),
+    "Hz": ("frequency", 1.0),
 }  # fmt: skip
 
 # Kinds of entry that are not physical quantities.
@@ -67,6 +68,7 @@ SCHEMA = {
     "station": {
         "radius": ("length", "m"), "altitude_min": ("length", "m"), "altitude_max": ("length", "m"),
         "initial_altitude": ("length", "m"), "target_altitude": ("length", "m"),
+        "latitude": ("angle", "deg"), "longitude": ("angle", "deg"),
     },
     "bounds": {
         "airspeed_min": ("speed", "m/s"), "airspeed_max": ("speed", "m/s"),
@@ -85,6 +87,11 @@ SCHEMA = {
         "avg_limit": ("length", "m"), "lambda_alt": (NUMBER, None), "lambda_count": (NUMBER, None),
         "stall_penalty": (BOOL, None), "lambda_stall": (NUMBER, None),
     },
+    "fdm": {
+        "aircraft": (TEXT, None), "rate": ("frequency", "Hz"), "guidance_rate": ("frequency", "Hz"),
+        "stall_margin": (NUMBER, None), "bank_limit": ("angle", "rad"), "wind_ramp": ("time", "s"),
+        "motor_efficiency": ("fraction", "1"), "lost_altitude": ("length", "m"),
+    },
     "optimizer": {
         "particles": (INTEGER, None), "iterations": (INTEGER, None), "inertia": (NUMBER, None),
         "cognitive": (NUMBER, None), "social": (NUMBER, None), "velocity_clamp": ("fraction", "1"),
@@ -100,6 +107,21 @@ class Station(NamedTuple):
     altitude_max_m: float
     initial_altitude_m: float  # z at t = 0; the aircraft starts over the station [m]
     target_altitude_m: float  # altitude the guidance layer holds [m]
+    latitude_deg: float  # geodetic latitude of the station (x = y = 0) [deg]
+    longitude_deg: float  # longitude of the station [deg]
+
+
+class FdmSettings(NamedTuple):
+    """How the 6-DoF validation flies (``python -m aether_fdm.fly``)."""
+
+    aircraft: str  # JSBSim model under aircraft/
+    rate_hz: float  # JSBSim physics rate [Hz]
+    guidance_rate_hz: float  # rate of the Python guidance, wind and battery updates [Hz]
+    stall_margin: float  # autopilot airspeed floor = margin x V_stall(rho, bank) [-]
+    bank_limit_rad: float  # autopilot bank limit [rad]
+    wind_ramp_s: float  # the wind is ramped in over this time after the still-air trim [s]
+    motor_efficiency: float  # motor + controller, electrical -> shaft [-]
+    lost_altitude_m: float  # below this altitude the aircraft counts as lost and the flight ends [m]
 
 
 class Bounds(NamedTuple):
@@ -133,6 +155,7 @@ class Scenario:
     mission: Mission
     cost: CostWeights
     optimizer: OptimizerSettings
+    fdm: FdmSettings
     source: str = ""
 
     @property
@@ -194,6 +217,15 @@ class Scenario:
             ("mission.duration", 0 < m.duration_h <= 24 * 31, "must be in (0, 744] h"),
             ("mission.segments", 1 <= m.n_segments <= 1000, "must be in [1, 1000]"),
             ("mission.time_step", 1 <= m.time_step_s <= 3600, "must be in [1, 3600] s"),
+            ("station.latitude", -90 < st.latitude_deg < 90, "must be in (-90, 90) deg"),
+            ("station.longitude", -180 <= st.longitude_deg <= 360, "must be in [-180, 360] deg"),
+            ("fdm.rate", 10 <= self.fdm.rate_hz <= 1000, "must be in [10, 1000] Hz"),
+            ("fdm.guidance_rate", 0 < self.fdm.guidance_rate_hz <= self.fdm.rate_hz, "must be in (0, fdm.rate] Hz"),
+            ("fdm.stall_margin", 1 <= self.fdm.stall_margin <= 2, "must be in [1, 2]"),
+            ("fdm.bank_limit", math.radians(1) <= self.fdm.bank_limit_rad <= math.radians(60), "must be in [1, 60] deg"),
+            ("fdm.wind_ramp", 1 <= self.fdm.wind_ramp_s <= 3600, "must be in [1, 3600] s"),
+            ("fdm.motor_efficiency", 0 < self.fdm.motor_efficiency <= 1, "must be in (0, 100] %"),
+            ("fdm.lost_altitude", 0 <= self.fdm.lost_altitude_m < st.altitude_min_m, "must be >= 0 and below station.altitude_min"),
             ("optimizer.particles", 2 <= o.n_particles <= 100000, "must be in [2, 100000]"),
             ("optimizer.iterations", 0 <= o.n_iterations <= 1000000, "must be in [0, 1000000]"),
             ("optimizer.velocity_clamp", 0 < o.velocity_clamp <= 1, "must be in (0, 100] %"),
@@ -320,7 +352,8 @@ def load_scenario(name_or_path="seed"):
         wind=LinearShearWind(v("wind.base"), v("wind.amplitude"), v("wind.phase"), v("wind.period"),
                              v("wind.shear"), v("wind.reference_altitude"), v("wind.direction")),
         station=Station(v("station.radius"), v("station.altitude_min"), v("station.altitude_max"),
-                        v("station.initial_altitude"), v("station.target_altitude")),
+                        v("station.initial_altitude"), v("station.target_altitude"),
+                        math.degrees(v("station.latitude")), math.degrees(v("station.longitude"))),
         bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max")),
         guidance=GuidanceParams(v("guidance.alpha_start"), v("guidance.alpha_full"), v("guidance.kp"),
                                 v("guidance.beta_start"), v("guidance.beta_full"), v("station.target_altitude"),
@@ -332,5 +365,8 @@ def load_scenario(name_or_path="seed"):
         optimizer=OptimizerSettings(v("optimizer.particles"), v("optimizer.iterations"), v("optimizer.inertia"),
                              v("optimizer.cognitive"), v("optimizer.social"), v("optimizer.velocity_clamp"),
                              v("optimizer.guided_fraction"), v("optimizer.guided_spread"), v("optimizer.refine_rounds")),
+        fdm=FdmSettings(v("fdm.aircraft"), v("fdm.rate"), v("fdm.guidance_rate"), v("fdm.stall_margin"),
+                        v("fdm.bank_limit"), v("fdm.wind_ramp"), v("fdm.motor_efficiency"),
+                        v("fdm.lost_altitude")),
         source=label,
     )  # fmt: skip

@@ -33,20 +33,36 @@ TRAJECTORY_COLUMNS = (
 )  # fmt: skip
 
 
-def trajectory_table(traj):
-    """(header, (T + 1, C) array) of trajectory.csv, in the units its header names."""
+# extra columns of a 6-DoF flight's trajectory.csv
+FDM_COLUMNS = (
+    ("airspeed_cmd_mps", "airspeed_cmd_mps", 1.0), ("heading_cmd_deg", "heading_cmd_rad", _DEG),
+    ("pitch_cmd_deg", "pitch_cmd_rad", _DEG), ("roll_deg", "roll_rad", _DEG),
+    ("pitch_attitude_deg", "pitch_attitude_rad", _DEG), ("alpha_deg", "angle_of_attack_rad", _DEG),
+    ("tas_mps", "airspeed_mps", 1.0), ("eas_mps", "eas_mps", 1.0), ("throttle", "throttle", 1.0),
+    ("p_motor_w", "motor_w", 1.0), ("p_shaft_w", "shaft_w", 1.0), ("stall_speed_mps", "stall_speed_mps", 1.0),
+    ("stall_protection", "stall_protection", 1.0), ("bank_limited", "bank_limited", 1.0),
+    ("power_limited", "power_limited", 1.0), ("throttle_saturated", "throttle_saturated", 1.0),
+    ("power_available", "power_available", 1.0),
+)  # fmt: skip
+
+
+def trajectory_table(traj, every=1):
+    """(header, (rows, C) array) of trajectory.csv, in the units its header names; every
+    ``every``-th row and the last. A 6-DoF flight adds FDM_COLUMNS."""
+    columns = TRAJECTORY_COLUMNS + (FDM_COLUMNS if "roll_rad" in traj.channels else ())
+    rows = np.unique(np.append(np.arange(0, traj.data.shape[0], every), traj.data.shape[0] - 1))
     cols = []
-    for _, channel, scale in TRAJECTORY_COLUMNS:
+    for _, channel, scale in columns:
         if channel is None:
             pair = ("ground_north_mps", "ground_east_mps") if len(cols) < 10 else ("wind_north_mps", "wind_east_mps")
-            cols.append(np.hypot(getattr(traj, pair[0]), getattr(traj, pair[1])))
+            cols.append(np.hypot(getattr(traj, pair[0]), getattr(traj, pair[1]))[rows])
         else:
-            cols.append(getattr(traj, channel) * scale)
-    return [c[0] for c in TRAJECTORY_COLUMNS], np.column_stack(cols)
+            cols.append(getattr(traj, channel)[rows] * scale)
+    return [c[0] for c in columns], np.column_stack(cols)
 
 
-def trajectory_csv_text(traj):
-    header, table = trajectory_table(traj)
+def trajectory_csv_text(traj, every=1):
+    header, table = trajectory_table(traj, every)
     buf = io.StringIO()
     buf.write(",".join(header) + "\n")
     np.savetxt(buf, table, delimiter=",", fmt="%.10g")

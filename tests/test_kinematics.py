@@ -108,3 +108,13 @@ def test_guidance_brings_a_drifting_aircraft_back(seed):
     # it settles where the blended heading cancels the wind, inside the 45 km full-blend ring
     assert 30 < closed_m["max_distance_km"] < 45 and closed.alpha.max() > 0.5
     assert closed_m["station_ok"] and closed.distance_m[-1] < 45e3
+
+
+def test_summary_of_a_recorded_trajectory_matches_the_simulators(seed):
+    rng = np.random.default_rng(9)
+    controls = upwind_schedule(seed).controls() + rng.normal(0.0, 1.0, (12, 3)) * [3.0, 0.5, 0.0]
+    controls[:6, 2] = math.radians(2.0)  # open loop this climbs out of the band
+    traj = kin.simulate_schedule(seed, Schedule.from_controls(controls, 2.0), closed_loop=False)
+    again = kin.summarize(seed, traj.data, traj.dt_s)
+    assert traj.summary[kin.S_ALTITUDE_VIOLATION_TIME] > 0 and traj.summary[kin.S_STALL_TIME] > 0
+    np.testing.assert_allclose(again, traj.summary, rtol=1e-9, atol=1e-9)

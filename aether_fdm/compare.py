@@ -1,0 +1,111 @@
+"""How far a 6-DoF flight is from the kinematic replay of the same schedule.
+
+Both are compared on the kinematic model's time grid (the 6-DoF record interpolated onto
+it): distance from the station, altitude, airspeed, SoC, and the horizontal separation of
+the two tracks, with RMS and maximum differences. The periods where the aircraft could not
+fly what it was commanded come from the 6-DoF autopilot's flags, each with its reason:
+- stall protection: the commanded airspeed was below the floor margin x V_stall;
+- bank limit: the heading loop wanted more bank than the limit;
+- power limit: the flight path was limited by the power available, or the throttle was at
+  its top;
+- empty battery: no stored energy, the motors only get what the sun gives.
+"""
+
+import numpy as np
+
+MIN_PERIOD_S = 10.0  # shorter flag episodes are not reported as periods [s]
+MERGE_GAP_S = 5.0  # episodes closer than this are merged [s]
+REASONS = {
+    "stall_protection": "stall protection",
+    "bank_limited": "bank limit",
+    "power_limited": "power limit",
+    "battery_empty": "empty battery",
+}
+
+
+def _periods(time_h, flag, dt_s, segment):
+    """Runs of ``flag`` as (start_h, end_h, segments) with short gaps merged, short runs dropped."""
+    runs = []
+    idx = np.flatnonzero(np.diff(np.concatenate([[0], flag.astype(np.int8), [0]])))
+    for a, b in zip(idx[::2], idx[1::2]):
+        if runs and (a - runs[-1][1]) * dt_s <= MERGE_GAP_S:
+            runs[-1][1] = b
+        else:
+            runs.append([a, b])
+    out = []
+    for a, b in runs:
+        if (b - a) * dt_s >= MIN_PERIOD_S:
+            segs = sorted({int(s) for s in segment[a:b]})
+            out.append((float(time_h[a]), float(time_h[min(b, len(time_h) - 1)]), segs, a, b))
+    return out
+
+
+def _stats(diff):
+    diff = diff[np.isfinite(diff)]
+    if diff.size == 0:
+        return {"rms": float("nan"), "max_abs": float("nan"), "mean": float("nan")}
+    return {"rms": float(np.sqrt(np.mean(diff**2))), "max_abs": float(np.max(np.abs(diff))), "mean": float(np.mean(diff))}
+
+
+def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics):
+    """The comparison as a JSON-ready dict plus the aligned series for plotting."""
+    fdm = flight.trajectory
+    t_fdm = fdm.time_h
+    t_end = t_fdm[-1]
+    keep = kinematic.time_h <= t_end + 1e-9
+    t = kinematic.time_h[keep]
+
+    def on_grid(values):
+        return np.interp(t, t_fdm, values)
+
+    series = {"time_h": t}
+    pairs = {"distance_km": ("distance_m", 1e-3), "altitude_m": ("altitude_m", 1.0),
+             "airspeed_mps": ("airspeed_mps", 1.0), "soc_pct": ("soc", 100.0)}  # fmt: skip
+    stats = {}
+    for name, (channel, scale) in pairs.items():
+        k_val = getattr(kinematic, channel)[keep] * scale
+        f_val = on_grid(getattr(fdm, channel) * scale)
+        series[f"kinematic_{name}"], series[f"fdm_{name}"] = k_val, f_val
+        stats[name] = _stats(f_val - k_val)
+    separation = np.hypot(on_grid(fdm.x_m) - kinematic.x_m[keep], on_grid(fdm.y_m) - kinematic.y_m[keep]) / 1000.0
+    series["separation_km"] = separation
+    stats["separation_km"] = {**_stats(separation), "final": float(separation[-1])}
+
+    flags = {
+        "stall_protection": fdm.stall_protection > 0.5,
+        "bank_limited": fdm.bank_limited > 0.5,
+        "power_limited": (fdm.power_limited > 0.5) | (fdm.throttle_saturated > 0.5),
+        "battery_empty": fdm.energy_wh <= 0.0,
+    }
+    periods = []
+    for key, flag in flags.items():
+        for start_h, end_h, segs, a, b in _periods(t_fdm, flag, fdm.dt_s, fdm.segment):
+            period = {"start_h": start_h, "end_h": end_h, "duration_s": (end_h - start_h) * 3600.0,
+                      "reason": REASONS[key], "segments": segs}  # fmt: skip
+            if key == "stall_protection":
+                period["commanded_airspeed_mps"] = float(np.min(fdm.airspeed_cmd_mps[a:b]))
+                period["flown_airspeed_mps"] = float(np.mean(fdm.airspeed_mps[a:b]))
+            periods.append(period)
+    periods.sort(key=lambda p: p["start_h"])
+    flown_s = max(fdm.n_steps * fdm.dt_s, 1e-9)
+    n_seg = int(np.max(kinematic.segment)) + 1
+    seg_protected = []
+    for seg in range(n_seg):
+        in_seg = fdm.segment[:-1] == seg
+        if np.any(in_seg):
+            share = float(np.mean(flags["stall_protection"][:-1][in_seg]))
+            if share > 0.0:
+                seg_protected.append({"segment": seg, "stall_protection_pct": 100.0 * share})
+    keys = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct",
+            "consumed_energy_kwh", "altitude_min_m", "altitude_max_m", "stall_time_pct", "cost")  # fmt: skip
+    report = {
+        "horizon_h": float(t_end),
+        "lost": flight.lost,
+        "metrics": {k: {"kinematic": kinematic_metrics[k], "fdm": fdm_metrics[k], "difference": fdm_metrics[k] - kinematic_metrics[k]}
+                    for k in keys},  # fmt: skip
+        "differences": stats,
+        "could_not_follow": periods,
+        "could_not_follow_pct": {REASONS[k]: 100.0 * float(np.count_nonzero(v[:-1])) * fdm.dt_s / flown_s for k, v in flags.items()},
+        "stall_protected_segments": seg_protected,
+    }
+    return report, series

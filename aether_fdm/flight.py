@@ -1,0 +1,244 @@
+"""The 6-DoF validation: fly a schedule in JSBSim through the planner's own guidance layer.
+
+The aircraft starts over the station on the schedule's first command, trimmed in still
+air; the wind is then ramped in over ``fdm.wind_ramp`` seconds. JSBSim steps at the
+physics rate (30 Hz by default) with its autopilot inside; at the guidance rate (1 Hz) the
+wrapper reads the state, calls the very ``guidance`` function of the kinematic model,
+writes the autopilot set-points and the wind field at the aircraft's position, altitude
+and time, and advances the one battery model (``battery_step``, with the motors'
+electrical power read from JSBSim plus the avionics). With an empty battery the motors
+get only what the sun gives beyond the avionics (none at night).
+
+Row k of the record holds the state at tick k and the powers that act over the next tick,
+as in the kinematic model, followed by 6-DoF channels (``FDM_EXTRA``).
+
+What happens when things go wrong (``Event.ends_flight`` says which):
+- stall (angle of attack past the lift peak), leaving the altitude band, an empty battery:
+  recorded, the flight continues;
+- departure from controlled flight (|bank| > 60 deg, |pitch| > 45 deg, or angle of attack
+  > 25 deg), falling below ``fdm.lost_altitude`` (10 km in the seed), a non-finite state or
+  JSBSim stopping: the aircraft is lost and the flight ends there; all data up to that
+  moment is kept.
+"""
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import jsbsim_model as jm
+from .aerodynamics import drag_coefficient, stall_speed_mps
+from .atmosphere import density_scalar
+from .battery import battery_step
+from .geodesy import local_from_geodetic
+from .guidance import guidance
+from .kinematics import CHANNELS, Trajectory, summarize
+from .solar import solar_power_w
+from .wind import wind_velocity
+
+FDM_EXTRA = (
+    "airspeed_cmd_mps", "heading_cmd_rad", "pitch_cmd_rad", "roll_rad", "pitch_attitude_rad",
+    "angle_of_attack_rad", "eas_mps", "throttle", "motor_w", "shaft_w", "stall_speed_mps",
+    "stall_protection", "bank_limited", "power_limited", "throttle_saturated", "power_available",
+)  # fmt: skip
+FDM_CHANNELS = CHANNELS + FDM_EXTRA
+_COL = {name: i for i, name in enumerate(FDM_CHANNELS)}
+
+DEPARTURE_ROLL_RAD = math.radians(60.0)
+DEPARTURE_PITCH_RAD = math.radians(45.0)
+DEPARTURE_AOA_RAD = math.radians(25.0)
+
+
+@dataclass(frozen=True)
+class Event:
+    time_h: float
+    kind: str  # stall, stall_recovered, left_band, back_in_band, battery_empty, battery_recovered, lost
+    detail: str
+    ends_flight: bool = False
+
+    def as_dict(self):
+        return {"time_h": self.time_h, "kind": self.kind, "detail": self.detail, "ends_flight": self.ends_flight}
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """A 6-DoF flight: its record (a Trajectory with FDM_CHANNELS), events and timing."""
+
+    trajectory: Trajectory
+    events: tuple
+    lost: bool
+    planned_h: float
+    flown_h: float
+    wall_s: float
+    rate_hz: float
+    guidance_rate_hz: float
+    trim_airspeed_mps: float
+
+    @property
+    def real_time_factor(self):
+        return self.flown_h * 3600.0 / self.wall_s if self.wall_s > 0 else math.inf
+
+
+def _first_command(scenario, schedule, closed_loop):
+    v, psi, theta = schedule.controls()[0]
+    if closed_loop:
+        v, psi, theta, _, _ = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, scenario.station.initial_altitude_m)
+    return v, psi, theta
+
+
+def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None):
+    """Fly ``schedule`` in JSBSim for ``hours`` (default: the schedule's horizon).
+
+    ``progress(sim_s, wall_s)`` is called every simulated minute. Raises InputError
+    (TrimError) when the start cannot be trimmed; everything after the trim is a result.
+    """
+    f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
+    closed_loop = scenario.mission.closed_loop if closed_loop is None else bool(closed_loop)
+    rate_hz = f.rate_hz if rate_hz is None else float(rate_hz)
+    steps_per_tick = max(1, int(round(rate_hz / f.guidance_rate_hz)))
+    tick_s = steps_per_tick / rate_hz
+    tick_h = tick_s / 3600.0
+    planned_h = schedule.duration_h if hours is None else float(hours)
+    n_ticks = max(1, int(round(planned_h * 3600.0 / tick_s)))
+    controls = schedule.controls()
+    segment_s = schedule.segment_h * 3600.0
+
+    model = jm.HapsFDM(scenario, rate_hz, seed=seed, turbulence_severity=turbulence)
+    v0, psi0, gamma0 = _first_command(scenario, schedule, closed_loop)
+    z0 = st.initial_altitude_m
+    v_trim = max(v0, f.stall_margin * stall_speed_mps(air, density_scalar(z0)))
+    model.place(st.latitude_deg, st.longitude_deg, z0, v_trim, psi0)
+    model.trim(z0, v_trim)
+    model.engage(v0, psi0, gamma0)
+
+    R = jm.READ_INDEX
+    record = np.full((n_ticks + 1, len(FDM_CHANNELS)), np.nan)
+    energy = bat.initial_soc * bat.capacity_wh
+    events, lost = [], False
+    stalled = out_of_band = empty = False
+    power_available = 1.0
+    start = time.perf_counter()
+    k = 0
+    for k in range(n_ticks + 1):
+        r = model.read()
+        t_s = k * tick_s
+        t_h = scenario.mission.start_time_h + t_s / 3600.0
+        x, y = local_from_geodetic(r[R["latitude_deg"]], r[R["longitude_deg"]], st.latitude_deg, st.longitude_deg)
+        z = r[R["altitude_ft"]] * jm.FT_M
+        tas = r[R["tas_fps"]] * jm.FT_M
+        climb = r[R["h_dot_fps"]] * jm.FT_M
+        seg = min(int(t_s / segment_s), len(controls) - 1)
+        v_c, psi_c, th_c = controls[seg]
+        if closed_loop:
+            v_c, psi_c, th_c, alpha, beta = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z)
+        else:
+            alpha = beta = 0.0
+        w_n, w_e = wind_velocity(scenario.wind.kind, scenario.wind.params, x, y, z, t_h)
+        rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
+        cl = r[R["cl"]]
+        cd = drag_coefficient(air, cl)
+        solar_w = solar_power_w(scenario.sun, t_h)
+        motor_w = r[R["motor_w"]]
+        out_w = motor_w + air.avionics_power_w
+        energy_next, curt_w, loss_w, unserved_w = battery_step(bat, energy, solar_w, out_w, tick_h)
+        gamma = math.asin(max(-1.0, min(1.0, climb / tas))) if tas > 0 else math.nan
+        dist = math.hypot(x, y)
+        record[k] = (
+            t_h, x, y, z, dist, tas, r[R["heading_rad"]] % (2 * math.pi), gamma,
+            r[R["v_north_fps"]] * jm.FT_M, r[R["v_east_fps"]] * jm.FT_M, climb, w_n, w_e,
+            rho, cl, cd, 0.5 * rho * tas * tas * air.wing_area_m2 * cd,
+            solar_w, motor_w, out_w, curt_w, loss_w, unserved_w, energy, energy / bat.capacity_wh, alpha, beta, seg,
+            v_c, psi_c, th_c, r[R["roll_rad"]], r[R["pitch_rad"]], r[R["aoa_rad"]], r[R["eas_fps"]] * jm.FT_M,
+            r[R["throttle"]], motor_w, r[R["shaft_w"]], r[R["stall_speed_mps"]], r[R["stall_protection"]],
+            r[R["bank_limited"]], r[R["power_limited"]], r[R["throttle_saturated"]], power_available,
+        )  # fmt: skip
+
+        # events: results, not crashes
+        if not np.all(np.isfinite(record[k, :_COL["segment"]])):
+            events.append(Event(t_h, "lost", "non-finite state", True))
+            lost = True
+        aoa, roll, pitch = r[R["aoa_rad"]], r[R["roll_rad"]], r[R["pitch_rad"]]
+        if not lost and (abs(roll) > DEPARTURE_ROLL_RAD or abs(pitch) > DEPARTURE_PITCH_RAD or aoa > DEPARTURE_AOA_RAD):
+            events.append(Event(t_h, "lost", f"departure from controlled flight: bank {math.degrees(roll):.0f} deg, "
+                                f"pitch {math.degrees(pitch):.0f} deg, angle of attack {math.degrees(aoa):.0f} deg", True))  # fmt: skip
+            lost = True
+        if not lost and z < f.lost_altitude_m:
+            events.append(Event(t_h, "lost", f"fell below {f.lost_altitude_m / 1000:g} km", True))
+            lost = True
+        if (aoa > jm.STALL_AOA_RAD) != stalled:
+            stalled = not stalled
+            events.append(Event(t_h, "stall" if stalled else "stall_recovered",
+                                f"angle of attack {math.degrees(aoa):.1f} deg, {tas:.1f} m/s TAS, segment {seg}"))  # fmt: skip
+        band = st.altitude_min_m <= z <= st.altitude_max_m
+        if band == out_of_band:
+            out_of_band = not band
+            events.append(Event(t_h, "left_band" if out_of_band else "back_in_band", f"altitude {z:.0f} m"))
+        if (energy_next <= 0.0) != empty:
+            empty = not empty
+            events.append(Event(t_h, "battery_empty" if empty else "battery_recovered",
+                                f"solar {solar_w:.0f} W, load {out_w:.0f} W"))  # fmt: skip
+        if lost or k == n_ticks:
+            break
+
+        # set-points, power and wind for the next tick, then step the physics
+        model.command(v_c, psi_c, th_c)
+        if energy_next > 0.0:
+            power_available, shaft_limit_w = 1.0, 1e6
+        else:
+            spare_w = max(0.0, solar_w - air.avionics_power_w)
+            power_available, shaft_limit_w = (1.0 if spare_w > 0 else 0.0), spare_w * f.motor_efficiency
+        model.set_power(power_available, shaft_limit_w)
+        energy = energy_next
+        ramp_steps = int(math.ceil(f.wind_ramp_s * rate_hz)) - k * steps_per_tick
+        if ramp_steps > 0:  # ramp the wind in, a little every physics step
+            ok = True
+            for j in range(steps_per_tick):
+                share = min(1.0, (k * steps_per_tick + j + 1) / (f.wind_ramp_s * rate_hz))
+                model.set_wind(share * w_n, share * w_e)
+                ok = model.run(1) and ok
+        else:
+            model.set_wind(w_n, w_e)
+            ok = model.run(steps_per_tick)
+        if not ok:
+            events.append(Event(t_h, "lost", "JSBSim stopped", True))
+            lost = True
+            break
+        if progress is not None and (k + 1) % max(1, int(60 / tick_s)) == 0:
+            progress((k + 1) * tick_s, time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    data = record[: k + 1]
+    traj = Trajectory(data, summarize(scenario, data, tick_s, FDM_CHANNELS), tick_s, closed_loop, FDM_CHANNELS)
+    return FlightResult(traj, tuple(events), lost, planned_h, (data.shape[0] - 1) * tick_s / 3600.0, wall,
+                        rate_hz, 1.0 / tick_s, v_trim)  # fmt: skip
+
+
+def fdm_metrics(scenario, flight):
+    """6-DoF metrics beyond the kinematic ones (units in the keys)."""
+    traj = flight.trajectory
+    n = traj.n_steps
+    v_stall = np.array([stall_speed_mps(scenario.airframe, rho) for rho in traj.density_kgpm3])
+    margin = traj.airspeed_mps / v_stall - 1.0
+    lost = [e for e in flight.events if e.ends_flight]
+    share = lambda flag: 100.0 * float(np.mean(flag[:n] > 0.5)) if n else 0.0  # noqa: E731
+    return {
+        "flown_h": flight.flown_h,
+        "planned_h": flight.planned_h,
+        "lost": flight.lost,
+        "lost_reason": lost[0].detail if lost else None,
+        "lost_time_h": lost[0].time_h if lost else None,
+        "stall_events": sum(e.kind == "stall" for e in flight.events),
+        "stall_aoa_time_pct": share(traj.angle_of_attack_rad > jm.STALL_AOA_RAD),
+        "min_airspeed_margin_pct": 100.0 * float(np.min(margin)),
+        "min_airspeed_mps": float(np.min(traj.airspeed_mps)),
+        "min_eas_mps": float(np.min(traj.eas_mps)),
+        "max_bank_deg": math.degrees(float(np.max(np.abs(traj.roll_rad)))),
+        "max_alpha_deg": math.degrees(float(np.max(traj.angle_of_attack_rad))),
+        "stall_protection_pct": share(traj.stall_protection),
+        "bank_limit_pct": share(traj.bank_limited),
+        "power_limit_pct": share(np.maximum(traj.power_limited, traj.throttle_saturated)),
+        "trim_airspeed_mps": flight.trim_airspeed_mps,
+        "rate_hz": flight.rate_hz,
+        "guidance_rate_hz": flight.guidance_rate_hz,
+        "events": [e.as_dict() for e in flight.events],
+    }

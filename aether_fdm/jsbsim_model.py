@@ -1,0 +1,212 @@
+"""The JSBSim edge: loads ``aircraft/aether_haps``, trims it, and reads and writes its properties.
+
+Every JSBSim property name the project uses is in this file (``WRITE``, ``READ``); property
+nodes are fetched once and read/written through them. Units at this edge are JSBSim's
+(ft, ft/s, slug/ft^3, deg where the name says so); they are converted here and nowhere else.
+"""
+
+import contextlib
+import math
+import os
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+os.environ.setdefault("JSBSIM_DEBUG", "0")  # no start-up banner on stdout
+import jsbsim  # noqa: E402
+
+from .errors import InputError  # noqa: E402
+
+FT_M = 0.3048  # [m/ft]
+SLUGFT3_KGM3 = 515.3788184  # [kg/m^3 per slug/ft^3]
+STALL_AOA_RAD = math.radians(10.0)  # angle of attack at CL_max in aether_haps.xml's lift table
+
+# Properties the wrapper writes (all declared by the model or by JSBSim itself).
+WRITE = {
+    "ic_altitude_ft": "ic/h-sl-ft",
+    "ic_tas_fps": "ic/vt-fps",
+    "ic_heading_deg": "ic/psi-true-deg",
+    "ic_latitude_deg": "ic/lat-geod-deg",
+    "ic_longitude_deg": "ic/long-gc-deg",
+    "ic_gamma_deg": "ic/gamma-deg",
+    "engines_running": "propulsion/set-running",
+    "trim": "simulation/do_simple_trim",
+    "random_seed": "simulation/randomseed",
+    "turbulence_type": "atmosphere/turb-type",
+    "turbulence_severity": "atmosphere/turbulence/milspec/severity",
+    "turbulence_wind_fps": "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+    "engage": "ap/engage",
+    "airspeed_setpoint_mps": "ap/airspeed-setpoint-mps",
+    "heading_setpoint_rad": "ap/heading-setpoint-rad",
+    "flight_path_setpoint_rad": "ap/flight-path-setpoint-rad",
+    "stall_margin": "ap/stall-margin",
+    "bank_limit_rad": "ap/bank-limit-rad",
+    "mass_kg": "ap/const/mass-kg",
+    "wing_area_m2": "ap/const/wing-area-m2",
+    "cl_max": "ap/const/cl-max",
+    "wind_north_fps": "atmosphere/wind-north-fps",
+    "wind_east_fps": "atmosphere/wind-east-fps",
+    "wind_down_fps": "atmosphere/wind-down-fps",
+    "power_available_norm": "systems/electrical/power-available-norm",
+    "shaft_power_limit_w": "systems/electrical/shaft-power-limit-w",
+    "motor_efficiency": "systems/electrical/motor-efficiency",
+}
+
+# Properties the wrapper reads, in the order of ``HapsFDM.read()``.
+READ = {
+    "sim_time_s": "simulation/sim-time-sec",
+    "latitude_deg": "position/lat-geod-deg",
+    "longitude_deg": "position/long-gc-deg",
+    "altitude_ft": "position/h-sl-ft",
+    "tas_fps": "velocities/vt-fps",
+    "eas_fps": "velocities/ve-fps",
+    "v_north_fps": "velocities/v-north-fps",
+    "v_east_fps": "velocities/v-east-fps",
+    "h_dot_fps": "velocities/h-dot-fps",
+    "roll_rad": "attitude/phi-rad",
+    "pitch_rad": "attitude/theta-rad",
+    "heading_rad": "attitude/psi-rad",
+    "aoa_rad": "aero/alpha-rad",
+    "cl": "aero/cl-haps",
+    "rho_slugft3": "atmosphere/rho-slugs_ft3",
+    "throttle": "fcs/throttle-pos-norm[0]",
+    "motor_w": "systems/electrical/motor-power-w",
+    "shaft_w": "systems/electrical/shaft-power-w",
+    "stall_speed_mps": "ap/v-stall-mps",
+    "stall_protection": "ap/stall-protection-active",
+    "bank_limited": "ap/bank-limit-active",
+    "power_limited": "ap/flight-path-limited-by-power",
+    "throttle_saturated": "ap/throttle-saturated",
+    "fcs_clock_ratio": "ap/diag/fcs-clock-ratio",
+}
+READ_INDEX = {name: i for i, name in enumerate(READ)}
+
+
+class TrimError(InputError):
+    """The model could not be trimmed at the requested condition."""
+
+
+@contextlib.contextmanager
+def _captured_stdout(lines):
+    """Collect what JSBSim's C++ code prints on file descriptor 1 into ``lines``."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(line.strip() for line in tmp.read().decode("utf-8", "replace").splitlines() if line.strip())
+
+
+def aircraft_root():
+    """Folder that holds ``aircraft/<model>/`` (the package's copy, or the checkout's)."""
+    try:
+        folder = Path(str(resources.files("aether_fdm.aircraft")))
+    except ModuleNotFoundError:  # a checkout used without installing it
+        folder = Path(__file__).resolve().parents[1] / "aircraft"
+    if folder.name != "aircraft" or not folder.is_dir():
+        raise InputError(f"{folder}: the aircraft folder is missing from the installation")
+    return folder.parent
+
+
+class HapsFDM:
+    """One JSBSim instance of the scenario's aircraft at a fixed physics rate."""
+
+    def __init__(self, scenario, rate_hz, seed=0, turbulence_severity=0):
+        name = scenario.fdm.aircraft
+        root = aircraft_root()
+        if not (root / "aircraft" / name / f"{name}.xml").is_file():
+            raise InputError(f"{scenario.source}: fdm.aircraft: no JSBSim model {name!r} in {root / 'aircraft'}")
+        self.fdm = jsbsim.FGFDMExec(str(root))
+        self.fdm.set_debug_level(0)
+        self.dt_s = 1.0 / rate_hz
+        self.fdm.set_dt(self.dt_s)  # before load_model: the FCS components take dt when they are built
+        if not self.fdm.load_model(name):
+            raise InputError(f"{scenario.source}: fdm.aircraft: JSBSim could not load {name!r}")
+        pm = self.fdm.get_property_manager()
+        self._w = {k: pm.get_node(p) for k, p in WRITE.items()}
+        self._r = [pm.get_node(p) for p in READ.values()]
+        self._get = [n.get_double_value for n in self._r]
+        self._check_airframe(scenario)
+        a, f = scenario.airframe, scenario.fdm
+        for key, value in [("mass_kg", a.mass_kg), ("wing_area_m2", a.wing_area_m2), ("cl_max", a.cl_max),
+                           ("stall_margin", f.stall_margin), ("bank_limit_rad", f.bank_limit_rad),
+                           ("motor_efficiency", f.motor_efficiency), ("random_seed", seed)]:  # fmt: skip
+            self.write(key, value)
+        if turbulence_severity > 0:
+            self.write("turbulence_type", 3)  # MIL-F-8785C Dryden
+            self.write("turbulence_severity", turbulence_severity)
+            self.write("turbulence_wind_fps", 15.0 / FT_M)
+
+    def _check_airframe(self, scenario):
+        weight_n = self.fdm["inertia/weight-lbs"] * 4.4482216
+        mass_kg = weight_n / 9.80665
+        if abs(mass_kg - scenario.airframe.mass_kg) > 0.01 * scenario.airframe.mass_kg:
+            raise InputError(f"{scenario.source}: aircraft.mass: {scenario.airframe.mass_kg:g} kg does not match the "
+                             f"{mass_kg:.1f} kg of the JSBSim model {scenario.fdm.aircraft!r}")  # fmt: skip
+
+    def write(self, key, value):
+        self._w[key].set_double_value(float(value))
+
+    def read(self):
+        """All of ``READ`` as a list of floats, in its order (JSBSim units)."""
+        return [get() for get in self._get]
+
+    def place(self, latitude_deg, longitude_deg, altitude_m, tas_mps, heading_rad):
+        """Initial condition: level flight at the position, airspeed and heading given."""
+        self.write("ic_latitude_deg", latitude_deg)
+        self.write("ic_longitude_deg", longitude_deg)
+        self.write("ic_altitude_ft", altitude_m / FT_M)
+        self.write("ic_tas_fps", tas_mps / FT_M)
+        self.write("ic_heading_deg", math.degrees(heading_rad))
+        self.write("ic_gamma_deg", 0.0)
+        self.write("engage", 0.0)
+        for key in ("wind_north_fps", "wind_east_fps", "wind_down_fps"):
+            self.write(key, 0.0)
+        if not self.fdm.run_ic():
+            raise TrimError(f"JSBSim rejected the initial condition at {altitude_m:.0f} m, {tas_mps:.1f} m/s")
+        self.write("engines_running", -1)
+
+    def trim(self, altitude_m, tas_mps):
+        """Full trim in still air; TrimError names the condition that failed."""
+        said = []
+        try:  # through fdm[...]: a trim failure thrown through a property node aborts the process
+            with _captured_stdout(said):
+                self.fdm[WRITE["trim"]] = 1
+        except jsbsim.TrimFailureError as exc:
+            why = "; ".join(line for line in said if "trim" in line.lower()) or str(exc).strip()
+            raise TrimError(f"could not trim level flight at {tas_mps:.1f} m/s true airspeed, {altitude_m:.0f} m, "
+                            f"still air: {why}") from None  # fmt: skip
+
+    def engage(self, airspeed_mps, heading_rad, gamma_rad):
+        self.command(airspeed_mps, heading_rad, gamma_rad)
+        self.write("engage", 1.0)
+
+    def command(self, airspeed_mps, heading_rad, gamma_rad):
+        """Autopilot set-points: true airspeed [m/s], compass heading [rad], flight path [rad]."""
+        self._w["airspeed_setpoint_mps"].set_double_value(airspeed_mps)
+        self._w["heading_setpoint_rad"].set_double_value(heading_rad)
+        self._w["flight_path_setpoint_rad"].set_double_value(gamma_rad)
+
+    def set_wind(self, north_mps, east_mps, down_mps=0.0):
+        """Velocity of the air mass (toward which it blows) [m/s]."""
+        self._w["wind_north_fps"].set_double_value(north_mps / FT_M)
+        self._w["wind_east_fps"].set_double_value(east_mps / FT_M)
+        self._w["wind_down_fps"].set_double_value(down_mps / FT_M)
+
+    def set_power(self, available_norm, shaft_limit_w):
+        self._w["power_available_norm"].set_double_value(available_norm)
+        self._w["shaft_power_limit_w"].set_double_value(shaft_limit_w)
+
+    def run(self, steps):
+        """Advance ``steps`` physics steps; False if JSBSim stopped."""
+        run = self.fdm.run
+        for _ in range(steps):
+            if not run():
+                return False
+        return True
