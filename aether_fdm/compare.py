@@ -14,7 +14,7 @@ fly what it was commanded come from the 6-DoF autopilot's flags, each with its r
 import numpy as np
 
 MIN_PERIOD_S = 10.0  # shorter flag episodes are not reported as periods [s]
-MERGE_GAP_S = 5.0  # episodes closer than this are merged [s]
+MERGE_GAP_S = 60.0  # episodes closer than this are merged [s]
 REASONS = {
     "stall_protection": "stall protection",
     "bank_limited": "bank limit",

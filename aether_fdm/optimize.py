@@ -1,10 +1,9 @@
 """``python -m aether_fdm.optimize``: optimise a station-keeping schedule and write its report."""
 
-import argparse
 import sys
 
 from . import __version__
-from .cli import Parser, add_common, default_out, nonnegative_int, positive_int, run, summary_table, write_outputs
+from .cli import add_common, make_parser, default_out, nonnegative_int, positive_int, run, summary_table, write_outputs
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
@@ -25,12 +24,8 @@ exit status: 0 done, 2 bad input (nothing written).
 
 
 def parser():
-    p = Parser(
-        prog="python -m aether_fdm.optimize",
-        description="Optimise a 24 h station-keeping schedule (PSO on the kinematic model) and report it.",
-        epilog=EXAMPLES,
-        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(prog, max_help_position=32),
-    )
+    p = make_parser("python -m aether_fdm.optimize",
+                    "Optimise a 24 h station-keeping schedule (PSO on the kinematic model) and report it.", EXAMPLES)
     add_common(p)
     p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default: 0)")
     p.add_argument("--particles", type=positive_int, help="swarm size (default: the scenario's)")

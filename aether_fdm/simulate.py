@@ -1,9 +1,8 @@
 """``python -m aether_fdm.simulate``: replay a schedule in the kinematic model and report it."""
 
-import argparse
 import sys
 
-from .cli import Parser, add_common, default_out, run, summary_table, write_outputs
+from .cli import add_common, make_parser, default_out, run, summary_table, write_outputs
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .scenario import load_scenario, shipped_scenarios
@@ -22,12 +21,8 @@ exit status: 0 done, 2 bad input (nothing written).
 
 
 def parser():
-    p = Parser(
-        prog="python -m aether_fdm.simulate",
-        description="Fly a schedule file in the kinematic model and write its metrics, trajectory and figures.",
-        epilog=EXAMPLES,
-        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(prog, max_help_position=32),
-    )
+    p = make_parser("python -m aether_fdm.simulate",
+                    "Fly a schedule file in the kinematic model and write its metrics, trajectory and figures.", EXAMPLES)
     p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
     add_common(p)
     p.add_argument("--open-loop", action="store_true", help="fly the commands as they are, without the guidance layer")
