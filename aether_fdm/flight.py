@@ -87,11 +87,14 @@ def _first_command(scenario, schedule, closed_loop):
     return v, psi, theta
 
 
-def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None):
+def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None,
+                 on_tick=None):  # fmt: skip
     """Fly ``schedule`` in JSBSim for ``hours`` (default: the schedule's horizon).
 
-    ``progress(sim_s, wall_s)`` is called every simulated minute. Raises InputError
-    (TrimError) when the start cannot be trimmed; everything after the trim is a result.
+    ``progress(sim_s, wall_s)`` is called every simulated minute; ``on_tick(sim_s, row)``
+    after every guidance tick with the record row just written (``FDM_CHANNELS`` order;
+    telemetry hooks in there). Raises InputError (TrimError) when the start cannot be
+    trimmed; everything after the trim is a result.
     """
     f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
     closed_loop = scenario.mission.closed_loop if closed_loop is None else bool(closed_loop)
@@ -178,6 +181,8 @@ def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None,
             empty = not empty
             events.append(Event(t_h, "battery_empty" if empty else "battery_recovered",
                                 f"solar {solar_w:.0f} W, load {out_w:.0f} W"))  # fmt: skip
+        if on_tick is not None:
+            on_tick(t_s, record[k])
         if lost or k == n_ticks:
             break
 
