@@ -38,14 +38,14 @@ class GuidanceParams(NamedTuple):
 
 @njit(cache=True)
 def wrap_pi(angle_rad):
-    """Angle wrapped to [-pi, pi)."""
-    return (angle_rad + math.pi) % TWO_PI - math.pi
+    """Angle wrapped to [-pi, pi) (floor, not fmod: several times faster in the swarm loop)."""
+    return angle_rad - TWO_PI * math.floor((angle_rad + math.pi) / TWO_PI)
 
 
 @njit(cache=True)
 def wrap_2pi(angle_rad):
     """Angle wrapped to [0, 2 pi)."""
-    return angle_rad % TWO_PI
+    return angle_rad - TWO_PI * math.floor(angle_rad / TWO_PI)
 
 
 @njit(cache=True)

@@ -64,8 +64,8 @@ def _fly(controls, segment_s, n_steps, dt_s, start_h, x0_m, y0_m, z0_m, energy0_
         dist_int = dist_max = t_in = viol_int = viol_t = stall_t = stall_int = 0.0
         soc_min = energy / battery.capacity_wh
         z_min = z_max = z
-        psi_last = theta_last = math.nan  # trigonometry is reused while the angle holds
-        cos_psi = sin_psi = cos_theta = sin_theta = 0.0
+        psi_last = theta_last = z_last = math.nan  # trigonometry and density are reused while they hold
+        cos_psi = sin_psi = cos_theta = sin_theta = rho = 0.0
         for k in range(n_steps + 1):
             t_h = start_h + k * dt_h
             seg = min(int(k * dt_s / segment_s), n_segments - 1)
@@ -82,7 +82,8 @@ def _fly(controls, segment_s, n_steps, dt_s, start_h, x0_m, y0_m, z0_m, energy0_
             v_n = v * cos_theta * cos_psi + w_n
             v_e = v * cos_theta * sin_psi + w_e
             v_z = v * sin_theta
-            rho = density_scalar(z)
+            if z != z_last:
+                rho, z_last = density_scalar(z), z
             cl, cd, drag, prop_w, out_w = flight_power_cs(airframe, rho, v, cos_theta, sin_theta)
             solar_w = solar[k]
             energy_next, curt_w, loss_w, unserved_w = battery_step(battery, energy, solar_w, out_w, dt_h)

@@ -30,8 +30,8 @@ from aether_fdm.atmosphere import density_scalar
 from aether_fdm.battery import battery_step
 from aether_fdm.guidance import guidance
 from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import optimize_schedule, search_box, swarm_cost, upwind_schedule
-from aether_fdm.pso import PSOOptions, minimize
+from aether_fdm.planner import initial_swarm, optimize_schedule, search_box, swarm_cost, upwind_schedule
+from aether_fdm.pso import PSOOptions, minimize, project
 from aether_fdm.scenario import load_scenario
 from aether_fdm.solar import solar_power_w
 from aether_fdm.wind import wind_velocity
@@ -73,30 +73,47 @@ def python_loop(scenario, controls, segment_h):
     return results
 
 
-def bench_simulator(scenario, repeats):
+def swarms(scenario):
+    """64-particle swarms: the optimiser's own initial swarm, and two extremes. Steps cost
+    more when guidance is active and the aircraft climbs (trigonometry, density per step)."""
     rng = np.random.default_rng(0)
-    base = upwind_schedule(scenario).controls()
-    controls = base + rng.normal(0.0, 1.0, (64, 12, 3)) * [2.0, 0.3, 0.02]
-    kin.fly_swarm(scenario, controls, 2.0)  # compile / load cache
+    lower, upper, circular = search_box(scenario, 12)
+    uniform = lower + rng.random((64, lower.size)) * (upper - lower)
+    initial = uniform.copy()
+    guided = initial_swarm(scenario, 12, rng)
+    initial[: len(guided)] = project(guided, lower, upper, circular)
+    base = upwind_schedule(scenario).controls().ravel()
+    return {
+        "optimiser's initial swarm (half near upwind, half uniform)": initial.reshape(64, 12, 3),
+        "uniform in the box (guidance and altitude hold busy)": uniform.reshape(64, 12, 3),
+        "64 copies of the upwind schedule (level, no guidance)": np.tile(base, (64, 1)).reshape(64, 12, 3),
+    }
+
+
+def bench_simulator(scenario, repeats):
     steps = 64 * kin.step_count(24.0, scenario.mission.time_step_s)
     threads = numba.get_num_threads()
-    t_all = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
-    numba.set_num_threads(1)
-    t_one = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
-    numba.set_num_threads(threads)
-    n_py = 2
+    print("(a) compiled swarm simulator, 64 particles x 1440 one-minute steps, particle-steps/s (median of %d)" % repeats)
+    rates = {}
+    for name, controls in swarms(scenario).items():
+        kin.fly_swarm(scenario, controls, 2.0)  # compile / load cache
+        t_all = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+        numba.set_num_threads(1)
+        t_one = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+        numba.set_num_threads(threads)
+        rates[name] = (steps / t_all, steps / t_one, controls)
+        print(f"    {name:<58s} {threads} threads {steps / t_all / 1e6:6.1f} M/s, 1 thread {steps / t_one / 1e6:6.1f} M/s")
+    name = next(iter(rates))
+    rate_all, rate_one, controls = rates[name]
+    n_py = 4
     t_py = median_time(lambda: python_loop(scenario, controls[:n_py], 2.0), 3)
     # the plain loop is the same model: check it lands where the compiled one does
-    summary, traj = kin.fly_swarm(scenario, controls[:n_py], 2.0, record=True)
+    _, traj = kin.fly_swarm(scenario, controls[:n_py], 2.0, record=True)
     for p, (x, y, z, e, dist_int) in enumerate(python_loop(scenario, controls[:n_py], 2.0)):
         assert abs(x - traj[p, -1, kin.C_X]) < 1e-6 and abs(e - traj[p, -1, kin.C_ENERGY]) < 1e-6
-    rate_all, rate_one = steps / t_all, steps / t_one
     rate_py = n_py * steps / 64 / t_py
-    print("(a) compiled swarm simulator, 64 particles x 1440 one-minute steps (median of %d)" % repeats)
-    print(f"    {threads} threads: {t_all * 1e3:8.2f} ms per swarm  {rate_all / 1e6:8.2f} M particle-steps/s")
-    print(f"    1 thread : {t_one * 1e3:8.2f} ms per swarm  {rate_one / 1e6:8.2f} M particle-steps/s")
-    print("(b) per-particle Python loop (same physics, interpreted), median of 3")
-    print(f"    {rate_py / 1e3:8.2f} k particle-steps/s   compiled/Python = {rate_all / rate_py:,.0f}x "
+    print(f"(b) per-particle Python loop (same physics, interpreted), first {n_py} particles of the initial swarm, median of 3")
+    print(f"    {rate_py / 1e3:8.1f} k particle-steps/s   compiled/Python = {rate_all / rate_py:,.0f}x "
           f"({rate_one / rate_py:,.0f}x on one thread)")  # fmt: skip
 
 
@@ -111,7 +128,8 @@ def bench_optimisation(scenario, seeds):
     print(f"(c) default optimisation ({o.n_particles} particles x {o.n_iterations} iterations + {o.refine_rounds} "
           f"refinement rounds, {plans[0].nfev} schedules x 1440 steps)")  # fmt: skip
     print(f"    optimisation wall time: median {statistics.median(times):.3f} s over seeds {list(seeds)} "
-          f"(min {min(times):.3f}, max {max(times):.3f})")  # fmt: skip
+          f"(min {min(times):.3f}, max {max(times):.3f}); "
+          f"{plans[0].nfev * 1440 / statistics.median(times) / 1e6:.1f} M particle-steps/s including the PSO")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "aether_fdm.optimize", "--quiet", "--force", "--out", tmp]
         subprocess.run(cmd, check=True)  # warm caches
