@@ -11,7 +11,7 @@
     fcs/aileron-pos-rad   > 0 : right roll (right wing down, Cl_da > 0)
     fcs/rudder-pos-rad    > 0 : trailing edge left  -> nose-left yawing moment (Cn_dr < 0)
 
-  MASS ESTIMATE (span-wise distribution, computed in the scratch script inertia.py):
+  MASS ESTIMATE (span-wise distribution, computed from the table below):
     item                                    mass   x[m]   y[m]            z[m]
     wing structure (spar, ribs, skin)       26.0   0.45   uniform +-11.18  0.00
     solar film + encapsulation               6.0   0.50   uniform +-11.18  0.02

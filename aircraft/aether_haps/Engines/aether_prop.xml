@@ -6,8 +6,7 @@
   + hub, spinner, motor rotor (direct drive). Light propellers make the JSBSim trim fail
   (see shared notes), 1 kg m2 is realistic for this size.
 
-  C_T and C_P vs advance ratio J = V/(n D) come from an analytic model (scratch script
-  prop_design.py, not part of the deliverable):
+  C_T and C_P vs advance ratio J = V/(n D) come from an analytic model:
      C_T(J) = 0.09 (1 - (J/1.55)^1.5)
      C_P(J) = 1.045 C_T J / eta_ideal(C_T, J) + 0.0025 ((5.55 + J^2)/5.55)^1.5
   eta_ideal = momentum-theory efficiency 2/(1+sqrt(1+8 C_T/(pi J^2))), factor 1.045 for
