@@ -37,6 +37,16 @@ positive_int = _whole_number(1)
 nonnegative_int = _whole_number(0)
 
 
+def positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
 def make_parser(prog, description, examples):
     """A Parser whose help ends with the examples, formatted as written."""
     return Parser(
@@ -54,6 +64,20 @@ def add_common(parser):
     parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     parser.add_argument("--version", action="version", version=f"aether_fdm {__version__}")
+
+
+def scenario_for_schedule(scenario_option, doc):
+    """The scenario a schedule file is flown in: ``--scenario``, else the file's ``scenario``
+    key when it names a shipped scenario, else seed; with the file's planning options
+    (``planning.stall_aware``) applied, so a replay flies what was planned."""
+    from .scenario import load_scenario, shipped_scenarios
+
+    named = doc.get("scenario") if isinstance(doc, dict) else None
+    scenario = load_scenario(scenario_option or (named if named in shipped_scenarios() else "seed"))
+    planning = doc.get("planning") if isinstance(doc, dict) else None
+    if isinstance(planning, dict) and isinstance(planning.get("stall_aware"), bool):
+        scenario = scenario.with_options(stall_aware=planning["stall_aware"])
+    return scenario
 
 
 def default_out(scenario_name, kind):

@@ -9,6 +9,9 @@ Terms and units (all dimensionless numbers once multiplied by their weights):
                violating steps at the default 1-minute step, independent of the step)
 - J_stall    = lambda_stall (integral of max(0, CL / CL_max - 1) dt)^2      [h], only when
                the scenario enables the stall penalty
+- J_periodic = lambda_periodic (max(0, SoC_0 - SoC_end)^2 + d_end^2)       SoC in percentage
+               points, d_end in km; only with ``periodic``: the horizon must end with at least
+               the SoC it started with, back over the station, so the day can repeat
 """
 
 from typing import NamedTuple
@@ -27,10 +30,13 @@ class CostWeights(NamedTuple):
     lambda_count: float  # per minute spent outside the altitude band
     stall_penalty: bool  # add J_stall
     lambda_stall: float  # per h^2 of integrated relative CL excess
+    periodic: bool = False  # add J_periodic
+    lambda_periodic: float = 0.0  # per (percentage point)^2 of SoC lost and per km^2 of final distance
 
 
-def cost_terms(summary, weights, min_soc, radius_m):
-    """Cost terms for one summary (S,) or a swarm of summaries (P, S); see the module doc."""
+def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
+    """Cost terms for one summary (S,) or a swarm of summaries (P, S); see the module doc.
+    ``initial_soc`` [fraction] is needed when ``weights.periodic``."""
     s = np.asarray(summary, dtype=float)
     duration_s = s[..., kin.S_DURATION]
     tracking = s[..., kin.S_DISTANCE_INTEGRAL] / 1000.0 / 3600.0
@@ -45,5 +51,10 @@ def cost_terms(summary, weights, min_soc, radius_m):
     stall = np.zeros_like(tracking)
     if weights.stall_penalty:
         stall = weights.lambda_stall * (s[..., kin.S_STALL_INTEGRAL] / 3600.0) ** 2
-    total = tracking + battery + distance + altitude + stall
-    return {"tracking": tracking, "battery": battery, "distance": distance, "altitude": altitude, "stall": stall, "total": total}
+    periodic = np.zeros_like(tracking)
+    if weights.periodic:
+        soc_lost_pp = np.maximum(0.0, 100.0 * (initial_soc - s[..., kin.S_SOC_FINAL]))
+        periodic = weights.lambda_periodic * (soc_lost_pp**2 + (s[..., kin.S_DISTANCE_FINAL] / 1000.0) ** 2)
+    total = tracking + battery + distance + altitude + stall + periodic
+    return {"tracking": tracking, "battery": battery, "distance": distance, "altitude": altitude, "stall": stall,
+            "periodic": periodic, "total": total}  # fmt: skip

@@ -13,6 +13,11 @@ clamped to the pitch bounds, with beta ramping 0 -> 1 as the altitude error |z_t
 grows from ``beta_start_m`` to ``beta_full_m`` (the same shape as alpha; 1200 and 1800 m
 in the seed, i.e. 60 % and 90 % of the 2 km half-band, as 30 and 45 km are 60 % and 90 %
 of the 50 km station radius).
+
+Airspeed: the command passes through, except that a stall-aware scenario never flies
+below ``stall_margin`` x the stall speed at the current altitude, in equivalent-airspeed
+terms: V >= margin V_s,EAS sqrt(rho_0 / rho(z)) (the same floor as the 6-DoF autopilot's
+stall protection). ``stall_margin`` = 0 turns the floor off (the seed document has none).
 """
 
 import math
@@ -20,7 +25,10 @@ from typing import NamedTuple
 
 from numba import njit
 
+from .atmosphere import density_scalar
+
 TWO_PI = 2.0 * math.pi
+RHO_SEA_LEVEL_KGPM3 = 1.225  # ISA 1976 sea-level density, the reference of equivalent airspeed
 
 
 class GuidanceParams(NamedTuple):
@@ -34,6 +42,16 @@ class GuidanceParams(NamedTuple):
     target_altitude_m: float  # z_target [m]
     pitch_min_rad: float  # lower pitch bound [rad]
     pitch_max_rad: float  # upper pitch bound [rad]
+    stall_margin: float = 0.0  # airspeed floor / stall speed; 0 = no floor [-]
+    stall_speed_eas_mps: float = 0.0  # level-flight stall speed, equivalent airspeed [m/s]
+
+
+@njit(cache=True)
+def stall_floor_mps(params, altitude_m):
+    """Lowest true airspeed the guidance flies at ``altitude_m`` (0 when the floor is off)."""
+    if params.stall_margin <= 0.0:
+        return 0.0
+    return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO_SEA_LEVEL_KGPM3 / density_scalar(altitude_m))
 
 
 @njit(cache=True)
@@ -68,7 +86,8 @@ def blend_heading(heading_a_rad, heading_b_rad, weight_b):
 def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m, altitude_m):
     """Effective (airspeed [m/s], heading [rad], pitch [rad], alpha, beta) for a state.
 
-    Airspeed passes through; heading and pitch are blended as the module describes.
+    Airspeed passes through (above the stall floor when it is on); heading and pitch are
+    blended as the module describes.
     """
     alpha = ramp(math.sqrt(x_m * x_m + y_m * y_m), params.alpha_start_m, params.alpha_full_m)
     heading = heading_cmd_rad
@@ -80,4 +99,7 @@ def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m,
     beta = ramp(abs(error_m), params.beta_start_m, params.beta_full_m)
     pitch = (1.0 - beta) * pitch_cmd_rad + beta * params.kp_rad_per_m * error_m
     pitch = min(max(pitch, params.pitch_min_rad), params.pitch_max_rad)
-    return airspeed_cmd_mps, heading, pitch, alpha, beta
+    airspeed = airspeed_cmd_mps
+    if params.stall_margin > 0.0:
+        airspeed = max(airspeed, stall_floor_mps(params, altitude_m))
+    return airspeed, heading, pitch, alpha, beta

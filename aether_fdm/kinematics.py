@@ -42,11 +42,11 @@ CHANNELS = (
 SUMMARY = (
     "duration_s", "distance_integral_m_s", "distance_max_m", "time_in_station_s", "soc_min",
     "altitude_violation_integral_m_s", "altitude_violation_time_s",
-    "stall_time_s", "stall_integral_s", "altitude_min_m", "altitude_max_m", "soc_final",
+    "stall_time_s", "stall_integral_s", "altitude_min_m", "altitude_max_m", "soc_final", "distance_final_m",
 )  # fmt: skip
 (S_DURATION, S_DISTANCE_INTEGRAL, S_DISTANCE_MAX, S_TIME_IN_STATION, S_SOC_MIN,
  S_ALTITUDE_VIOLATION_INTEGRAL, S_ALTITUDE_VIOLATION_TIME, S_STALL_TIME, S_STALL_INTEGRAL,
- S_ALTITUDE_MIN, S_ALTITUDE_MAX, S_SOC_FINAL) = range(len(SUMMARY))  # fmt: skip
+ S_ALTITUDE_MIN, S_ALTITUDE_MAX, S_SOC_FINAL, S_DISTANCE_FINAL) = range(len(SUMMARY))  # fmt: skip
 
 
 @njit(cache=True, parallel=True)
@@ -125,6 +125,7 @@ def _fly(controls, segment_s, n_steps, dt_s, start_h, x0_m, y0_m, z0_m, energy0_
         out[S_SOC_MIN], out[S_ALTITUDE_VIOLATION_INTEGRAL], out[S_ALTITUDE_VIOLATION_TIME] = soc_min, viol_int, viol_t
         out[S_STALL_TIME], out[S_STALL_INTEGRAL] = stall_t, stall_int
         out[S_ALTITUDE_MIN], out[S_ALTITUDE_MAX], out[S_SOC_FINAL] = z_min, z_max, energy / battery.capacity_wh
+        out[S_DISTANCE_FINAL] = math.sqrt(x * x + y * y)
 
 
 def step_count(duration_h, time_step_s):
@@ -209,6 +210,7 @@ def summarize(scenario, data, dt_s, channels=CHANNELS):
     out[S_STALL_INTEGRAL] = np.sum(excess) * dt_s
     out[S_ALTITUDE_MIN], out[S_ALTITUDE_MAX] = np.min(z), np.max(z)
     out[S_SOC_FINAL] = col["soc"][-1]
+    out[S_DISTANCE_FINAL] = d[-1]
     return out
 
 

@@ -54,7 +54,7 @@ def compute_metrics(scenario, traj):
     stalled = traj.cl[:n] > scenario.airframe.cl_max
     ledger = energy_ledger(traj)
     throughput = ledger["solar"] + ledger["consumed"]
-    terms = cost_terms(traj.summary, scenario.cost, scenario.battery.min_soc, st.radius_m)
+    terms = cost_terms(traj.summary, scenario.cost, scenario.battery.min_soc, st.radius_m, scenario.battery.initial_soc)
     min_soc_pct = 100.0 * float(np.min(traj.soc))
     ground_speed = np.hypot(traj.ground_north_mps, traj.ground_east_mps)
     metrics = {
@@ -91,6 +91,7 @@ def compute_metrics(scenario, traj):
         "cost_distance": float(terms["distance"]),
         "cost_altitude": float(terms["altitude"]),
         "cost_stall": float(terms["stall"]),
+        "cost_periodic": float(terms["periodic"]),
         "closed_loop": bool(traj.closed_loop),
         "time_step_s": float(traj.dt_s),
     }

@@ -3,7 +3,7 @@
 import sys
 
 from . import __version__
-from .cli import add_common, make_parser, default_out, nonnegative_int, positive_int, run, summary_table, write_outputs
+from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, positive_int, run, summary_table, write_outputs
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
@@ -16,6 +16,8 @@ examples:
   python -m aether_fdm.optimize --seed 3 --out runs/s3   # reproducible bit for bit
   python -m aether_fdm.optimize --particles 96 --iterations 300 --segments 24
   python -m aether_fdm.optimize --scenario my_haps.toml  # a scenario file (see README)
+  python -m aether_fdm.optimize --stall-aware            # no planned airspeed below the stall margin
+  python -m aether_fdm.optimize --hours 72 --periodic    # three days, ending as it started
 
 writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
 fig1_convergence.png, fig2_energy.png, fig3_trajectory.png, fig4_distributions.png.
@@ -31,12 +33,19 @@ def parser():
     p.add_argument("--particles", type=positive_int, help="swarm size (default: the scenario's)")
     p.add_argument("--iterations", type=nonnegative_int, help="PSO iterations (default: the scenario's)")
     p.add_argument("--segments", type=positive_int, help="schedule segments over the horizon (default: the scenario's)")
+    p.add_argument("--hours", type=positive_float, help="planning horizon [h], e.g. 72 (default: the scenario's; "
+                   "keeps the segment length unless --segments is given)")  # fmt: skip
+    p.add_argument("--stall-aware", action="store_true", help="plan no airspeed below the stall margin (fdm.stall_margin)")
+    p.add_argument("--periodic", action="store_true", help="end the horizon with the starting SoC, over the station")
     return p
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    scenario = load_scenario(args.scenario or "seed").with_options(args.particles, args.iterations, args.segments)
+    scenario = load_scenario(args.scenario or "seed").with_options(
+        args.particles, args.iterations, args.segments, hours=args.hours,
+        stall_aware=True if args.stall_aware else None, periodic=True if args.periodic else None,
+    )  # fmt: skip
     out_dir = args.out or default_out(scenario.name, "plan")
     check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
     bar = None
@@ -63,6 +72,7 @@ def main(argv=None):
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
     best = plan.schedule.to_dict(
         scenario=scenario.name, seed=plan.seed, generator=f"aether_fdm {__version__}",
+        planning={"stall_aware": scenario.bounds.stall_aware, "periodic": scenario.cost.periodic},
         metrics={k: metrics[k] for k in keep},
     )  # fmt: skip
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}

@@ -19,6 +19,8 @@ import numpy as np
 
 from . import kinematics as kin
 from .cost import cost_terms
+from .errors import InputError
+from .guidance import stall_floor_mps
 from .pso import PSOOptions, compass_search, minimize
 from .schedule import Schedule
 
@@ -41,9 +43,15 @@ class OptimizerSettings(NamedTuple):
 
 
 def search_box(scenario, n_segments):
-    """(lower, upper, circular) of the 3 N decision vector."""
+    """(lower, upper, circular) of the 3 N decision vector. Stall-aware, no airspeed below
+    the stall floor at the bottom of the altitude band is searched (guidance raises the
+    airspeed further wherever the aircraft is higher)."""
     b = scenario.bounds
-    lower = np.tile([b.airspeed_min_mps, 0.0, b.pitch_min_rad], n_segments)
+    v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, scenario.station.altitude_min_m))
+    if v_min >= b.airspeed_max_mps:
+        raise InputError(f"{scenario.source}: bounds.airspeed_max: {b.airspeed_max_mps:g} m/s is below the stall floor "
+                         f"{v_min:.1f} m/s at {scenario.station.altitude_min_m:g} m")  # fmt: skip
+    lower = np.tile([v_min, 0.0, b.pitch_min_rad], n_segments)
     upper = np.tile([b.airspeed_max_mps, 2 * math.pi, b.pitch_max_rad], n_segments)
     circular = np.tile([False, True, False], n_segments)
     return lower, upper, circular
@@ -57,7 +65,8 @@ def upwind_schedule(scenario, n_segments=None, samples_per_segment=16):
     north, east = scenario.wind.velocity_mps(0.0, 0.0, scenario.station.initial_altitude_m, t)
     wn, we = north.mean(axis=1), east.mean(axis=1)
     b = scenario.bounds
-    airspeed = np.clip(np.hypot(wn, we), b.airspeed_min_mps, b.airspeed_max_mps)
+    v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, scenario.station.initial_altitude_m))
+    airspeed = np.clip(np.hypot(wn, we), v_min, b.airspeed_max_mps)
     heading = np.arctan2(-we, -wn) % (2 * math.pi)
     return Schedule(seg_h, airspeed, heading, np.zeros(n))
 
@@ -68,7 +77,8 @@ def swarm_cost(scenario, segment_h, closed_loop=None):
     def cost(positions):
         controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
         summary, _ = kin.fly_swarm(scenario, controls, segment_h, closed_loop)
-        return cost_terms(summary, scenario.cost, scenario.battery.min_soc, scenario.station.radius_m)["total"]
+        b, st = scenario.battery, scenario.station
+        return cost_terms(summary, scenario.cost, b.min_soc, st.radius_m, b.initial_soc)["total"]
 
     return cost
 

@@ -15,11 +15,11 @@ from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
-from .aerodynamics import Airframe
+from .aerodynamics import Airframe, stall_speed_mps
 from .battery import Battery
 from .cost import CostWeights
 from .errors import InputError
-from .guidance import GuidanceParams
+from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .planner import OptimizerSettings
 from .solar import HalfSineSun
 from .wind import LinearShearWind, WindField
@@ -72,7 +72,7 @@ SCHEMA = {
     },
     "bounds": {
         "airspeed_min": ("speed", "m/s"), "airspeed_max": ("speed", "m/s"),
-        "pitch_min": ("angle", "rad"), "pitch_max": ("angle", "rad"),
+        "pitch_min": ("angle", "rad"), "pitch_max": ("angle", "rad"), "stall_aware": (BOOL, None),
     },
     "guidance": {
         "enabled": (BOOL, None), "alpha_start": ("length", "m"), "alpha_full": ("length", "m"),
@@ -86,6 +86,7 @@ SCHEMA = {
         "lambda_soc": (NUMBER, None), "lambda_dist": (NUMBER, None), "lambda_avg": (NUMBER, None),
         "avg_limit": ("length", "m"), "lambda_alt": (NUMBER, None), "lambda_count": (NUMBER, None),
         "stall_penalty": (BOOL, None), "lambda_stall": (NUMBER, None),
+        "periodic": (BOOL, None), "lambda_periodic": (NUMBER, None),
     },
     "fdm": {
         "aircraft": (TEXT, None), "rate": ("frequency", "Hz"), "guidance_rate": ("frequency", "Hz"),
@@ -129,6 +130,7 @@ class Bounds(NamedTuple):
     airspeed_max_mps: float
     pitch_min_rad: float
     pitch_max_rad: float
+    stall_aware: bool  # plan no airspeed below fdm.stall_margin x V_stall at the planned altitude
 
 
 class Mission(NamedTuple):
@@ -162,9 +164,21 @@ class Scenario:
     def segment_h(self):
         return self.mission.duration_h / self.mission.n_segments
 
-    def with_options(self, particles=None, iterations=None, segments=None, closed_loop=None):
-        """A copy with the optimiser/mission overrides that the CLIs offer (None keeps)."""
-        opt, mis = self.optimizer, self.mission
+    def with_options(self, particles=None, iterations=None, segments=None, closed_loop=None, hours=None,
+                     stall_aware=None, periodic=None):  # fmt: skip
+        """A copy with the optimiser/mission overrides that the CLIs offer (None keeps).
+
+        ``hours`` changes the horizon and, unless ``segments`` is given too, keeps the
+        segment length (24 h in 12 segments -> 72 h in 36)."""
+        opt, mis, bounds, cost, guide = self.optimizer, self.mission, self.bounds, self.cost, self.guidance
+        if hours is not None:
+            n = segments if segments is not None else max(1, int(round(hours / self.segment_h)))
+            mis = mis._replace(duration_h=float(hours), n_segments=int(n))
+        if stall_aware is not None:
+            bounds = bounds._replace(stall_aware=bool(stall_aware))
+            guide = guide._replace(stall_margin=self.fdm.stall_margin if stall_aware else 0.0)
+        if periodic is not None:
+            cost = cost._replace(periodic=bool(periodic))
         if particles is not None:
             opt = opt._replace(n_particles=int(particles))
         if iterations is not None:
@@ -173,7 +187,7 @@ class Scenario:
             mis = mis._replace(n_segments=int(segments))
         if closed_loop is not None:
             mis = mis._replace(closed_loop=bool(closed_loop))
-        out = replace(self, optimizer=opt, mission=mis)
+        out = replace(self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide)
         out.validate()
         return out
 
@@ -339,12 +353,13 @@ def load_scenario(name_or_path="seed"):
         raise InputError(f'{label}: wind.model: unknown model "{v("wind.model")}" (known: "linear-shear")')
     if not v("wind.period") > 0:
         raise InputError(f"{label}: wind.period: must be > 0")
+    airframe = Airframe(v("aircraft.mass"), v("aircraft.wing_area"), v("aircraft.aspect_ratio"),
+                        v("aircraft.oswald_efficiency"), v("aircraft.cd0"), v("aircraft.cl_max"),
+                        v("aircraft.prop_efficiency"), v("aircraft.avionics_power"))
     return Scenario(
         name=v("name"),
         description=v("description", ""),
-        airframe=Airframe(v("aircraft.mass"), v("aircraft.wing_area"), v("aircraft.aspect_ratio"),
-                          v("aircraft.oswald_efficiency"), v("aircraft.cd0"), v("aircraft.cl_max"),
-                          v("aircraft.prop_efficiency"), v("aircraft.avionics_power")),
+        airframe=airframe,
         battery=Battery(v("battery.capacity"), v("battery.initial_soc"), v("battery.min_soc"),
                         v("battery.charge_efficiency"), v("battery.discharge_efficiency")),
         sun=HalfSineSun(v("solar.panel_area"), v("solar.panel_efficiency"), v("solar.irradiance"),
@@ -354,14 +369,18 @@ def load_scenario(name_or_path="seed"):
         station=Station(v("station.radius"), v("station.altitude_min"), v("station.altitude_max"),
                         v("station.initial_altitude"), v("station.target_altitude"),
                         math.degrees(v("station.latitude")), math.degrees(v("station.longitude"))),
-        bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max")),
+        bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max"),
+                      v("bounds.stall_aware")),
         guidance=GuidanceParams(v("guidance.alpha_start"), v("guidance.alpha_full"), v("guidance.kp"),
                                 v("guidance.beta_start"), v("guidance.beta_full"), v("station.target_altitude"),
-                                v("bounds.pitch_min"), v("bounds.pitch_max")),
+                                v("bounds.pitch_min"), v("bounds.pitch_max"),
+                                v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
+                                stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3)),
         mission=Mission(v("mission.start_time"), v("mission.duration"), v("mission.segments"),
                         v("mission.time_step"), v("guidance.enabled")),
         cost=CostWeights(v("cost.lambda_soc"), v("cost.lambda_dist"), v("cost.lambda_avg"), v("cost.avg_limit"),
-                         v("cost.lambda_alt"), v("cost.lambda_count"), v("cost.stall_penalty"), v("cost.lambda_stall")),
+                         v("cost.lambda_alt"), v("cost.lambda_count"), v("cost.stall_penalty"), v("cost.lambda_stall"),
+                         v("cost.periodic"), v("cost.lambda_periodic")),
         optimizer=OptimizerSettings(v("optimizer.particles"), v("optimizer.iterations"), v("optimizer.inertia"),
                              v("optimizer.cognitive"), v("optimizer.social"), v("optimizer.velocity_clamp"),
                              v("optimizer.guided_fraction"), v("optimizer.guided_spread"), v("optimizer.refine_rounds")),

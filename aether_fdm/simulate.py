@@ -2,10 +2,9 @@
 
 import sys
 
-from .cli import add_common, make_parser, default_out, run, summary_table, write_outputs
+from .cli import add_common, default_out, make_parser, run, scenario_for_schedule, summary_table, write_outputs
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
-from .scenario import load_scenario, shipped_scenarios
 from .schedule import read_schedule_document, schedule_from_dict
 
 EXAMPLES = """
@@ -15,7 +14,8 @@ examples:
   python -m aether_fdm.simulate --schedule best.json --scenario my_haps.toml
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
-scenario, else seed. writes metrics.json, trajectory.csv and the four figures.
+scenario, else seed; a schedule planned stall-aware ("planning": {"stall_aware": true})
+is replayed stall-aware. writes metrics.json, trajectory.csv and the four figures.
 exit status: 0 done, 2 bad input (nothing written).
 """
 
@@ -32,8 +32,7 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     doc = read_schedule_document(args.schedule)
-    named = doc.get("scenario") if isinstance(doc, dict) else None
-    scenario = load_scenario(args.scenario or (named if named in shipped_scenarios() else "seed"))
+    scenario = scenario_for_schedule(args.scenario, doc)
     schedule = schedule_from_dict(doc, args.schedule, scenario)
     closed_loop = False if args.open_loop else None
     traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop)
