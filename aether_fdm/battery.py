@@ -31,10 +31,15 @@ def battery_step(battery, energy_wh, solar_w, load_w, dt_h):
     net_w = solar_w - load_w
     if net_w >= 0.0:
         room_w = (battery.capacity_wh - energy_wh) / dt_h  # cell-side power that fits
-        stored_w = min(battery.charge_efficiency * net_w, room_w)
-        accepted_w = stored_w / battery.charge_efficiency
-        return energy_wh + stored_w * dt_h, net_w - accepted_w, accepted_w - stored_w, 0.0
+        stored_w = battery.charge_efficiency * net_w
+        if stored_w <= room_w:  # everything is stored: no curtailment, exactly
+            return energy_wh + stored_w * dt_h, 0.0, net_w - stored_w, 0.0
+        accepted_w = room_w / battery.charge_efficiency
+        return battery.capacity_wh, net_w - accepted_w, accepted_w - room_w, 0.0
     need_w = -net_w
-    drawn_w = min(need_w / battery.discharge_efficiency, energy_wh / dt_h)  # cell side
-    delivered_w = drawn_w * battery.discharge_efficiency
-    return energy_wh - drawn_w * dt_h, 0.0, drawn_w - delivered_w, need_w - delivered_w
+    drawn_w = need_w / battery.discharge_efficiency  # cell side
+    available_w = energy_wh / dt_h
+    if drawn_w <= available_w:  # the load is served in full, exactly
+        return energy_wh - drawn_w * dt_h, 0.0, drawn_w - need_w, 0.0
+    delivered_w = available_w * battery.discharge_efficiency
+    return 0.0, 0.0, available_w - delivered_w, need_w - delivered_w

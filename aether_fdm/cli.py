@@ -69,14 +69,22 @@ def add_common(parser):
 def scenario_for_schedule(scenario_option, doc):
     """The scenario a schedule file is flown in: ``--scenario``, else the file's ``scenario``
     key when it names a shipped scenario, else seed; with the file's planning options
-    (``planning.stall_aware``) applied, so a replay flies what was planned."""
+    (``planning``: stall_aware, and for the geometric sun day_of_year and latitude_deg)
+    applied, so a replay flies what was planned."""
     from .scenario import load_scenario, shipped_scenarios
+    from .solar import GEOMETRIC
 
     named = doc.get("scenario") if isinstance(doc, dict) else None
     scenario = load_scenario(scenario_option or (named if named in shipped_scenarios() else "seed"))
     planning = doc.get("planning") if isinstance(doc, dict) else None
     if isinstance(planning, dict) and isinstance(planning.get("stall_aware"), bool):
         scenario = scenario.with_options(stall_aware=planning["stall_aware"])
+    if isinstance(planning, dict) and scenario.sun.model == GEOMETRIC:
+        day, lat = planning.get("day_of_year"), planning.get("latitude_deg")
+        scenario = scenario.with_options(
+            day_of_year=day if isinstance(day, (int, float)) and 1 <= day < 367 else None,
+            latitude_deg=lat if isinstance(lat, (int, float)) and -90 < lat < 90 else None,
+        )
     return scenario
 
 

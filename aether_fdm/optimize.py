@@ -1,5 +1,6 @@
 """``python -m aether_fdm.optimize``: optimise a station-keeping schedule and write its report."""
 
+import argparse
 import sys
 
 from . import __version__
@@ -8,6 +9,7 @@ from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
 from .scenario import load_scenario
+from .solar import GEOMETRIC
 from .storage import check_output_dir, convergence_csv_text, json_text
 
 EXAMPLES = """
@@ -18,6 +20,7 @@ examples:
   python -m aether_fdm.optimize --scenario my_haps.toml  # a scenario file (see README)
   python -m aether_fdm.optimize --stall-aware            # no planned airspeed below the stall margin
   python -m aether_fdm.optimize --hours 72 --periodic    # three days, ending as it started
+  python -m aether_fdm.optimize --scenario zephyr-class --day-of-year 355   # the December solstice
 
 writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
 fig1_convergence.png, fig2_energy.png, fig3_trajectory.png, fig4_distributions.png.
@@ -37,7 +40,27 @@ def parser():
                    "keeps the segment length unless --segments is given)")  # fmt: skip
     p.add_argument("--stall-aware", action="store_true", help="plan no airspeed below the stall margin (fdm.stall_margin)")
     p.add_argument("--periodic", action="store_true", help="end the horizon with the starting SoC, over the station")
+    p.add_argument("--day-of-year", type=day_of_year, metavar="DAY",
+                   help="date of t = 0, 1-366 (geometric sun only; default: the scenario's)")  # fmt: skip
+    p.add_argument("--latitude", type=latitude, metavar="DEG", help="station latitude [deg] (geometric sun only)")
     return p
+
+
+def day_of_year(text):
+    value = positive_float(text)
+    if not 1 <= value < 367:
+        raise argparse.ArgumentTypeError(f"must be in [1, 366], got {text}")
+    return value
+
+
+def latitude(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not -90 < value < 90:
+        raise argparse.ArgumentTypeError(f"must be in (-90, 90) deg, got {text}")
+    return value
 
 
 def main(argv=None):
@@ -45,6 +68,7 @@ def main(argv=None):
     scenario = load_scenario(args.scenario or "seed").with_options(
         args.particles, args.iterations, args.segments, hours=args.hours,
         stall_aware=True if args.stall_aware else None, periodic=True if args.periodic else None,
+        day_of_year=args.day_of_year, latitude_deg=args.latitude,
     )  # fmt: skip
     out_dir = args.out or default_out(scenario.name, "plan")
     check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
@@ -72,7 +96,9 @@ def main(argv=None):
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
     best = plan.schedule.to_dict(
         scenario=scenario.name, seed=plan.seed, generator=f"aether_fdm {__version__}",
-        planning={"stall_aware": scenario.bounds.stall_aware, "periodic": scenario.cost.periodic},
+        planning={"stall_aware": scenario.bounds.stall_aware, "periodic": scenario.cost.periodic,
+                  **({"day_of_year": scenario.sun.day_of_year, "latitude_deg": scenario.station.latitude_deg}
+                     if scenario.sun.model == GEOMETRIC else {})},
         metrics={k: metrics[k] for k in keep},
     )  # fmt: skip
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}

@@ -21,7 +21,8 @@ from .cost import CostWeights
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .planner import OptimizerSettings
-from .solar import HalfSineSun
+from .atmosphere import pressure_pa
+from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
 from .wind import LinearShearWind, WindField
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
@@ -33,6 +34,7 @@ UNITS = {
     "W": ("power", 1.0), "kW": ("power", 1e3),
     "Wh": ("energy", 1.0), "kWh": ("energy", 1e3), "J": ("energy", 1 / 3600), "MJ": ("energy", 1e6 / 3600),
     "W/m2": ("irradiance", 1.0),
+    "Wh/kg": ("specific_energy", 1.0), "J/kg": ("specific_energy", 1 / 3600),
     "s": ("time", 1.0), "min": ("time", 60.0), "h": ("time", 3600.0),
     "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180),
     "1": ("fraction", 1.0), "%": ("fraction", 0.01),
@@ -44,6 +46,12 @@ UNITS = {
 # Kinds of entry that are not physical quantities.
 NUMBER, INTEGER, BOOL, TEXT = "number", "integer", "bool", "text"
 
+# Entries a file may leave out: either/or alternatives and the optional mass budget; the
+# rules that tie them together are in ``load_scenario``.
+OPTIONAL = {"description", "base", "battery.capacity", "battery.cell_mass", "battery.specific_energy",
+            "solar.sunrise", "solar.sunset", "solar.day_of_year", "mass.structure", "mass.solar_panels",
+            "mass.battery", "mass.propulsion", "mass.avionics_payload", "mass.other"}  # fmt: skip
+
 # section -> key -> (kind, unit the model uses). Kind is a dimension from UNITS or one of the above.
 SCHEMA = {
     "": {"name": (TEXT, None), "description": (TEXT, None), "base": (TEXT, None)},
@@ -53,17 +61,23 @@ SCHEMA = {
         "prop_efficiency": ("fraction", "1"), "avionics_power": ("power", "W"),
     },
     "battery": {
-        "capacity": ("energy", "Wh"), "initial_soc": ("fraction", "1"), "min_soc": ("fraction", "1"),
+        "capacity": ("energy", "Wh"), "cell_mass": ("mass", "kg"), "specific_energy": ("specific_energy", "Wh/kg"),
+        "initial_soc": ("fraction", "1"), "min_soc": ("fraction", "1"),
         "charge_efficiency": ("fraction", "1"), "discharge_efficiency": ("fraction", "1"),
     },
     "solar": {
         "model": (TEXT, None), "panel_area": ("area", "m2"), "panel_efficiency": ("fraction", "1"),
         "irradiance": ("irradiance", "W/m2"), "sunrise": ("time", "h"), "sunset": ("time", "h"),
+        "day_of_year": (NUMBER, None),
     },
     "wind": {
         "model": (TEXT, None), "base": ("speed", "m/s"), "amplitude": ("speed", "m/s"),
         "phase": ("time", "h"), "period": ("time", "h"), "shear": ("shear", "1/s"),
         "reference_altitude": ("length", "m"), "direction": ("angle", "rad"),
+    },
+    "mass": {
+        "structure": ("mass", "kg"), "solar_panels": ("mass", "kg"), "battery": ("mass", "kg"),
+        "propulsion": ("mass", "kg"), "avionics_payload": ("mass", "kg"), "other": ("mass", "kg"),
     },
     "station": {
         "radius": ("length", "m"), "altitude_min": ("length", "m"), "altitude_max": ("length", "m"),
@@ -149,7 +163,7 @@ class Scenario:
     description: str
     airframe: Airframe
     battery: Battery
-    sun: HalfSineSun
+    sun: Sun
     wind: WindField
     station: Station
     bounds: Bounds
@@ -158,6 +172,7 @@ class Scenario:
     cost: CostWeights
     optimizer: OptimizerSettings
     fdm: FdmSettings
+    mass_budget: tuple = ()  # ((item, kg), ...) when the file gives a [mass] budget
     source: str = ""
 
     @property
@@ -165,7 +180,7 @@ class Scenario:
         return self.mission.duration_h / self.mission.n_segments
 
     def with_options(self, particles=None, iterations=None, segments=None, closed_loop=None, hours=None,
-                     stall_aware=None, periodic=None):  # fmt: skip
+                     stall_aware=None, periodic=None, day_of_year=None, latitude_deg=None):  # fmt: skip
         """A copy with the optimiser/mission overrides that the CLIs offer (None keeps).
 
         ``hours`` changes the horizon and, unless ``segments`` is given too, keeps the
@@ -179,6 +194,15 @@ class Scenario:
             guide = guide._replace(stall_margin=self.fdm.stall_margin if stall_aware else 0.0)
         if periodic is not None:
             cost = cost._replace(periodic=bool(periodic))
+        sun, station = self.sun, self.station
+        if (day_of_year is not None or latitude_deg is not None) and sun.model != GEOMETRIC:
+            raise InputError(f"{self.source or self.name}: solar.model: --day-of-year and --latitude need the "
+                             f"geometric sun (this scenario has the half-sine day)")  # fmt: skip
+        if day_of_year is not None:
+            sun = sun._replace(day_of_year=float(day_of_year))
+        if latitude_deg is not None:
+            station = station._replace(latitude_deg=float(latitude_deg))
+            sun = sun._replace(latitude_rad=math.radians(latitude_deg))
         if particles is not None:
             opt = opt._replace(n_particles=int(particles))
         if iterations is not None:
@@ -187,7 +211,7 @@ class Scenario:
             mis = mis._replace(n_segments=int(segments))
         if closed_loop is not None:
             mis = mis._replace(closed_loop=bool(closed_loop))
-        out = replace(self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide)
+        out = replace(self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide, sun=sun, station=station)
         out.validate()
         return out
 
@@ -215,7 +239,9 @@ class Scenario:
             ("solar.panel_area", s.panel_area_m2 >= 0, "must be >= 0"),
             ("solar.panel_efficiency", 0 <= s.panel_efficiency <= 1, "must be in [0, 100] %"),
             ("solar.irradiance", s.irradiance_wpm2 >= 0, "must be >= 0"),
-            ("solar.sunset", 0 <= s.sunrise_h < s.sunset_h <= 24, "needs 0 <= sunrise < sunset <= 24 h"),
+            ("solar.sunset", s.model != HALF_SINE or 0 <= s.sunrise_h < s.sunset_h <= 24,
+             "needs 0 <= sunrise < sunset <= 24 h"),
+            ("solar.day_of_year", s.model != GEOMETRIC or 1 <= s.day_of_year < 367, "must be in [1, 366]"),
             ("station.radius", st.radius_m > 0, "must be > 0"),
             ("station.altitude_max", st.altitude_min_m < st.altitude_max_m, "must exceed altitude_min"),
             ("station.initial_altitude", st.altitude_min_m <= st.initial_altitude_m <= st.altitude_max_m,
@@ -333,6 +359,68 @@ def _raw_tables(label, doc, depth=0):
     return merged
 
 
+SOLAR_MODEL_KEYS = {"half-sine": ("sunrise", "sunset"), "geometric": ("day_of_year",)}
+
+
+def _sun(label, values):
+    """The [solar] section's model, with the keys that model needs and no others."""
+    model = values["solar.model"]
+    if model not in SOLAR_MODEL_KEYS:
+        raise InputError(f'{label}: solar.model: unknown model "{model}" (known: "half-sine", "geometric")')
+    for other, keys in SOLAR_MODEL_KEYS.items():
+        for key in keys:
+            given = f"solar.{key}" in values
+            if other == model and not given:
+                raise InputError(f"{label}: solar.{key}: missing (the {model} model needs it)")
+            if other != model and given:
+                raise InputError(f"{label}: solar.{key}: not used by the {model} model")
+    area, eff, irradiance = values["solar.panel_area"], values["solar.panel_efficiency"], values["solar.irradiance"]
+    if model == "half-sine":
+        return half_sine_sun(area, eff, irradiance, values["solar.sunrise"], values["solar.sunset"])
+    day = values["solar.day_of_year"]
+    if not 1 <= day < 367:
+        raise InputError(f"{label}: solar.day_of_year: must be in [1, 366], got {day:g}")
+    return geometric_sun(area, eff, math.radians(values["station.latitude"]), day, _pressure_ratio(values["station.target_altitude"]),
+                         irradiance)  # fmt: skip
+
+
+def _pressure_ratio(altitude_m):
+    """p / p0 at the planning altitude: the transmittance of the air above the panels."""
+    return pressure_pa(altitude_m) / 101325.0
+
+
+def _battery_capacity(label, values):
+    """battery.capacity, or battery.cell_mass x battery.specific_energy (not both)."""
+    given = [k for k in ("battery.capacity", "battery.cell_mass", "battery.specific_energy") if k in values]
+    if given == ["battery.capacity"]:
+        return values["battery.capacity"]
+    if given == ["battery.cell_mass", "battery.specific_energy"]:
+        return values["battery.cell_mass"] * values["battery.specific_energy"]
+    raise InputError(f"{label}: battery.capacity: give either capacity, or cell_mass and specific_energy")
+
+
+def _mass_budget(label, values):
+    """The optional [mass] budget: every item, adding up to aircraft.mass, the battery item
+    equal to battery.cell_mass, and the panels fitting on the wing."""
+    keys = [k for k in SCHEMA["mass"] if f"mass.{k}" in values]
+    if not keys:
+        return ()
+    missing = [k for k in SCHEMA["mass"] if k not in keys]
+    if missing:
+        raise InputError(f"{label}: mass.{missing[0]}: missing (a mass budget lists every item)")
+    budget = tuple((k, values[f"mass.{k}"]) for k in keys)
+    total = sum(m for _, m in budget)
+    if abs(total - values["aircraft.mass"]) > 0.005 * values["aircraft.mass"]:
+        raise InputError(f"{label}: mass: the items add up to {total:g} kg, not aircraft.mass {values['aircraft.mass']:g} kg")
+    cells = values.get("battery.cell_mass")
+    if cells is not None and abs(cells - values["mass.battery"]) > 1e-9:
+        raise InputError(f"{label}: mass.battery: {values['mass.battery']:g} kg differs from battery.cell_mass {cells:g} kg")
+    if values["solar.panel_area"] > values["aircraft.wing_area"]:
+        raise InputError(f"{label}: solar.panel_area: {values['solar.panel_area']:g} m2 does not fit on the "
+                         f"{values['aircraft.wing_area']:g} m2 wing")  # fmt: skip
+    return budget
+
+
 def load_scenario(name_or_path="seed"):
     """Load a shipped scenario by name (``"seed"``) or a TOML file by path."""
     label, doc = _read_toml(name_or_path)
@@ -342,13 +430,14 @@ def load_scenario(name_or_path="seed"):
         for key, (kind, unit) in keys.items():
             where = f"{section}.{key}" if section else key
             if key not in tables.get(section, {}):
-                if key in ("base", "description"):
+                if where in OPTIONAL:
                     continue
                 raise InputError(f"{label}: {where}: missing")
             values[where] = _convert(label, where, kind, unit, tables[section][key])
     v = values.get
-    if v("solar.model") != "half-sine":
-        raise InputError(f'{label}: solar.model: unknown model "{v("solar.model")}" (known: "half-sine")')
+    capacity_wh = _battery_capacity(label, values)
+    mass_budget = _mass_budget(label, values)
+    sun = _sun(label, values)
     if v("wind.model") != "linear-shear":
         raise InputError(f'{label}: wind.model: unknown model "{v("wind.model")}" (known: "linear-shear")')
     if not v("wind.period") > 0:
@@ -360,15 +449,14 @@ def load_scenario(name_or_path="seed"):
         name=v("name"),
         description=v("description", ""),
         airframe=airframe,
-        battery=Battery(v("battery.capacity"), v("battery.initial_soc"), v("battery.min_soc"),
+        battery=Battery(capacity_wh, v("battery.initial_soc"), v("battery.min_soc"),
                         v("battery.charge_efficiency"), v("battery.discharge_efficiency")),
-        sun=HalfSineSun(v("solar.panel_area"), v("solar.panel_efficiency"), v("solar.irradiance"),
-                        v("solar.sunrise"), v("solar.sunset")),
+        sun=sun,
         wind=LinearShearWind(v("wind.base"), v("wind.amplitude"), v("wind.phase"), v("wind.period"),
                              v("wind.shear"), v("wind.reference_altitude"), v("wind.direction")),
         station=Station(v("station.radius"), v("station.altitude_min"), v("station.altitude_max"),
                         v("station.initial_altitude"), v("station.target_altitude"),
-                        math.degrees(v("station.latitude")), math.degrees(v("station.longitude"))),
+                        v("station.latitude"), v("station.longitude")),
         bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max"),
                       v("bounds.stall_aware")),
         guidance=GuidanceParams(v("guidance.alpha_start"), v("guidance.alpha_full"), v("guidance.kp"),
@@ -387,5 +475,6 @@ def load_scenario(name_or_path="seed"):
         fdm=FdmSettings(v("fdm.aircraft"), v("fdm.rate"), v("fdm.guidance_rate"), v("fdm.stall_margin"),
                         v("fdm.bank_limit"), v("fdm.wind_ramp"), v("fdm.motor_efficiency"),
                         v("fdm.lost_altitude")),
+        mass_budget=mass_budget,
         source=label,
     )  # fmt: skip

@@ -1,7 +1,26 @@
-"""Solar power in: the seed document's half-sine day.
+"""Solar power in: the seed document's half-sine day, or the real sun's geometry.
 
-P_in(t) = eta_s A I_sc sin(pi (t - t_rise) / (t_set - t_rise)) for t_rise <= t <= t_set
-(local solar time of day, hours), else 0. The seed uses t_rise = 6 h, t_set = 18 h.
+Half-sine: P_in(t) = eta_s A I_sc sin(pi (t - t_rise) / (t_set - t_rise)) for
+t_rise <= t <= t_set (local solar time of day, hours), else 0. The seed uses t_rise = 6 h,
+t_set = 18 h. Geometric: P_in(t) = eta_s A I_level(latitude, day, t, p / p0), level panels.
+
+Sun geometry (the functions below the half-sine model): declination and the Earth-Sun
+distance factor (r0 / r)^2 from Spencer's (1971) Fourier series, elevation and compass
+azimuth from the spherical-astronomy relation sin(el) = sin(phi) sin(delta) +
+cos(phi) cos(delta) cos(h), and a clear-sky direct beam S0 (r0 / r)^2 T(el, p) with the
+Kasten & Young (1989) air mass and a broadband optical depth taken from the ESRA beam model
+(Rigollier et al. 2000: Kasten's pyrheliometric formula, Linke turbidity 2, Rayleigh optical
+thickness of Kasten 1996 at air mass 1) scaled by p / p0; S0 = 1361 W/m^2 (Kopp & Lean 2011).
+Time is local apparent solar time, so solar noon is 12:00 by definition and no equation of
+time or longitude enters. Limits: a 365-day year with Spencer's fixed calendar (leap days
+and the drift of the equinox dates are ignored: against the Astronomical Almanac's
+low-precision Sun for 2021-2028 the declination is off by up to 0.35 deg near the equinoxes,
+under 0.04 deg within 3 days of the solstices, and (r0 / r)^2 by about 0.001); geometric elevation
+above the local horizontal (no refraction, no horizon dip: at 20 km the sun is still visible
+about 4.5 deg below the horizontal, this light is dropped); direct beam only (no diffuse, no
+albedo); pressure scaling of the whole optical depth puts only p / p0 of the ozone above the
+aircraft, while most of the ozone column lies above 20 km, so at 20 km the beam is
+overestimated by up to about 2 % (ozone absorbs roughly 2-3 % of the beam at zenith).
 """
 
 import math
@@ -10,25 +29,49 @@ from typing import NamedTuple
 from numba import njit
 
 
-class HalfSineSun(NamedTuple):
-    """Panel and irradiance parameters of the half-sine day model."""
+HALF_SINE, GEOMETRIC = 0, 1  # Sun.model codes
 
+
+class Sun(NamedTuple):
+    """Panel and sun parameters of either model (immutable; passable to compiled kernels)."""
+
+    model: int  # HALF_SINE (the seed document's day) or GEOMETRIC (sun position)
     panel_area_m2: float  # illuminated panel area A [m^2]
     panel_efficiency: float  # eta_s, solar -> electrical, including MPPT [-]
-    irradiance_wpm2: float  # I_sc, irradiance on the panels at solar noon [W/m^2]
-    sunrise_h: float  # local solar time of sunrise [h]
-    sunset_h: float  # local solar time of sunset [h]
+    irradiance_wpm2: float  # half-sine: I_sc at solar noon; geometric: solar constant S0 [W/m^2]
+    sunrise_h: float = 6.0  # half-sine: local solar time of sunrise [h]
+    sunset_h: float = 18.0  # half-sine: local solar time of sunset [h]
+    latitude_rad: float = 0.0  # geometric: latitude of the station [rad]
+    day_of_year: float = 172.0  # geometric: day of year at t = 0 (1 = 1 January) [d]
+    pressure_ratio: float = 0.0  # geometric: p / p0 at the planning altitude, for the transmittance [-]
+
+
+def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.0, sunset_h=18.0):
+    """The seed document's day: P = eta A I_sc sin(pi (t - t_rise) / (t_set - t_rise))."""
+    return Sun(HALF_SINE, panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h, sunset_h)
+
+
+def geometric_sun(panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio,
+                  solar_constant_wpm2=None):  # fmt: skip
+    """Level panels under the real sun at a latitude and date (see the geometry below)."""
+    s0 = SOLAR_CONSTANT_WPM2 if solar_constant_wpm2 is None else solar_constant_wpm2
+    return Sun(GEOMETRIC, panel_area_m2, panel_efficiency, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio)
 
 
 @njit(cache=True)
 def peak_power_w(sun):
-    """P_max = eta_s A I_sc [W]."""
+    """Half-sine model: P_max = eta_s A I_sc [W]."""
     return sun.panel_efficiency * sun.panel_area_m2 * sun.irradiance_wpm2
 
 
 @njit(cache=True)
 def solar_power_w(sun, time_h):
-    """Electrical power from the panels [W] at ``time_h`` hours after midnight (day 0)."""
+    """Electrical power from the panels [W] at ``time_h`` hours after local midnight of day 0
+    (of ``sun.day_of_year`` for the geometric model; level panels)."""
+    if sun.model == GEOMETRIC:
+        irradiance = irradiance_level_wpm2(sun.latitude_rad, sun.day_of_year, time_h, sun.pressure_ratio,
+                                           sun.irradiance_wpm2)  # fmt: skip
+        return sun.panel_efficiency * sun.panel_area_m2 * irradiance
     tod = time_h % 24.0
     if tod < sun.sunrise_h or tod > sun.sunset_h:
         return 0.0
@@ -36,5 +79,229 @@ def solar_power_w(sun, time_h):
 
 
 def daily_energy_wh(sun):
-    """Closed-form daily harvest: (2 / pi) P_max (t_set - t_rise) [Wh]."""
+    """Harvest of the first day [Wh]: (2 / pi) P_max (t_set - t_rise) for the half-sine day,
+    eta A times the daily irradiation for the geometric model."""
+    if sun.model == GEOMETRIC:
+        return sun.panel_efficiency * sun.panel_area_m2 * daily_irradiation_wh_per_m2(
+            sun.latitude_rad, sun.day_of_year, sun.pressure_ratio, sun.irradiance_wpm2
+        )
     return 2.0 / math.pi * peak_power_w(sun) * (sun.sunset_h - sun.sunrise_h)
+
+
+# ---------------------------------------------------------------------------------------------
+# Sun geometry and clear-sky direct beam. Time: local apparent solar time [h] from local
+# midnight of ``day_of_year`` (1 = 1 January); solar noon is 12:00 by definition, so no
+# equation of time is needed. A time >= 24 h is a later day; the year has 365 days and wraps.
+
+SOLAR_CONSTANT_WPM2 = 1361.0  # total solar irradiance at 1 AU, Kopp & Lean (2011) [W/m^2]
+DAYS_PER_YEAR = 365.0  # Spencer's (1971) year [d]
+HOUR_ANGLE_RAD_PER_H = math.pi / 12.0  # the Earth turns 15 deg per hour of solar time [rad/h]
+
+# Kasten & Young (1989), Appl. Opt. 28, 4735: AM = 1 / (sin(el) + a (el_deg + b)^-c).
+_KY89_A = 0.50572
+_KY89_B_DEG = 6.07995
+_KY89_C = 1.6364
+
+# Broadband optical depth at sea level for air mass 1, from the ESRA beam model (Rigollier,
+# Bauer & Wald 2000, Solar Energy 68, 33): B_n = S0 E0 exp(-0.8662 T_L m delta_R(m)), with
+# the Rayleigh optical thickness of a clean dry atmosphere delta_R(m) of Kasten (1996),
+# frozen at m = 1 (0.1210), and a Linke turbidity T_L = 2 (very clear, dry sky: Rayleigh,
+# ozone and a little water vapour and aerosol). tau0 = 0.8662 * 2 * 0.1210 = 0.2096,
+# i.e. T = 0.811 at sea level and 0.9886 at 20 km (p / p0 = 0.0546) with the sun at zenith.
+LINKE_TURBIDITY = 2.0  # T_L (air mass 2) of a very clear sky [-]
+RAYLEIGH_OPTICAL_THICKNESS_AM1 = 1.0 / (6.6296 + 1.7513 - 0.1202 + 0.0065 - 0.00013)  # Kasten 1996 [-]
+BROADBAND_OPTICAL_DEPTH = 0.8662 * LINKE_TURBIDITY * RAYLEIGH_OPTICAL_THICKNESS_AM1  # tau0 [-]
+
+
+@njit(cache=True)
+def day_of_year_at(day_of_year, solar_time_h):
+    """Fractional day of year [d] at ``solar_time_h`` [h] after local midnight of ``day_of_year``.
+
+    d = day_of_year + t / 24: an integer is the midnight that starts that day (1.0 = 00:00 on
+    1 January, Spencer's Gamma = 0); the result wraps into [1, 366) after 365 days.
+    """
+    d = day_of_year + solar_time_h / 24.0
+    return 1.0 + (d - 1.0) % DAYS_PER_YEAR
+
+
+@njit(cache=True)
+def _fractional_year_rad(day_of_year):
+    """Spencer's day angle Gamma = 2 pi (d - 1) / 365 [rad]."""
+    return 2.0 * math.pi * (day_of_year - 1.0) / DAYS_PER_YEAR
+
+
+@njit(cache=True)
+def declination_rad(day_of_year):
+    """Solar declination delta [rad], Spencer (1971): 0.0006 rad max error in his fit year.
+
+    Against the Astronomical Almanac for 2021-2028 the error reaches 0.006 rad (0.35 deg)
+    near the equinoxes, because their calendar dates drift and Spencer's year does not.
+
+    ``day_of_year`` [d] may be fractional (``day_of_year_at``: an integer is the midnight
+    starting that day), so the declination moves smoothly over a multi-day flight.
+    """
+    g = _fractional_year_rad(day_of_year)
+    return (
+        0.006918
+        - 0.399912 * math.cos(g)
+        + 0.070257 * math.sin(g)
+        - 0.006758 * math.cos(2.0 * g)
+        + 0.000907 * math.sin(2.0 * g)
+        - 0.002697 * math.cos(3.0 * g)
+        + 0.001480 * math.sin(3.0 * g)
+    )
+
+
+@njit(cache=True)
+def earth_sun_distance_factor(day_of_year):
+    """Eccentricity correction E0 = (r0 / r)^2 [-], Spencer (1971); ``day_of_year`` [d] as above."""
+    g = _fractional_year_rad(day_of_year)
+    return (
+        1.000110
+        + 0.034221 * math.cos(g)
+        + 0.001280 * math.sin(g)
+        + 0.000719 * math.cos(2.0 * g)
+        + 0.000077 * math.sin(2.0 * g)
+    )
+
+
+@njit(cache=True)
+def hour_angle_rad(solar_time_h):
+    """Hour angle h = 15 deg/h (t - 12 h) [rad] of local apparent solar time [h], in [-pi, pi)."""
+    return HOUR_ANGLE_RAD_PER_H * (solar_time_h % 24.0 - 12.0)
+
+
+@njit(cache=True)
+def sun_elevation_rad(latitude_rad, day_of_year, solar_time_h):
+    """Geometric sun elevation above the local horizontal [rad] (no refraction).
+
+    sin(el) = sin(phi) sin(delta) + cos(phi) cos(delta) cos(h), with latitude phi [rad],
+    the declination at the fractional day of ``day_of_year`` [d] and ``solar_time_h`` [h]
+    (local apparent solar time, noon = 12 h, no equation of time).
+    """
+    delta = declination_rad(day_of_year_at(day_of_year, solar_time_h))
+    h = hour_angle_rad(solar_time_h)
+    s = math.sin(latitude_rad) * math.sin(delta) + math.cos(latitude_rad) * math.cos(delta) * math.cos(h)
+    return math.asin(min(1.0, max(-1.0, s)))
+
+
+@njit(cache=True)
+def sun_azimuth_rad(latitude_rad, day_of_year, solar_time_h):
+    """Sun compass azimuth [rad], clockwise from north, in [0, 2 pi); arguments as ``sun_elevation_rad``.
+
+    From the sun's direction in the local frame: east = -cos(delta) sin(h),
+    north = cos(phi) sin(delta) - sin(phi) cos(delta) cos(h). Undefined (0) at the zenith.
+    """
+    delta = declination_rad(day_of_year_at(day_of_year, solar_time_h))
+    h = hour_angle_rad(solar_time_h)
+    east = -math.cos(delta) * math.sin(h)
+    north = math.cos(latitude_rad) * math.sin(delta) - math.sin(latitude_rad) * math.cos(delta) * math.cos(h)
+    return math.atan2(east, north) % (2.0 * math.pi)
+
+
+@njit(cache=True)
+def relative_air_mass_kasten_young(elevation_rad):
+    """Relative optical air mass [-] at sea level, Kasten & Young (1989); inf below the horizon.
+
+    AM = 1 / (sin(el) + 0.50572 (el_deg + 6.07995)^-1.6364), elevation [rad]; the formula is
+    for the refracted elevation, the difference is negligible above a few degrees.
+    """
+    if elevation_rad <= 0.0:
+        return math.inf
+    el_deg = math.degrees(elevation_rad)
+    return 1.0 / (math.sin(elevation_rad) + _KY89_A * (el_deg + _KY89_B_DEG) ** -_KY89_C)
+
+
+@njit(cache=True)
+def transmittance(elevation_rad, pressure_ratio):
+    """Clear-sky broadband direct-beam transmittance of the air above the aircraft [-].
+
+    T = exp(-tau0 (p / p0) AM(el)), with tau0 = ``BROADBAND_OPTICAL_DEPTH`` (ESRA, Linke
+    turbidity 2), the Kasten & Young (1989) air mass, sun elevation [rad] and the static
+    pressure ratio p / p0 [-] (p0 = 101325 Pa); 0 with the sun at or below the horizon.
+    """
+    if elevation_rad <= 0.0:
+        return 0.0
+    return math.exp(-BROADBAND_OPTICAL_DEPTH * pressure_ratio * relative_air_mass_kasten_young(elevation_rad))
+
+
+@njit(cache=True)
+def direct_normal_irradiance_wpm2(
+    elevation_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2
+):
+    """Direct beam on a surface facing the sun [W/m^2]: S0 (r0 / r)^2 T(el, p / p0); 0 for el <= 0.
+
+    Sun elevation [rad], fractional ``day_of_year`` [d] (``day_of_year_at``), pressure ratio
+    p / p0 [-], solar constant S0 [W/m^2]. Diffuse sky light and ground albedo are ignored.
+    Multiply by ``incidence_factor`` for a tilted panel.
+    """
+    if elevation_rad <= 0.0:
+        return 0.0
+    return solar_constant_wpm2 * earth_sun_distance_factor(day_of_year) * transmittance(elevation_rad, pressure_ratio)
+
+
+@njit(cache=True)
+def irradiance_level_wpm2(
+    latitude_rad, day_of_year, solar_time_h, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2
+):
+    """Direct irradiance on a level panel [W/m^2]: S0 (r0 / r)^2 T sin(el) for el > 0, else 0.
+
+    Latitude [rad], ``day_of_year`` [d], local apparent solar time [h] (noon = 12 h, no
+    equation of time), pressure ratio p / p0 at the panel [-] (0 = top of the atmosphere),
+    solar constant S0 [W/m^2]. Direct beam only: diffuse sky light and albedo are ignored.
+    """
+    el = sun_elevation_rad(latitude_rad, day_of_year, solar_time_h)
+    d = day_of_year_at(day_of_year, solar_time_h)
+    return direct_normal_irradiance_wpm2(el, d, pressure_ratio, solar_constant_wpm2) * max(0.0, math.sin(el))
+
+
+@njit(cache=True)
+def incidence_factor(sun_elevation_rad, sun_azimuth_rad, roll_rad, pitch_rad, heading_rad):
+    """cos of the angle between the sun and the wing-panel normal, clipped at 0 [-].
+
+    The panel normal is the aircraft's up axis through the wing, rotated by the Euler angles
+    heading psi (compass), pitch theta (nose up +) and roll phi (right wing down +), all [rad];
+    sun elevation and compass azimuth [rad]. With a = az - psi:
+    cos(i) = cos(phi) cos(theta) sin(el) - cos(phi) sin(theta) cos(el) cos(a)
+             + sin(phi) cos(el) sin(a);
+    for roll = pitch = 0 this is sin(el).
+    """
+    a = sun_azimuth_rad - heading_rad
+    ce = math.cos(sun_elevation_rad)
+    cos_i = (
+        math.cos(roll_rad) * math.cos(pitch_rad) * math.sin(sun_elevation_rad)
+        - math.cos(roll_rad) * math.sin(pitch_rad) * ce * math.cos(a)
+        + math.sin(roll_rad) * ce * math.sin(a)
+    )
+    return max(0.0, cos_i)
+
+
+@njit(cache=True)
+def day_length_h(latitude_rad, day_of_year):
+    """Hours with the sun's centre above the horizontal [h] (no refraction) on day ``day_of_year``.
+
+    cos(H0) = -tan(phi) tan(delta), day length = 2 H0 / (15 deg/h), with the declination at
+    solar noon of that day; 24 h in polar day, 0 h in polar night. Latitude [rad].
+    """
+    x = -math.tan(latitude_rad) * math.tan(declination_rad(day_of_year_at(day_of_year, 12.0)))
+    if x <= -1.0:
+        return 24.0
+    if x >= 1.0:
+        return 0.0
+    return 2.0 * math.acos(x) / HOUR_ANGLE_RAD_PER_H
+
+
+@njit(cache=True)
+def daily_irradiation_wh_per_m2(
+    latitude_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2, steps=1440
+):
+    """Direct irradiation on a level panel over day ``day_of_year`` [Wh/m^2].
+
+    Midpoint sum of ``irradiance_level_wpm2`` over 0-24 h of solar time in ``steps`` steps;
+    latitude [rad], pressure ratio p / p0 [-], solar constant [W/m^2].
+    """
+    dt_h = 24.0 / steps
+    total = 0.0
+    for k in range(steps):
+        total += irradiance_level_wpm2(latitude_rad, day_of_year, (k + 0.5) * dt_h, pressure_ratio, solar_constant_wpm2)
+    return total * dt_h

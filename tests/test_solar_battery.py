@@ -50,3 +50,12 @@ def test_step_ledger_is_exact(solar_w, load_w, energy_wh):
     assert 0.0 <= e <= BAT.capacity_wh
     assert e - energy_wh == pytest.approx((solar_w - load_w - curt - loss + unserved) * dt_h, abs=1e-9)
     assert math.isfinite(e)
+
+
+def test_a_served_load_leaves_exactly_nothing_unserved_and_nothing_curtailed():
+    # round-off once made (need / eta) * eta - need = 4e-18 W "unserved": battery_ok then failed
+    bat = BAT._replace(charge_efficiency=0.97, discharge_efficiency=0.97)
+    rng = np.random.default_rng(3)
+    for load_w, solar_w, energy_wh in rng.uniform([100, 0, 100], [1500, 1000, 900], size=(500, 3)):
+        _, curt, _, unserved = battery_step(bat, energy_wh, solar_w, load_w, 1 / 60)
+        assert unserved == 0.0 and curt == 0.0
