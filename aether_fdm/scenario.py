@@ -356,6 +356,12 @@ def _raw_tables(label, doc, depth=0):
     for section, body in tables.items():
         merged.setdefault(section, {}).update(body)
     merged[""].pop("base", None)
+    model = tables.get("solar", {}).get("model")
+    for other, keys in SOLAR_MODEL_KEYS.items():  # a new sun model drops the base's keys of the old one
+        if model is not None and other != model:
+            for key in keys:
+                if key not in tables["solar"]:
+                    merged["solar"].pop(key, None)
     return merged
 
 
@@ -367,12 +373,12 @@ def _sun(label, values):
     model = values["solar.model"]
     if model not in SOLAR_MODEL_KEYS:
         raise InputError(f'{label}: solar.model: unknown model "{model}" (known: "half-sine", "geometric")')
+    for key in SOLAR_MODEL_KEYS[model]:
+        if f"solar.{key}" not in values:
+            raise InputError(f"{label}: solar.{key}: missing (the {model} model needs it)")
     for other, keys in SOLAR_MODEL_KEYS.items():
         for key in keys:
-            given = f"solar.{key}" in values
-            if other == model and not given:
-                raise InputError(f"{label}: solar.{key}: missing (the {model} model needs it)")
-            if other != model and given:
+            if other != model and f"solar.{key}" in values:
                 raise InputError(f"{label}: solar.{key}: not used by the {model} model")
     area, eff, irradiance = values["solar.panel_area"], values["solar.panel_efficiency"], values["solar.irradiance"]
     if model == "half-sine":
