@@ -45,6 +45,8 @@ WRITE = {
     "mass_kg": "ap/const/mass-kg",
     "wing_area_m2": "ap/const/wing-area-m2",
     "cl_max": "ap/const/cl-max",
+    "cd0": "ap/const/cd0",
+    "k_induced": "ap/const/k-induced",
     "wind_north_fps": "atmosphere/wind-north-fps",
     "wind_east_fps": "atmosphere/wind-east-fps",
     "wind_down_fps": "atmosphere/wind-down-fps",
@@ -134,7 +136,9 @@ class HapsFDM:
         self._get = [n.get_double_value for n in self._r]
         self._check_airframe(scenario)
         a, f = scenario.airframe, scenario.fdm
+        k_induced = 1.0 / (math.pi * a.oswald_efficiency * a.aspect_ratio)
         for key, value in [("mass_kg", a.mass_kg), ("wing_area_m2", a.wing_area_m2), ("cl_max", a.cl_max),
+                           ("cd0", a.cd0), ("k_induced", k_induced),
                            ("stall_margin", f.stall_margin), ("bank_limit_rad", f.bank_limit_rad),
                            ("motor_efficiency", f.motor_efficiency), ("random_seed", seed)]:  # fmt: skip
             self.write(key, value)
@@ -144,11 +148,22 @@ class HapsFDM:
             self.write("turbulence_wind_fps", 15.0 / FT_M)
 
     def _check_airframe(self, scenario):
-        weight_n = self.fdm["inertia/weight-lbs"] * 4.4482216
-        mass_kg = weight_n / 9.80665
-        if abs(mass_kg - scenario.airframe.mass_kg) > 0.01 * scenario.airframe.mass_kg:
-            raise InputError(f"{scenario.source}: aircraft.mass: {scenario.airframe.mass_kg:g} kg does not match the "
-                             f"{mass_kg:.1f} kg of the JSBSim model {scenario.fdm.aircraft!r}")  # fmt: skip
+        """The scenario flies this aircraft: what the model cannot take from the scenario
+        (its mass, wing, lift curve and propeller) must match it. CD0 and the induced-drag
+        factor are written into the model, so both share one drag polar."""
+        a, fdm = scenario.airframe, self.fdm
+        area_m2 = fdm["metrics/Sw-sqft"] * FT_M**2
+        model = {
+            "mass": (fdm["inertia/weight-lbs"] * 4.4482216 / 9.80665, a.mass_kg, "kg", 0.01),
+            "wing_area": (area_m2, a.wing_area_m2, "m2", 0.01),
+            "aspect_ratio": ((fdm["metrics/bw-ft"] * FT_M) ** 2 / area_m2, a.aspect_ratio, "", 0.01),
+            "cl_max": (fdm["ap/const/cl-max"], a.cl_max, "", 0.01),  # the lift table's peak
+            "prop_efficiency": (fdm["ap/const/eta-prop"] * scenario.fdm.motor_efficiency, a.prop_efficiency, "", 0.03),
+        }
+        for key, (theirs, ours, unit, tolerance) in model.items():
+            if abs(theirs - ours) > tolerance * abs(theirs):
+                raise InputError(f"{scenario.source}: aircraft.{key}: {ours:g} {unit} does not match the JSBSim model "
+                                 f"{scenario.fdm.aircraft!r} ({theirs:.4g} {unit})".replace("  ", " "))  # fmt: skip
 
     def write(self, key, value):
         self._w[key].set_double_value(float(value))

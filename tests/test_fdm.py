@@ -185,3 +185,15 @@ def test_fly_bad_input_is_one_line_and_exit_2(tmp_path):
                            "--out", tmp_path / "o"], capture_output=True, text=True, timeout=300)  # fmt: skip
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such schedule file" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_the_scenarios_drag_polar_is_the_models_and_a_mismatched_airframe_is_refused(seed):
+    draggy = replace(seed, airframe=seed.airframe._replace(cd0=0.020, oswald_efficiency=0.85))
+    _, r = trimmed(draggy, 28.0)
+    prop_w = flight_power(draggy.airframe, density_kgpm3(20000.0), 28.0, 0.0)[3]
+    _, r_seed = trimmed(seed, 28.0)
+    assert r["motor_w"] == pytest.approx(prop_w, rel=0.03) and r["motor_w"] > 1.15 * r_seed["motor_w"]
+    for field, value in [("cl_max", 1.6), ("wing_area_m2", 30.0), ("prop_efficiency", 0.6)]:
+        other = replace(seed, airframe=seed.airframe._replace(**{field: value}))
+        with pytest.raises(jm.InputError, match="does not match the JSBSim model"):
+            jm.HapsFDM(other, 30.0)

@@ -196,13 +196,15 @@
 
     <axis name="DRAG">
       <function name="aero/force/Drag_basic">
-        <description>Drag polar: CD0 + CL^2/(pi e AR), CD0 = 0.015, e = 0.95, AR = 20 (1/(pi e AR) = 0.016753)</description>
+        <description>Drag polar: CD0 + k CL^2, k = 1/(pi e AR), from ap/const/cd0 and ap/const/k-induced
+          (defaults CD0 = 0.015, e = 0.95, AR = 20: k = 0.016753; the Python wrapper writes the
+          scenario's values there, so the planner and this model share one drag polar)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <sum>
-            <value> 0.015 </value>
-            <product> <value> 0.016753 </value> <property>aero/cl-haps-squared</property> </product>
+            <property>ap/const/cd0</property>
+            <product> <property>ap/const/k-induced</property> <property>aero/cl-haps-squared</property> </product>
           </sum>
         </product>
       </function>
