@@ -112,3 +112,33 @@ def test_day_and_latitude_overrides_need_the_geometric_sun(seed, zephyr):
     winter = zephyr.with_options(day_of_year=355, latitude_deg=45.0)
     assert winter.station.latitude_deg == 45.0 and winter.sun.latitude_rad == pytest.approx(math.radians(45.0))
     assert daily_energy_wh(winter.sun) < 0.4 * daily_energy_wh(zephyr.sun)
+
+
+def test_validate_command_end_to_end(tmp_path, seed):
+    import json
+    import subprocess
+    import sys
+
+    from aether_fdm.planner import upwind_schedule
+    from aether_fdm.storage import save_schedule
+
+    # the seed's upwind day flies 15 m/s at night: in 6-DoF stall protection holds 25 m/s
+    # and the aircraft is carried off station relative to the plan: it does not survive
+    path = tmp_path / "seed.json"
+    save_schedule(path, upwind_schedule(seed), scenario="seed")
+    out = tmp_path / "v"
+    proc = subprocess.run([sys.executable, "-m", "aether_fdm.validate", "--schedule", path, "--hours", "1.5",
+                           "--out", out], capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 4, proc.stderr
+    report = json.loads((out / "compare.json").read_text())
+    assert not report["verdict"]["flyable"] and "survives 6-DoF: NO" in proc.stdout
+    checks = {c["check"]: c for c in report["verdict"]["checks"]}
+    assert not checks["average distance"]["ok"] and checks["flown to the end"]["ok"]
+    assert (out / "fig5_compare.png").stat().st_size > 0 and json.loads((out / "metrics.json").read_text())["fdm"]
+    # the same day planned stall-aware survives
+    aware = seed.with_options(stall_aware=True)
+    save_schedule(path, upwind_schedule(aware), scenario="seed", planning={"stall_aware": True})
+    proc = subprocess.run([sys.executable, "-m", "aether_fdm.validate", "--schedule", path, "--hours", "1.5",
+                           "--out", tmp_path / "w", "--no-figures"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "survives 6-DoF: YES" in proc.stdout

@@ -1,0 +1,73 @@
+"""``python -m aether_fdm.validate``: does a schedule survive 6-DoF? A verdict table."""
+
+import sys
+
+from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, scenario_for_schedule
+from .compare import verdict_table
+from .errors import InputError
+from .schedule import read_schedule_document, schedule_from_dict
+from .storage import OutputDir, check_output_dir, json_text
+
+EXIT_NOT_FLYABLE = 4
+EXIT_LOST = 3
+EXAMPLES = """
+examples:
+  python -m aether_fdm.validate --schedule runs/z/best.json
+  python -m aether_fdm.validate --schedule best.json --hours 6 --quiet
+
+flies the schedule in the kinematic model and in JSBSim's 6-DoF dynamics over the same
+horizon, prints the verdict table and writes compare.json (with the verdict),
+metrics.json (both models) and fig5_compare.png. The schedule survives 6-DoF when the
+aircraft flies to the end and TWR50 and minimum SoC agree within 2 percentage points and
+the average distance within 10 %.
+exit status: 0 survives, 4 does not survive, 3 aircraft lost, 2 bad input (nothing written).
+"""
+
+
+def parser():
+    p = make_parser("python -m aether_fdm.validate", "Fly a schedule in both models and say whether it survives 6-DoF.",
+                    EXAMPLES)  # fmt: skip
+    p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
+    add_common(p)
+    p.add_argument("--hours", type=positive_float, help="horizon [h] (default: the schedule's)")
+    p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed (default: 0)")
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    doc = read_schedule_document(args.schedule)
+    scenario = scenario_for_schedule(args.scenario, doc)
+    schedule = schedule_from_dict(doc, args.schedule, scenario)
+    if args.hours is not None and args.hours > 24 * 31:
+        raise InputError(f"--hours: {args.hours:g} h is longer than the 744 h limit")
+    if args.rate_hz is not None and not 10 <= args.rate_hz <= 1000:
+        raise InputError(f"--rate-hz: {args.rate_hz:g} Hz is outside 10-1000 Hz")
+    out_dir = args.out or default_out(scenario.name, "validate")
+    check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
+    from .validation import validate_schedule
+
+    v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed)
+    metrics = {"scenario": scenario.name, "schedule": str(args.schedule), "kinematic": v.kinematic_metrics,
+               "fdm": {**v.metrics, **v.fdm_metrics}}  # fmt: skip
+    with OutputDir(out_dir) as out:
+        out.write("compare.json", json_text(v.report))
+        out.write("metrics.json", json_text(metrics))
+        if not args.no_figures:
+            from .plots import plot_comparison
+
+            plot_comparison(scenario, v.report, v.series).savefig(out.file("fig5_compare.png"), dpi=110)
+        written = out.commit()
+    if not args.quiet:
+        print(f"Aether validation: {args.schedule} on {scenario.name}, {v.flight.flown_h:.2f} of {v.flight.planned_h:g} h "
+              f"({v.flight.wall_s:.1f} s of 6-DoF at {v.flight.real_time_factor:.0f}x real time)")  # fmt: skip
+        print("\n".join(verdict_table(v.report["verdict"])))
+        print(f"wrote {written}/")
+    if v.flight.lost:
+        return EXIT_LOST
+    return 0 if v.report["verdict"]["flyable"] else EXIT_NOT_FLYABLE
+
+
+if __name__ == "__main__":
+    sys.exit(run(main, sys.argv[1:]))

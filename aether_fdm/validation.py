@@ -1,0 +1,34 @@
+"""Both models on one schedule: the 6-DoF flight, its kinematic replay, their comparison and
+the verdict (does the schedule survive 6-DoF?). Used by ``fly`` and ``validate``."""
+
+from dataclasses import dataclass
+
+from .compare import compare_flights, verdict
+from .flight import fdm_metrics, fly_schedule
+from .kinematics import simulate_schedule
+from .metrics import compute_metrics
+
+
+@dataclass(frozen=True)
+class Validation:
+    flight: object  # FlightResult
+    metrics: dict  # kinematic-model metrics of the 6-DoF record
+    fdm_metrics: dict  # 6-DoF-only metrics
+    kinematic: object  # Trajectory of the kinematic replay
+    kinematic_metrics: dict
+    report: dict  # compare.json, with the verdict under "verdict"
+    series: dict  # aligned time series for the comparison figure
+
+
+def validate_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0,
+                      progress=None, on_tick=None):  # fmt: skip
+    """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare."""
+    flight = fly_schedule(scenario, schedule, hours=hours, rate_hz=rate_hz, closed_loop=closed_loop, seed=seed,
+                          turbulence=turbulence, progress=progress, on_tick=on_tick)  # fmt: skip
+    traj = flight.trajectory
+    metrics = compute_metrics(scenario, traj)
+    kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h)
+    kin_metrics = compute_metrics(scenario, kinematic)
+    report, series = compare_flights(scenario, kinematic, flight, kin_metrics, metrics)
+    report["verdict"] = verdict(report)
+    return Validation(flight, metrics, fdm_metrics(scenario, flight), kinematic, kin_metrics, report, series)
