@@ -15,6 +15,7 @@ import numpy as np
 
 MIN_PERIOD_S = 10.0  # shorter flag episodes are not reported as periods [s]
 MERGE_GAP_S = 60.0  # episodes closer than this are merged [s]
+STALL_FLOOR_TOLERANCE_MPS = 0.1  # a command this close to the stall floor counts as followed [m/s]
 REASONS = {
     "stall_protection": "stall protection",
     "bank_limited": "bank limit",
@@ -72,7 +73,9 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
     stats["separation_km"] = {**_stats(separation), "final": float(separation[-1])}
 
     flags = {
-        "stall_protection": fdm.stall_protection > 0.5,
+        # the floor overrode the command (a command that sits on the floor is followed)
+        "stall_protection": (fdm.stall_protection > 0.5)
+        & (fdm.airspeed_cmd_mps < scenario.fdm.stall_margin * fdm.stall_speed_mps - STALL_FLOOR_TOLERANCE_MPS),
         "bank_limited": fdm.bank_limited > 0.5,
         "power_limited": (fdm.power_limited > 0.5) | (fdm.throttle_saturated > 0.5),
         "battery_empty": fdm.energy_wh <= 0.0,
@@ -109,3 +112,39 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
         "stall_protected_segments": seg_protected,
     }
     return report, series
+
+
+# Agreement the 6-DoF flight must show with the kinematic plan for the plan to count as
+# flyable (the acceptance of plans a real aircraft can fly).
+TOLERANCES = {"time_in_station_pct": ("TWR50", 2.0, "pp"), "min_soc_pct": ("min SoC", 2.0, "pp"),
+              "avg_distance_km": ("average distance", 10.0, "%")}  # fmt: skip
+
+
+def verdict(report):
+    """Does the schedule survive 6-DoF? Rows (check, kinematic, 6-DoF, difference, limit, ok)
+    and the overall answer: the aircraft flew to the end, and TWR50, min SoC and average
+    distance agree within TOLERANCES."""
+    rows = []
+    for key, (name, limit, unit) in TOLERANCES.items():
+        m = report["metrics"][key]
+        diff = m["difference"] if unit == "pp" else 100.0 * m["difference"] / max(abs(m["kinematic"]), 1e-9)
+        rows.append({"check": name, "kinematic": m["kinematic"], "fdm": m["fdm"], "difference": diff,
+                     "limit": f"{limit:g} {unit}", "ok": bool(abs(diff) <= limit)})  # fmt: skip
+    rows.append({"check": "flown to the end", "kinematic": True, "fdm": not report["lost"], "difference": None,
+                 "limit": "not lost", "ok": not report["lost"]})  # fmt: skip
+    return {"flyable": all(r["ok"] for r in rows), "checks": rows}
+
+
+def verdict_table(result):
+    """The verdict as lines of text."""
+    lines = [f"{'check':<18s} {'kinematic':>10s} {'6-DoF':>10s} {'difference':>11s} {'limit':>9s}  verdict"]
+    for r in result["checks"]:
+        if r["difference"] is None:
+            lines.append(f"{r['check']:<18s} {'yes':>10s} {('yes' if r['fdm'] else 'LOST'):>10s} {'':>11s} {r['limit']:>9s}  "
+                         f"{'PASS' if r['ok'] else 'FAIL'}")  # fmt: skip
+        else:
+            unit = r["limit"].split()[-1]
+            lines.append(f"{r['check']:<18s} {r['kinematic']:>10.2f} {r['fdm']:>10.2f} {r['difference']:>+9.2f} {unit:<2s}"
+                         f"{r['limit']:>9s}  {'PASS' if r['ok'] else 'FAIL'}")  # fmt: skip
+    lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
+    return lines
