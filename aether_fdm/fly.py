@@ -1,14 +1,14 @@
 """``python -m aether_fdm.fly``: fly a schedule in JSBSim's 6-DoF dynamics and compare it with the plan."""
 
-import argparse
 import math
 import sys
 
-from .cli import Parser, add_common, default_out, nonnegative_int, run, summary_table, write_outputs
-from .compare import compare_flights
+from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, scenario_for_schedule
+from .cli import summary_table, write_outputs
+from .compare import verdict_table
+from .errors import InputError
 from .kinematics import simulate_schedule
-from .metrics import compute_metrics
-from .scenario import load_scenario, shipped_scenarios
+from .mavlink.telemetry import parse_speed
 from .schedule import read_schedule_document, schedule_from_dict
 from .storage import json_text
 
@@ -18,33 +18,24 @@ examples:
   python -m aether_fdm.fly --schedule runs/s3/best.json
   python -m aether_fdm.fly --schedule best.json --hours 2 --out runs/fly2h
   python -m aether_fdm.fly --schedule best.json --rate-hz 60 --turbulence 6 --seed 4
+  python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --speed 60
+  python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --signing-key gcs.key
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed. writes metrics.json, trajectory.csv (every --csv-interval s), the
-four figures, compare.json and fig5_compare.png (6-DoF vs the kinematic replay).
+four figures, compare.json and fig5_compare.png (6-DoF vs the kinematic replay), and
+flight.tlog (MAVLink telemetry in simulated time: python -m aether_fdm.replay streams it to
+ground stations). --mavlink mirrors the flight to ground stations while it flies
+(QGroundControl listens on udp 14550); see docs/mavlink.md.
 exit status: 0 flown to the end, 3 aircraft lost before the end (all data up to then is
 written), 2 bad input or a start that cannot be trimmed (nothing written).
 """
 
 
-def positive_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
-    return value
-
-
 def parser():
-    p = Parser(
-        prog="python -m aether_fdm.fly",
-        description="Fly a schedule in the JSBSim 6-DoF model through the planner's guidance layer, "
-        "in the same wind and energy model, and compare it with the kinematic replay.",
-        epilog=EXAMPLES,
-        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(prog, max_help_position=32),
-    )
+    p = make_parser("python -m aether_fdm.fly",
+                    "Fly a schedule in the JSBSim 6-DoF model through the planner's guidance layer, in the same wind "
+                    "and energy model, and compare it with the kinematic replay.", EXAMPLES)  # fmt: skip
     p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
     add_common(p)
     p.add_argument("--hours", type=positive_float, help="flight length [h] (default: the schedule's horizon)")
@@ -55,32 +46,75 @@ def parser():
     p.add_argument("--open-loop", action="store_true", help="fly the commands without the guidance layer")
     p.add_argument("--csv-interval", type=positive_float, default=10.0, metavar="S",
                    help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)")  # fmt: skip
+    add_mavlink_options(p, "flight")
     return p
+
+
+def add_mavlink_options(p, what):
+    """The live-telemetry options of fly and replay."""
+    g = p.add_argument_group("MAVLink telemetry (docs/mavlink.md)")
+    g.add_argument("--mavlink", action="append", metavar="URL",
+                   help=f"stream the {what} to a ground station: udpout:HOST:PORT (QGroundControl on this "
+                        "machine: udpout:127.0.0.1:14550), udpin:HOST:PORT, udpbcast:ADDR:PORT, tcp:HOST:PORT or "
+                        "tcpin:HOST:PORT; repeatable")  # fmt: skip
+    unpaced = "; without --mavlink the flight runs as fast as it can" if what == "flight" else ""
+    g.add_argument("--speed", type=parse_speed, metavar="X|max",
+                   help=f"with --mavlink: X times real time (default: 1, real time; max: as fast as it can{unpaced})")
+    g.add_argument("--high-latency", nargs="?", const="also", choices=("also", "only"),
+                   help="with --mavlink: send HIGH_LATENCY2 every 5 s of wall time besides the full stream "
+                        "(only: instead of it, as over a satellite link)")  # fmt: skip
+    g.add_argument("--signing-key", metavar="FILE",
+                   help="with --mavlink: sign every packet (MAVLink 2) and drop inbound packets that are unsigned "
+                        "or signed with another key; FILE holds 64 hex digits, a passphrase (hashed with SHA-256, "
+                        "as QGroundControl and MAVProxy do) or 32 raw bytes")  # fmt: skip
+
+
+def mavlink_settings(args):
+    """(endpoints, signing key or None, speed or None for unpaced) of the telemetry options;
+    InputError when they are unusable, before anything is flown or written."""
+    from .mavlink import load_signing_key, parse_endpoint
+
+    if not args.mavlink:
+        for flag, value in (("--speed", args.speed), ("--high-latency", args.high_latency),
+                            ("--signing-key", args.signing_key)):  # fmt: skip
+            if value is not None:
+                raise InputError(f"{flag} needs --mavlink (without it the flight runs as fast as it can)")
+        return (), None, None
+    endpoints = [parse_endpoint(url) for url in args.mavlink]
+    key = load_signing_key(args.signing_key) if args.signing_key else None
+    speed = 1.0 if args.speed is None else args.speed
+    return endpoints, key, (None if math.isinf(speed) else speed)
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
+    endpoints, key, speed = mavlink_settings(args)
     doc = read_schedule_document(args.schedule)
-    named = doc.get("scenario") if isinstance(doc, dict) else None
-    scenario = load_scenario(args.scenario or (named if named in shipped_scenarios() else "seed"))
+    scenario = scenario_for_schedule(args.scenario, doc)
     schedule = schedule_from_dict(doc, args.schedule, scenario)
     if args.hours is not None and args.hours > 24 * 31:
-        from .errors import InputError
-
         raise InputError(f"--hours: {args.hours:g} h is longer than the 744 h limit")
     if args.rate_hz is not None and not 10 <= args.rate_hz <= 1000:
-        from .errors import InputError
-
         raise InputError(f"--rate-hz: {args.rate_hz:g} Hz is outside 10-1000 Hz")
     out_dir = args.out or default_out(scenario.name, "fly")
-    from .flight import fdm_metrics, fly_schedule
+    from .mavlink import FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
     from .storage import check_output_dir
+    from .validation import validate_schedule
 
-    names = ["metrics.json", "trajectory.csv", "compare.json"]
+    names = ["metrics.json", "trajectory.csv", "compare.json", "flight.tlog"]
     check_output_dir(out_dir, names, args.force)
-    closed_loop = False if args.open_loop else None
-    bar = None
+    closed_loop = False if args.open_loop else scenario.mission.closed_loop
     hours = schedule.duration_h if args.hours is None else args.hours
+    # the kinematic replay first: the planned path is the mission the vehicle serves
+    kinematic = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
+    rate_hz = scenario.fdm.rate_hz if args.rate_hz is None else args.rate_hz
+    info, mission = flight_info(scenario, schedule, kinematic, hours, closed_loop, rate_hz)
+    vehicle = None
+    if endpoints:
+        vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=stream_rates(args.high_latency))
+    telemetry = FlightTelemetry(scenario, info, mission, vehicle=vehicle, speed=speed,
+                                high_latency=args.high_latency is not None)  # fmt: skip
+    bar = None
     if not args.quiet:
         from tqdm import tqdm
 
@@ -92,21 +126,25 @@ def main(argv=None):
             bar.update(round(sim_s) - bar.n)
             bar.set_postfix_str(f"t {sim_s / 3600:5.2f} h, {sim_s / max(wall_s, 1e-9):.0f}x real time")
 
+    def finish(flight):
+        lost = [e.detail for e in flight.events if e.ends_flight]
+        telemetry.finish(flight.lost, lost[0] if lost else None)
+
     try:
-        flight = fly_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, closed_loop=closed_loop,
-                              seed=args.seed, turbulence=args.turbulence, progress=progress)  # fmt: skip
+        v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, closed_loop=closed_loop,
+                              seed=args.seed, turbulence=args.turbulence, progress=progress,
+                              on_tick=telemetry.on_tick, kinematic=kinematic, finish=finish)  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
+        if vehicle is not None:
+            vehicle.close()
+    flight, metrics, extra, report, series = v.flight, v.metrics, v.fdm_metrics, v.report, v.series
     traj = flight.trajectory
-    metrics = compute_metrics(scenario, traj)
-    extra = fdm_metrics(scenario, flight)
-    kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=hours)
-    kin_metrics = compute_metrics(scenario, kinematic)
-    report, series = compare_flights(scenario, kinematic, flight, kin_metrics, metrics)
     out_metrics = {"scenario": scenario.name, "scenario_source": scenario.source, "schedule": str(args.schedule),
                    "model": "6-DoF JSBSim " + scenario.fdm.aircraft, **metrics, **extra,
-                   "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor}}  # fmt: skip
+                   "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
+                   "mavlink": telemetry.report()}  # fmt: skip
 
     def comparison_figure():
         from .plots import plot_comparison
@@ -114,7 +152,8 @@ def main(argv=None):
         return {"fig5_compare.png": plot_comparison(scenario, report, series)}
 
     every = max(1, int(round(args.csv_interval / traj.dt_s)))
-    out = write_outputs(out_dir, args.force, {"compare.json": json_text(report)}, scenario, traj, out_metrics,
+    files = {"compare.json": json_text(report), "flight.tlog": telemetry.tlog.getvalue()}
+    out = write_outputs(out_dir, args.force, files, scenario, traj, out_metrics,
                         schedule=schedule, figures=not args.no_figures, extra_figures=comparison_figure,
                         csv_every=every)  # fmt: skip
     if not args.quiet:
@@ -136,8 +175,25 @@ def main(argv=None):
         for e in extra["events"]:
             if e["ends_flight"]:
                 print(f"  LOST at {e['time_h']:.3f} h: {e['detail']}")
+        print(mavlink_summary(out_metrics["mavlink"]))
+        print("\n".join("  " + line for line in verdict_table(report["verdict"])))
         print(f"wrote {out}/")
     return EXIT_LOST if flight.lost else 0
+
+
+def mavlink_summary(report, tlog_label="flight.tlog"):
+    """The MAVLink report as text lines (tlog, then every live output and the inbound counts)."""
+    t = report["tlog"]
+    lines = [f"  MAVLink                {tlog_label} {t['packets']} packets, {t['bytes'] / 1e6:.2f} MB"]
+    for o in report.get("outputs", ()):
+        lines.append(f"  {o['url']:<22} {o['packets_sent']} packets sent, {o['send_errors']} send errors, "
+                     f"{o['send_dropped']} dropped" + (f" (last error: {o['last_error']})" if o["last_error"] else ""))  # fmt: skip
+    if "outputs" in report:
+        r = report["inbound_rejected"]
+        lines.append(f"  {'inbound':<22} {report['inbound_accepted']} accepted, {sum(r.values())} rejected "
+                     f"({r['unsigned']} unsigned, {r['bad_signature']} bad signature, {r['malformed']} malformed); "
+                     f"{report['replies_sent']} replies" + (", signed" if report["signing"] else ""))  # fmt: skip
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

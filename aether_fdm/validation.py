@@ -21,13 +21,19 @@ class Validation:
 
 
 def validate_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0,
-                      progress=None, on_tick=None):  # fmt: skip
-    """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare."""
+                      progress=None, on_tick=None, kinematic=None, finish=None):  # fmt: skip
+    """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare.
+
+    ``kinematic`` is the replay when the caller has it already; ``finish(flight)`` runs
+    right after the 6-DoF flight (telemetry closes its log there)."""
     flight = fly_schedule(scenario, schedule, hours=hours, rate_hz=rate_hz, closed_loop=closed_loop, seed=seed,
                           turbulence=turbulence, progress=progress, on_tick=on_tick)  # fmt: skip
+    if finish is not None:
+        finish(flight)
     traj = flight.trajectory
     metrics = compute_metrics(scenario, traj)
-    kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h)
+    if kinematic is None:
+        kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h)
     kin_metrics = compute_metrics(scenario, kinematic)
     report, series = compare_flights(scenario, kinematic, flight, kin_metrics, metrics)
     report["verdict"] = verdict(report)

@@ -1,0 +1,50 @@
+"""MAVLink telemetry: a flight mirrored to ground stations over UDP/TCP and recorded as a tlog.
+
+- ``messages``: pure conversions, record row + scenario -> MAVLink 2 messages (units and
+  scalings in one place), the mode mapping, the parameter set and the mission;
+- ``links``: connection strings and non-blocking sockets;
+- ``vehicle``: streams at wall-clock rates and the answers ground stations expect;
+- ``tlog``: the tlog writer (simulated time) and reader;
+- ``telemetry``: the flight's ``on_tick`` hook (pacing, tlog decimation, live vehicle).
+
+docs/mavlink.md describes what a ground station sees.
+"""
+
+from pathlib import Path
+
+from ..errors import InputError
+from .links import open_links, parse_endpoint
+from .messages import autopilot_version, home_position, mavlink, mission_plan, scenario_parameters
+from .telemetry import FlightTelemetry, parse_speed
+from .tlog import read_tlog
+from .vehicle import Vehicle, VehicleInfo, signing_key, stream_rates
+
+__all__ = ["FlightTelemetry", "Vehicle", "VehicleInfo", "flight_info", "load_signing_key", "open_links",
+           "parse_endpoint", "parse_speed", "read_tlog", "stream_rates"]  # fmt: skip
+
+
+def flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz):
+    """(VehicleInfo, MissionPlan) of a flight: its parameters, the schedule's planned path
+    (``planned``: the kinematic replay over ``hours``) and the station circle."""
+    mission = mission_plan(scenario, schedule, planned, hours)
+    info = VehicleInfo(
+        params=scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz),
+        missions={mavlink.MAV_MISSION_TYPE_MISSION: mission.items, mavlink.MAV_MISSION_TYPE_FENCE: mission.fence},
+        autopilot_version=autopilot_version(),
+        home=home_position(scenario.station),
+    )
+    return info, mission
+
+
+def load_signing_key(path):
+    """The signing key in a key file (see vehicle.signing_key); InputError when unusable."""
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"--signing-key {path}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"--signing-key {path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return signing_key(data)
+    except ValueError as exc:
+        raise InputError(f"--signing-key {path}: {exc}") from None

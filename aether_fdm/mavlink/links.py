@@ -1,0 +1,362 @@
+"""Network links for the vehicle, from pymavlink-style connection strings; never blocking.
+
+    udpout:HOST:PORT    send to a ground station listening there (QGroundControl listens on
+                        udp 14550); its replies are read on the same socket
+    udpin:HOST:PORT     listen (``udp:`` is the same); send to every peer whose MAVLink was
+                        accepted in the last PEER_TIMEOUT_S (at most MAX_PEERS)
+    udpbcast:ADDR:PORT  broadcast to ADDR (e.g. 192.168.1.255)
+    tcp:HOST:PORT       connect to a TCP server; refused or dropped connections are retried
+                        every TCP_RETRY_S
+    tcpin:HOST:PORT     accept up to MAX_PEERS TCP clients
+
+Sockets are non-blocking: a send that would block is dropped and counted, an OSError is
+counted and swallowed, so no listener, a refused or unreachable destination or a slow TCP
+reader never stalls the flight. Serial ports and files are not links here (a blocking
+write could stall the flight; the tlog is the file). Host names are resolved once, at open.
+"""
+
+import errno
+import socket
+import time
+from collections import OrderedDict, deque
+from typing import NamedTuple
+
+from ..errors import InputError
+
+KINDS = {"udpout": "udpout", "udpin": "udpin", "udp": "udpin", "udpbcast": "udpbcast", "tcp": "tcp", "tcpin": "tcpin"}
+PEER_TIMEOUT_S = 30.0
+MAX_PEERS = 8
+TCP_RETRY_S = 2.0
+TCP_BUFFER_BYTES = 64 * 1024  # unsent bytes kept per TCP peer; beyond it new packets are dropped
+UDP_MAX_DATAGRAM = 65535
+TCP_READ_BYTES = 4096  # per peer and poll: bounds the work a flood can cause
+
+
+class Endpoint(NamedTuple):
+    kind: str  # udpout, udpin, udpbcast, tcp, tcpin
+    host: str
+    port: int
+    text: str  # as given
+
+
+def parse_endpoint(text):
+    """Endpoint of a connection string; InputError naming what is wrong."""
+    scheme, sep, rest = str(text).partition(":")
+    if not sep or scheme.lower() not in KINDS:
+        raise InputError(f"--mavlink {text!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, udpbcast:ADDR:PORT, "
+                         "tcp:HOST:PORT or tcpin:HOST:PORT (serial ports and files are not supported)")  # fmt: skip
+    kind = KINDS[scheme.lower()]
+    host, sep, port_text = rest.rpartition(":")
+    if not sep or not host:
+        raise InputError(f"--mavlink {text!r}: expected {scheme}:HOST:PORT")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise InputError(f"--mavlink {text!r}: port {port_text!r} is not a number") from None
+    lowest = 0 if kind in ("udpin", "tcpin") else 1  # 0: any free port (listening links)
+    if not lowest <= port <= 65535:
+        raise InputError(f"--mavlink {text!r}: port {port} is outside {lowest}-65535")
+    return Endpoint(kind, host, port, str(text))
+
+
+def _resolve(endpoint, sock_type):
+    try:
+        infos = socket.getaddrinfo(endpoint.host, endpoint.port, socket.AF_INET, sock_type)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise InputError(f"--mavlink {endpoint.text!r}: cannot resolve {endpoint.host!r}: {exc}") from None
+    return infos[0][4]
+
+
+class Counters:
+    def __init__(self):
+        self.packets_sent = self.bytes_sent = self.send_errors = self.send_dropped = 0
+        self.last_error = None
+
+    def error(self, exc):
+        self.send_errors += 1
+        self.last_error = f"{type(exc).__name__}: {exc}"
+
+
+class _UdpLink:
+    """udpout / udpbcast (fixed destination) and udpin (peers that spoke to us)."""
+
+    datagrams = True  # every read is whole packets
+
+    def __init__(self, endpoint, clock=time.monotonic):
+        self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        self.peers = OrderedDict()  # udpin: address -> last time heard [clock s]
+        self.destination = None
+        try:
+            address = _resolve(endpoint, socket.SOCK_DGRAM)
+            if endpoint.kind == "udpin":
+                self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                self.sock.bind(address)
+            else:
+                if endpoint.kind == "udpbcast":
+                    self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+                self.sock.bind(("0.0.0.0", 0))
+                self.destination = address
+        except OSError as exc:
+            self.sock.close()
+            raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
+        except InputError:
+            self.sock.close()
+            raise
+
+    @property
+    def local_address(self):
+        return self.sock.getsockname()
+
+    def _targets(self):
+        if self.destination is not None:
+            return (self.destination,)
+        now = self.clock()
+        while self.peers and next(iter(self.peers.values())) < now - PEER_TIMEOUT_S:
+            self.peers.popitem(last=False)
+        return tuple(self.peers)
+
+    def send(self, packet):
+        targets = self._targets()
+        if not targets:
+            self.counters.send_dropped += 1  # udpin with nobody to send to yet
+            return
+        c = self.counters
+        for address in targets:
+            try:
+                self.sock.sendto(packet, address)
+                c.packets_sent += 1
+                c.bytes_sent += len(packet)
+            except BlockingIOError:
+                c.send_dropped += 1
+            except OSError as exc:  # unreachable network, ICMP refusals reported late, ...
+                c.error(exc)
+
+    def receive(self, max_packets):
+        """Up to ``max_packets`` (peer, datagram); never blocks."""
+        out = []
+        for _ in range(max_packets):
+            try:
+                data, address = self.sock.recvfrom(UDP_MAX_DATAGRAM)
+            except BlockingIOError:
+                break
+            except OSError:  # e.g. ECONNREFUSED from an earlier send: nothing to read
+                continue
+            out.append((address, data))
+        return out
+
+    def accept_peer(self, peer):
+        """A peer whose MAVLink was accepted: udpin sends to it from now on."""
+        if self.endpoint.kind != "udpin":
+            return
+        self.peers[peer] = self.clock()
+        self.peers.move_to_end(peer)
+        while len(self.peers) > MAX_PEERS:
+            self.peers.popitem(last=False)
+
+    def close(self):
+        self.sock.close()
+
+    def describe(self):
+        return {"peers": len(self._targets())}
+
+
+class _TcpStream:
+    """One connected TCP socket with a bounded output buffer."""
+
+    def __init__(self, sock):
+        self.sock = sock
+        self.out = bytearray()
+        self.alive = True
+
+    def queue(self, packet, counters):
+        if len(self.out) + len(packet) > TCP_BUFFER_BYTES:
+            counters.send_dropped += 1  # a slow reader: drop whole packets, keep the framing
+            return
+        self.out += packet
+        counters.packets_sent += 1
+        counters.bytes_sent += len(packet)
+        self.flush(counters)
+
+    def flush(self, counters):
+        while self.out and self.alive:
+            try:
+                n = self.sock.send(self.out)
+            except BlockingIOError:
+                return
+            except OSError as exc:
+                counters.error(exc)
+                self.alive = False
+                return
+            del self.out[:n]
+
+    def read(self):
+        try:
+            data = self.sock.recv(TCP_READ_BYTES)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            self.alive = False
+            return b""
+        if not data:
+            self.alive = False
+        return data
+
+    def close(self):
+        self.alive = False
+        self.sock.close()
+
+
+class _TcpClient:
+    def __init__(self, endpoint, clock=time.monotonic):
+        self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
+        self.address = _resolve(endpoint, socket.SOCK_STREAM)
+        self.stream = None
+        self.connecting = None  # socket of a connect in progress
+        self.retry_at = 0.0
+        self._advance()
+
+    def _advance(self):
+        """Drive the non-blocking connect; reconnect TCP_RETRY_S after a failure."""
+        if self.stream is not None:
+            if self.stream.alive:
+                return
+            self.stream.close()
+            self.stream, self.retry_at = None, self.clock() + TCP_RETRY_S
+        if self.connecting is None:
+            if self.clock() < self.retry_at:
+                return
+            sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            sock.setblocking(False)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.connecting = sock
+        code = self.connecting.connect_ex(self.address)
+        if code in (0, errno.EISCONN):
+            self.stream, self.connecting = _TcpStream(self.connecting), None
+        elif code not in (errno.EINPROGRESS, errno.EALREADY, errno.EWOULDBLOCK):
+            self.counters.error(OSError(code, errno.errorcode.get(code, str(code))))
+            self.connecting.close()
+            self.connecting, self.retry_at = None, self.clock() + TCP_RETRY_S
+
+    def send(self, packet):
+        self._advance()
+        if self.stream is None:
+            self.counters.send_dropped += 1  # not connected (yet)
+            return
+        self.stream.queue(packet, self.counters)
+
+    def receive(self, max_packets):
+        self._advance()
+        if self.stream is None:
+            return []
+        self.stream.flush(self.counters)
+        data = self.stream.read()
+        return [("tcp", data)] if data else []
+
+    def accept_peer(self, peer):
+        pass
+
+    def close(self):
+        if self.connecting is not None:
+            self.connecting.close()
+        if self.stream is not None:
+            self.stream.close()
+
+    def describe(self):
+        return {"connected": self.stream is not None and self.stream.alive}
+
+
+class _TcpServer:
+    def __init__(self, endpoint, clock=time.monotonic):
+        self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            address = _resolve(endpoint, socket.SOCK_STREAM)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.sock.bind(address)
+            self.sock.listen(MAX_PEERS)
+            self.sock.setblocking(False)
+        except OSError as exc:
+            self.sock.close()
+            raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
+        except InputError:
+            self.sock.close()
+            raise
+        self.clients = deque()
+
+    @property
+    def local_address(self):
+        return self.sock.getsockname()
+
+    def _accept(self):
+        while True:
+            try:
+                sock, _ = self.sock.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            sock.setblocking(False)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.clients.append(_TcpStream(sock))
+            while len(self.clients) > MAX_PEERS:
+                self.clients.popleft().close()
+
+    def _prune(self):
+        for client in [c for c in self.clients if not c.alive]:
+            client.close()
+            self.clients.remove(client)
+
+    def send(self, packet):
+        self._prune()
+        if not self.clients:
+            self.counters.send_dropped += 1
+            return
+        for client in self.clients:
+            client.queue(packet, self.counters)
+
+    def receive(self, max_packets):
+        self._accept()
+        out = []
+        for client in self.clients:
+            client.flush(self.counters)
+            data = client.read()
+            if data:
+                out.append((id(client), data))
+        self._prune()
+        return out
+
+    def accept_peer(self, peer):
+        pass
+
+    def close(self):
+        for client in self.clients:
+            client.close()
+        self.sock.close()
+
+    def describe(self):
+        return {"peers": len(self.clients)}
+
+
+def open_link(endpoint, clock=time.monotonic):
+    """A link for a parsed endpoint (InputError when it cannot be bound or resolved)."""
+    if endpoint.kind == "tcp":
+        return _TcpClient(endpoint, clock)
+    if endpoint.kind == "tcpin":
+        return _TcpServer(endpoint, clock)
+    return _UdpLink(endpoint, clock)
+
+
+def open_links(texts, clock=time.monotonic):
+    """Links for connection strings; on any failure the ones already open are closed."""
+    endpoints = [parse_endpoint(t) for t in texts]
+    links = []
+    try:
+        for endpoint in endpoints:
+            links.append(open_link(endpoint, clock))
+    except BaseException:
+        for link in links:
+            link.close()
+        raise
+    return links

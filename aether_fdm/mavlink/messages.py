@@ -1,0 +1,465 @@
+"""MAVLink messages from the 6-DoF record: every unit conversion and scaling, in one place.
+
+Pure: a record row (``flight.FDM_CHANNELS`` order, SI units, radians) and the scenario in,
+pymavlink message objects out. No sockets, no clocks: times are the flight's simulated
+seconds ``t_s`` plus a fixed Unix epoch chosen by the caller.
+
+What the vehicle is (see docs/mavlink.md):
+- system 1, component 1 (MAV_COMP_ID_AUTOPILOT1), MAV_TYPE_FIXED_WING,
+  MAV_AUTOPILOT_GENERIC: no real firmware's modes or parameters are pretended;
+- base_mode = custom mode enabled | auto | stabilize | armed, always (the aircraft flies
+  its schedule by itself from the first tick to the last);
+- custom_mode = what the guidance layer is doing (``flight_mode``), highest that applies:
+  100 SCHEDULE, 101 RETURN (alpha > 0), 102 ALT_HOLD (beta > 0), 103 STALL_PROTECT,
+  104 BATTERY_EMPTY. From 100 on because pymavlink (MAVProxy) reads the custom modes of
+  any non-PX4 fixed wing as ArduPlane's (0 MANUAL ... 25): 0-4 would show as MANUAL,
+  CIRCLE, STABILIZE, TRAINING, ACRO; 100-104 show as Mode(100) ...;
+- system_status ACTIVE, CRITICAL while the state of charge is below the scenario's floor;
+  the last heartbeat of a flight says POWEROFF, or EMERGENCY when the aircraft was lost.
+"""
+
+import bisect
+import math
+import zlib
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
+
+from .. import __version__
+from ..atmosphere import temperature_pressure_scalar
+from ..flight import _COL
+from ..geodesy import geodetic_from_local
+
+SYSTEM_ID = 1
+COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
+
+MODE_SCHEDULE, MODE_RETURN, MODE_ALT_HOLD, MODE_STALL_PROTECT, MODE_BATTERY_EMPTY = range(100, 105)
+MODES = {  # custom_mode: (name, STATUSTEXT "NAME: text" on a change, <= 50 characters)
+    MODE_SCHEDULE: ("SCHEDULE", "following the schedule"),
+    MODE_RETURN: ("RETURN", "pulling back toward the station"),
+    MODE_ALT_HOLD: ("ALT_HOLD", "holding the target altitude"),
+    MODE_STALL_PROTECT: ("STALL_PROTECT", "holding the stall airspeed floor"),
+    MODE_BATTERY_EMPTY: ("BATTERY_EMPTY", "motors on spare solar power only"),
+}
+BASE_MODE = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+             | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED)  # fmt: skip
+LOW_SOC_MARGIN = 0.10  # BATTERY_STATUS says LOW within 10 points above the scenario's floor
+# sensors and controllers the simulated aircraft has (SYS_STATUS), all enabled and healthy
+# except the battery below its floor
+SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+           | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+           | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)  # fmt: skip
+# AUTOPILOT_VERSION.capabilities; not FTP, which is NAKed (MAVProxy then asks PARAM_REQUEST_LIST)
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)  # fmt: skip
+
+UINT16_MAX = 65535
+INT16_MAX = 32767
+
+# record columns
+_T_H, _X, _Y, _Z, _DIST = _COL["time_h"], _COL["x_m"], _COL["y_m"], _COL["altitude_m"], _COL["distance_m"]
+_TAS, _EAS, _HDG, _VN, _VE, _VZ = (_COL[c] for c in ("airspeed_mps", "eas_mps", "heading_rad", "ground_north_mps",
+                                                       "ground_east_mps", "climb_mps"))  # fmt: skip
+_WN, _WE, _SOLAR, _OUT, _ENERGY, _SOC = (_COL[c] for c in ("wind_north_mps", "wind_east_mps", "solar_w", "out_w",
+                                                            "energy_wh", "soc"))  # fmt: skip
+_ALPHA, _BETA, _SEG, _ROLL, _PITCH = (_COL[c] for c in ("alpha", "beta", "segment", "roll_rad", "pitch_attitude_rad"))
+_THROTTLE, _STALL_PROT, _AS_CMD, _HDG_CMD = (_COL[c] for c in ("throttle", "stall_protection", "airspeed_cmd_mps",
+                                                                "heading_cmd_rad"))  # fmt: skip
+
+
+def _int(value, lo, hi, invalid):
+    """Rounded and clamped to [lo, hi]; ``invalid`` when not finite (a lost aircraft's NaN)."""
+    if not math.isfinite(value):
+        return invalid
+    return min(hi, max(lo, int(round(value))))
+
+
+def _wrap_pi(angle_rad):
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi  # [-pi, pi); NaN stays NaN
+
+
+def _deg360(angle_rad):
+    return math.degrees(angle_rad) % 360.0 if math.isfinite(angle_rad) else math.nan
+
+
+def _cdeg(angle_rad):
+    """Compass angle [cdeg] in 0..35999; UINT16_MAX (unknown) when not finite."""
+    return int(round(100.0 * _deg360(angle_rad))) % 36000 if math.isfinite(angle_rad) else UINT16_MAX
+
+
+def flight_mode(row):
+    """custom_mode of a record row: the highest of the modes that apply."""
+    if row[_SOC] <= 0.0:
+        return MODE_BATTERY_EMPTY
+    if row[_STALL_PROT] > 0.5:
+        return MODE_STALL_PROTECT
+    if row[_BETA] > 0.0:
+        return MODE_ALT_HOLD
+    if row[_ALPHA] > 0.0:
+        return MODE_RETURN
+    return MODE_SCHEDULE
+
+
+def charge_state(row, battery):
+    """MAV_BATTERY_CHARGE_STATE of a row: CHARGING while the sun more than covers the load
+    and the battery is not full, else by the state of charge against the floor."""
+    soc = row[_SOC]
+    if row[_SOLAR] > row[_OUT] and row[_ENERGY] < battery.capacity_wh:
+        return mavlink.MAV_BATTERY_CHARGE_STATE_CHARGING
+    if soc <= 0.0:
+        return mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY
+    if soc < battery.min_soc:
+        return mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL
+    if soc < battery.min_soc + LOW_SOC_MARGIN:
+        return mavlink.MAV_BATTERY_CHARGE_STATE_LOW
+    return mavlink.MAV_BATTERY_CHARGE_STATE_OK
+
+
+def system_status(row, battery):
+    return mavlink.MAV_STATE_CRITICAL if row[_SOC] < battery.min_soc else mavlink.MAV_STATE_ACTIVE
+
+
+def vehicle_state(row, battery):
+    """(custom_mode, system_status, charge_state): what a change of is worth recording at once."""
+    return flight_mode(row), system_status(row, battery), charge_state(row, battery)
+
+
+def heartbeat(custom_mode, status):
+    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, BASE_MODE,
+                                             custom_mode, status, 3)  # fmt: skip
+
+
+def statustext(severity, text):
+    return mavlink.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50], 0, 0)
+
+
+def version_number(version=__version__):
+    """AUTOPILOT_VERSION.flight_sw_version: major, minor, patch, FIRMWARE_VERSION_TYPE bytes."""
+    parts = [int(p) if p.isdigit() else 0 for p in version.split(".")[:3]] + [0, 0, 0]
+    return (parts[0] & 255) << 24 | (parts[1] & 255) << 16 | (parts[2] & 255) << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+
+
+def autopilot_version():
+    return mavlink.MAVLink_autopilot_version_message(CAPABILITIES, version_number(), 0, 0, 0, [0] * 8, [0] * 8,
+                                                     [0] * 8, 0, 0, 0, [0] * 18)  # fmt: skip
+
+
+def home_position(station, time_usec=0):
+    """HOME_POSITION: the station's ground point, at sea level (the scenario has no terrain), so
+    that a ground station's relative altitude is the altitude above mean sea level."""
+    lat, lon = _e7(station.latitude_deg), _e7(station.longitude_deg)
+    return mavlink.MAVLink_home_position_message(lat, lon, 0, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                                                 time_usec)  # fmt: skip
+
+
+def _e7(deg):
+    return _int(deg * 1e7, -(2**31), 2**31 - 1, 0)
+
+
+# ---------------------------------------------------------------- parameters
+
+
+def scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz):
+    """The read-only PARAM set: (name <= 16 characters, value) of the scenario as flown,
+    units in the names (percentages as %). Served as MAV_PARAM_TYPE_REAL32 in this order
+    (the index)."""
+    a, b, s, st, bd, g, f = (scenario.airframe, scenario.battery, scenario.sun, scenario.station, scenario.bounds,
+                             scenario.guidance, scenario.fdm)  # fmt: skip
+    deg = math.degrees
+    params = [
+        ("AIR_MASS_KG", a.mass_kg), ("AIR_WING_M2", a.wing_area_m2), ("AIR_ASPECT", a.aspect_ratio),
+        ("AIR_OSWALD", a.oswald_efficiency), ("AIR_CD0", a.cd0), ("AIR_CL_MAX", a.cl_max),
+        ("AIR_PROP_EFF_PCT", 100 * a.prop_efficiency), ("AIR_AVIONICS_W", a.avionics_power_w),
+        ("BATT_CAP_WH", b.capacity_wh), ("BATT_SOC0_PCT", 100 * b.initial_soc), ("BATT_FLOOR_PCT", 100 * b.min_soc),
+        ("BATT_CHG_EFF_PCT", 100 * b.charge_efficiency), ("BATT_DIS_EFF_PCT", 100 * b.discharge_efficiency),
+        ("SUN_PANEL_M2", s.panel_area_m2), ("SUN_EFF_PCT", 100 * s.panel_efficiency),
+        ("SUN_IRRAD_WPM2", s.irradiance_wpm2), ("SUN_RISE_H", getattr(s, "sunrise_h", None)),
+        ("SUN_SET_H", getattr(s, "sunset_h", None)), ("SUN_DAY_OF_YEAR", getattr(s, "day_of_year", None)),
+        ("STN_LAT_DEG", st.latitude_deg), ("STN_LON_DEG", st.longitude_deg), ("STN_RADIUS_M", st.radius_m),
+        ("STN_ALT_MIN_M", st.altitude_min_m), ("STN_ALT_MAX_M", st.altitude_max_m),
+        ("STN_ALT_INIT_M", st.initial_altitude_m), ("STN_ALT_TGT_M", st.target_altitude_m),
+        ("LIM_AS_MIN_MPS", bd.airspeed_min_mps), ("LIM_AS_MAX_MPS", bd.airspeed_max_mps),
+        ("LIM_PIT_MIN_DEG", deg(bd.pitch_min_rad)), ("LIM_PIT_MAX_DEG", deg(bd.pitch_max_rad)),
+        ("GUID_ENABLED", 1.0 if closed_loop else 0.0), ("GUID_A_START_M", g.alpha_start_m),
+        ("GUID_A_FULL_M", g.alpha_full_m), ("GUID_KP_RAD_M", g.kp_rad_per_m), ("GUID_B_START_M", g.beta_start_m),
+        ("GUID_B_FULL_M", g.beta_full_m),
+        ("FDM_RATE_HZ", rate_hz), ("FDM_GUID_RATE_HZ", f.guidance_rate_hz), ("FDM_STALL_MARGIN", f.stall_margin),
+        ("FDM_BANK_LIM_DEG", deg(f.bank_limit_rad)), ("FDM_MOT_EFF_PCT", 100 * f.motor_efficiency),
+        ("FDM_LOST_ALT_M", f.lost_altitude_m),
+        ("SCHED_SEGMENTS", schedule.n_segments), ("SCHED_SEG_H", schedule.segment_h),
+        ("SCHED_START_H", scenario.mission.start_time_h), ("FLIGHT_H", hours),
+    ]  # fmt: skip
+    w = scenario.wind
+    if hasattr(w, "base_mps"):  # the linear-shear field (the only one today)
+        params += [("WIND_BASE_MPS", w.base_mps), ("WIND_AMP_MPS", w.amplitude_mps), ("WIND_PHASE_H", w.phase_h),
+                   ("WIND_PERIOD_H", w.period_h), ("WIND_SHR_MPS_KM", 1e3 * w.shear_per_s),
+                   ("WIND_REF_ALT_M", w.reference_altitude_m), ("WIND_DIR_DEG", deg(w.direction_rad))]  # fmt: skip
+    # what a model does not use (a half-sine day has no day of year) is left out
+    return tuple((name, float(v)) for name, v in params if v is not None and math.isfinite(float(v)))
+
+
+def param_value(params, index):
+    name, value = params[index]
+    return mavlink.MAVLink_param_value_message(name.encode("ascii"), value, mavlink.MAV_PARAM_TYPE_REAL32,
+                                               len(params), index)  # fmt: skip
+
+
+# ---------------------------------------------------------------- mission
+
+
+class MissionItem(NamedTuple):
+    """One MISSION_ITEM_INT without its addressing and sequence number."""
+
+    frame: int
+    command: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int  # latitude [degE7] (or 0)
+    y: int  # longitude [degE7] (or 0)
+    z: float  # altitude [m above mean sea level] (or 0)
+    current: int = 0
+    autocontinue: int = 1
+
+    def message(self, seq, mission_type, target_system=0, target_component=0):
+        return mavlink.MAVLink_mission_item_int_message(target_system, target_component, seq, self.frame, self.command,
+                                                        self.current, self.autocontinue, self.param1, self.param2,
+                                                        self.param3, self.param4, self.x, self.y, self.z,
+                                                        mission_type)  # fmt: skip
+
+    def float_message(self, seq, mission_type, target_system=0, target_component=0):
+        """The deprecated MISSION_ITEM (degrees as floats), for ground stations that ask for it."""
+        scale = 1e-7 if self.frame == mavlink.MAV_FRAME_GLOBAL else 1.0
+        return mavlink.MAVLink_mission_item_message(target_system, target_component, seq, self.frame, self.command,
+                                                    self.current, self.autocontinue, self.param1, self.param2,
+                                                    self.param3, self.param4, self.x * scale, self.y * scale, self.z,
+                                                    mission_type)  # fmt: skip
+
+    @classmethod
+    def from_message(cls, msg):
+        return cls(msg.frame, msg.command, msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
+                   msg.current, msg.autocontinue)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    """The schedule's planned path as mission items, and which item is current when.
+
+    ``items``: waypoint 0 at the start, then per schedule segment a DO_CHANGE_SPEED with
+    its commanded (true) airspeed followed by waypoints where the kinematic plan is every
+    ``spacing_s``. ``waypoint_times_s``/``waypoint_seqs``: planned time of each waypoint and
+    its sequence number; MISSION_CURRENT names the first waypoint not yet due.
+    ``fence``: the station circle as one inclusion circle (display: the guidance layer,
+    not a fence action, keeps the aircraft there).
+    """
+
+    items: tuple
+    waypoint_times_s: tuple
+    waypoint_seqs: tuple
+    fence: tuple
+
+    def current_seq(self, t_s):
+        if not self.waypoint_seqs:
+            return 0
+        i = min(bisect.bisect_right(self.waypoint_times_s, t_s + 1e-6), len(self.waypoint_seqs) - 1)
+        return self.waypoint_seqs[i]
+
+    def items_of(self, mission_type):
+        if mission_type == mavlink.MAV_MISSION_TYPE_MISSION:
+            return self.items
+        if mission_type == mavlink.MAV_MISSION_TYPE_FENCE:
+            return self.fence
+        return ()
+
+    def opaque_id(self):
+        return zlib.crc32(repr((self.items, self.fence)).encode()) or 1
+
+
+MISSION_SPACING_S = 900.0  # planned-path waypoints every 15 min of the plan ...
+MISSION_MAX_WAYPOINTS = 400  # ... widened for long flights to keep the mission this short
+
+
+def mission_plan(scenario, schedule, planned, hours):
+    """MissionPlan from the schedule and its kinematic replay ``planned`` (a Trajectory over
+    ``hours``, the same closed loop as the flight)."""
+    st = scenario.station
+    horizon_s = hours * 3600.0
+    segment_s = schedule.segment_h * 3600.0
+    per_segment = max(1, int(round(segment_s / MISSION_SPACING_S)))
+    spacing_s = segment_s / per_segment
+    if horizon_s / spacing_s > MISSION_MAX_WAYPOINTS:
+        spacing_s = horizon_s / MISSION_MAX_WAYPOINTS
+    n_wp = max(1, int(math.ceil(horizon_s / spacing_s - 1e-9)))
+    times = [min(horizon_s, j * spacing_s) for j in range(n_wp + 1)]
+
+    def waypoint(t_s):
+        k = min(planned.n_steps, max(0, int(round(t_s / planned.dt_s))))
+        lat, lon = geodetic_from_local(planned.x_m[k], planned.y_m[k], st.latitude_deg, st.longitude_deg)
+        return MissionItem(mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.0, math.nan,
+                           _e7(lat), _e7(lon), float(planned.altitude_m[k]))  # fmt: skip
+
+    items, wp_times, wp_seqs = [waypoint(0.0)._replace(current=1)], [0.0], [0]
+    speed_segment = -1
+    for j in range(1, len(times)):
+        seg = min(int(times[j - 1] / segment_s + 1e-9), schedule.n_segments - 1)
+        if seg != speed_segment:  # a new segment starts before this waypoint: its airspeed first
+            speed_segment = seg
+            items.append(MissionItem(mavlink.MAV_FRAME_MISSION, mavlink.MAV_CMD_DO_CHANGE_SPEED, 0.0,
+                                     float(schedule.airspeed_mps[seg]), -1.0, 0.0, 0, 0, 0.0))  # fmt: skip
+        wp_seqs.append(len(items))
+        wp_times.append(times[j])
+        items.append(waypoint(times[j]))
+    fence = (MissionItem(mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, float(st.radius_m),
+                         0.0, 0.0, 0.0, _e7(st.latitude_deg), _e7(st.longitude_deg), 0.0),)  # fmt: skip
+    return MissionPlan(tuple(items), tuple(wp_times), tuple(wp_seqs), fence)
+
+
+# ---------------------------------------------------------------- telemetry from a row
+
+
+class MessageBuilder:
+    """Telemetry messages of one record row: ``build(name, t_s, row, prev)``.
+
+    ``epoch_us``: Unix time [us] of t_s = 0 (time_usec fields, SYSTEM_TIME, the tlog);
+    ``prev``: the row before, for the attitude rates (Euler-angle rates over the last
+    guidance tick: the record holds no body rates). Missing ``prev`` gives zero rates.
+    """
+
+    NAMES = ("HEARTBEAT", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD",
+             "BATTERY_STATUS", "HOME_POSITION", "EXTENDED_SYS_STATE", "WIND_COV", "MISSION_CURRENT",
+             "HIGH_LATENCY2")  # fmt: skip
+
+    def __init__(self, scenario, epoch_us, mission=None):
+        self.scenario = scenario
+        self.battery = scenario.battery
+        self.station = scenario.station
+        self.epoch_us = int(epoch_us)
+        self.mission = mission
+        self._build = {name: getattr(self, "_" + name.lower()) for name in self.NAMES}
+        self._ll_key, self._ll = None, (0, 0)  # the last position converted: messages of a tick share it
+
+    def build(self, name, t_s, row, prev=None):
+        """The message ``name`` (a MAVLink message type name) for the row at ``t_s``, or None
+        for one this vehicle does not have (MISSION_CURRENT without a mission). Rows may be
+        arrays or lists (a list is faster when several messages are built from one row)."""
+        return self._build[name](t_s, row, prev)
+
+    # helpers
+    def _time_usec(self, t_s):
+        return self.epoch_us + int(round(t_s * 1e6))
+
+    @staticmethod
+    def _boot_ms(t_s):
+        return int(round(t_s * 1e3)) & 0xFFFFFFFF
+
+    def _lat_lon_e7(self, row):
+        x, y = row[_X], row[_Y]
+        if (x, y) == self._ll_key:
+            return self._ll
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return 0, 0
+        lat, lon = geodetic_from_local(x, y, self.station.latitude_deg, self.station.longitude_deg)
+        self._ll_key, self._ll = (x, y), (_e7(lat), _e7(lon))
+        return self._ll
+
+    # messages
+    def _heartbeat(self, t_s, row, prev):
+        return heartbeat(flight_mode(row), system_status(row, self.battery))
+
+    def _sys_status(self, t_s, row, prev):
+        health = SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_BATTERY if row[_SOC] < self.battery.min_soc else SENSORS
+        # no voltage or current model: UINT16_MAX and -1 say "not sent"
+        return mavlink.MAVLink_sys_status_message(SENSORS, SENSORS, health, 0, UINT16_MAX, -1,
+                                                  _int(100 * row[_SOC], 0, 100, -1), 0, 0, 0, 0, 0, 0)  # fmt: skip
+
+    def _system_time(self, t_s, row, prev):
+        return mavlink.MAVLink_system_time_message(self._time_usec(t_s), self._boot_ms(t_s))
+
+    def _gps_raw_int(self, t_s, row, prev):
+        lat, lon = self._lat_lon_e7(row)
+        vn, ve = row[_VN], row[_VE]
+        # the simulated truth: a 3D fix of unknown accuracy and satellite count
+        return mavlink.MAVLink_gps_raw_int_message(
+            self._time_usec(t_s), mavlink.GPS_FIX_TYPE_3D_FIX, lat, lon, _int(row[_Z] * 1e3, -(2**31), 2**31 - 1, 0),
+            UINT16_MAX, UINT16_MAX, _int(100 * math.hypot(vn, ve), 0, UINT16_MAX - 1, UINT16_MAX),
+            _cdeg(math.atan2(ve, vn)), 255)  # fmt: skip
+
+    def _attitude(self, t_s, row, prev):
+        roll, pitch, heading = row[_ROLL], row[_PITCH], row[_HDG]
+        rates = (0.0, 0.0, 0.0)
+        if prev is not None:
+            dt_s = (row[_T_H] - prev[_T_H]) * 3600.0
+            if dt_s > 0:
+                rates = ((roll - prev[_ROLL]) / dt_s, (pitch - prev[_PITCH]) / dt_s,
+                         _wrap_pi(heading - prev[_HDG]) / dt_s)  # fmt: skip
+        return mavlink.MAVLink_attitude_message(self._boot_ms(t_s), roll, pitch, _wrap_pi(heading), *rates)
+
+    def _global_position_int(self, t_s, row, prev):
+        lat, lon = self._lat_lon_e7(row)
+        alt_mm = _int(row[_Z] * 1e3, -(2**31), 2**31 - 1, 0)
+        cms = lambda v: _int(100 * v, -INT16_MAX, INT16_MAX, 0)  # noqa: E731
+        # home is at sea level: relative altitude = altitude above mean sea level
+        return mavlink.MAVLink_global_position_int_message(
+            self._boot_ms(t_s), lat, lon, alt_mm, alt_mm, cms(row[_VN]), cms(row[_VE]), cms(-row[_VZ]),
+            _cdeg(row[_HDG]))  # fmt: skip
+
+    def _vfr_hud(self, t_s, row, prev):
+        # airspeed: equivalent airspeed (~ calibrated at HAPS Mach numbers), what MAVLink asks for
+        return mavlink.MAVLink_vfr_hud_message(row[_EAS], math.hypot(row[_VN], row[_VE]),
+                                               _int(_deg360(row[_HDG]), 0, 360, 0) % 360,
+                                               _int(100 * row[_THROTTLE], 0, 100, 0), row[_Z], row[_VZ])  # fmt: skip
+
+    def _battery_status(self, t_s, row, prev):
+        b = self.battery
+        energy_wh, net_w = row[_ENERGY], row[_OUT] - row[_SOLAR]
+        # seconds until empty at the present net draw (0 = not available: charging or balanced)
+        remaining_s = _int(energy_wh * b.discharge_efficiency * 3600.0 / net_w, 0, 2**31 - 1, 0) if net_w > 0 else 0
+        consumed_hj = _int((b.initial_soc * b.capacity_wh - energy_wh) * 36.0, -(2**31), 2**31 - 1, -1)  # 1 Wh = 36 hJ
+        return mavlink.MAVLink_battery_status_message(
+            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_UNKNOWN, INT16_MAX, [UINT16_MAX] * 10, -1,
+            -1, consumed_hj, _int(100 * row[_SOC], 0, 100, -1), remaining_s, charge_state(row, b), [0] * 4,
+            mavlink.MAV_BATTERY_MODE_UNKNOWN, 0)  # fmt: skip
+
+    def _home_position(self, t_s, row, prev):
+        return home_position(self.station, self._time_usec(t_s))
+
+    def _extended_sys_state(self, t_s, row, prev):
+        return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR)
+
+    def _wind_cov(self, t_s, row, prev):
+        # the wind the model blows (toward north/east); no variability or accuracy estimate
+        return mavlink.MAVLink_wind_cov_message(self._time_usec(t_s), row[_WN], row[_WE], 0.0, math.nan, math.nan,
+                                                row[_Z], 0.0, 0.0)  # fmt: skip
+
+    def _mission_current(self, t_s, row, prev):
+        if self.mission is None or not self.mission.items:
+            return None
+        return mavlink.MAVLink_mission_current_message(self.mission.current_seq(t_s), len(self.mission.items),
+                                                       mavlink.MISSION_STATE_ACTIVE, 1)  # fmt: skip
+
+    def _high_latency2(self, t_s, row, prev):
+        lat, lon = self._lat_lon_e7(row)
+        tas, eas = row[_TAS], row[_EAS]
+        ratio = eas / tas if tas > 0 else 1.0
+        half_deg = lambda rad: _int(_deg360(rad) / 2.0, 0, 180, 0) % 180  # noqa: E731  [deg/2], 0..179
+        x5 = lambda mps: _int(5.0 * mps, 0, 255, 0)  # noqa: E731  [(m/s) * 5]
+        wn, we = row[_WN], row[_WE]
+        temp_k = temperature_pressure_scalar(row[_Z])[0] if math.isfinite(row[_Z]) else math.nan
+        mode = flight_mode(row)
+        failures = mavlink.HL_FAILURE_FLAG_BATTERY if row[_SOC] < self.battery.min_soc else 0
+        int8 = lambda v: (v + 128) % 256 - 128  # noqa: E731  custom fields are int8: wrap
+        return mavlink.MAVLink_high_latency2_message(
+            self._boot_ms(t_s), mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, mode, lat, lon,
+            _int(row[_Z], -INT16_MAX, INT16_MAX, 0), _int(self.station.target_altitude_m, -INT16_MAX, INT16_MAX, 0),
+            half_deg(row[_HDG]), half_deg(row[_HDG_CMD]), _int(row[_DIST] / 10.0, 0, UINT16_MAX, UINT16_MAX),
+            _int(100 * row[_THROTTLE], 0, 100, 0), x5(eas), x5(row[_AS_CMD] * ratio), x5(math.hypot(row[_VN], row[_VE])),
+            x5(math.hypot(wn, we)), half_deg(math.atan2(-we, -wn)), 0, 0, _int(temp_k - 273.15, -128, 127, 0),
+            _int(10 * row[_VZ], -128, 127, 0), _int(100 * row[_SOC], 0, 100, -1),
+            self.mission.current_seq(t_s) if self.mission is not None else 0, failures,
+            _int(100 * row[_ALPHA], 0, 100, 0), _int(100 * row[_BETA], 0, 100, 0), int8(_int(row[_SEG], 0, 2**16, 0)))  # fmt: skip

@@ -1,0 +1,190 @@
+"""The flight's telemetry hook: ``fly_schedule(..., on_tick=telemetry.on_tick)``.
+
+Every guidance tick it (1) paces the flight at ``speed`` x real time when asked, serving
+the ground stations while it waits, (2) records the tlog in simulated time and (3) lets
+the live vehicle send whatever is due at its wall-clock rates.
+
+tlog contents (simulated time, see docs/mavlink.md): at t = 0 AUTOPILOT_VERSION, the
+parameters, the mission and fence items and HOME_POSITION; every TLOG_FAST_S the FAST
+messages (and HIGH_LATENCY2 with ``high_latency``), every TLOG_SLOW_S the SLOW ones; on
+a change of flight mode, system status or battery charge state a HEARTBEAT, a
+BATTERY_STATUS and, for mode and status, a STATUSTEXT; at the end the whole set, a
+STATUSTEXT and the last HEARTBEAT (POWEROFF, or EMERGENCY when the aircraft was lost).
+"""
+
+import math
+import time
+
+from .messages import (MODE_BATTERY_EMPTY, MODE_STALL_PROTECT, MODES, MessageBuilder, autopilot_version, heartbeat,
+                       home_position, mavlink, param_value, statustext, vehicle_state)  # fmt: skip
+from .tlog import TlogWriter
+
+TLOG_FAST_S = 5.0
+TLOG_SLOW_S = 30.0
+FAST = ("HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD")
+SLOW = ("SYS_STATUS", "GPS_RAW_INT", "BATTERY_STATUS", "EXTENDED_SYS_STATE", "WIND_COV", "SYSTEM_TIME",
+        "HOME_POSITION", "MISSION_CURRENT")  # fmt: skip
+MAX_LAG_S = 1.0  # paced flights more than this behind the wall clock resume from now, not in a rush
+
+
+def parse_speed(text):
+    """--speed: a number > 0 (x real time) or "max" (inf: as fast as it can)."""
+    import argparse
+
+    if str(text).lower() in ("max", "inf", "unlimited"):
+        return math.inf
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
+    if math.isnan(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 or 'max', got {text}")
+    return value
+
+
+def wait_until(target, vehicle, source, clock=time.monotonic, sleep=time.sleep):
+    """Sleep until clock() >= target, serving ``vehicle`` (if any) meanwhile."""
+    while True:
+        now = clock()
+        if now >= target:
+            return
+        wake = target
+        if vehicle is not None:
+            vehicle.service(source, now)
+            wake = min(wake, vehicle.next_deadline())
+        sleep(min(max(wake - clock(), 0.0005), 0.05))
+
+
+class FlightTelemetry:
+    """tlog recorder, pacing and live vehicle for one flight.
+
+    ``info``: the VehicleInfo the vehicle serves (also written at the head of the tlog);
+    ``vehicle``: a Vehicle or None (tlog only); ``speed``: x real time, None = unpaced.
+    """
+
+    def __init__(self, scenario, info, mission=None, vehicle=None, speed=None, high_latency=False,
+                 epoch_us=None, clock=time.monotonic, sleep=time.sleep):  # fmt: skip
+        self.scenario = scenario
+        self.battery = scenario.battery
+        self.info = info
+        self.vehicle = vehicle
+        self.speed = None if speed is None or math.isinf(speed) else float(speed)
+        self.clock, self.sleep = clock, sleep
+        epoch_us = int(time.time() * 1e6) if epoch_us is None else int(epoch_us)
+        self.builder = MessageBuilder(scenario, epoch_us, mission)
+        self.tlog = TlogWriter(epoch_us)
+        self.fast = FAST + (("HIGH_LATENCY2",) if high_latency else ())
+        self.t_s, self.row, self.prev = 0.0, None, None
+        self.state = None
+        self._next_fast = self._next_slow = self._next_write = 0.0
+        self._t0 = None
+        self._names = frozenset(MessageBuilder.NAMES)
+        self._fast_at = self._slow_at = None  # t_s of the last FAST / SLOW tlog writes
+        self._preamble()
+
+    def _preamble(self):
+        rec = self.tlog.record
+        info = self.info
+        rec(0.0, info.autopilot_version if info.autopilot_version is not None else autopilot_version())
+        for i in range(len(self.info.params)):
+            rec(0.0, param_value(self.info.params, i))
+        # the mission last: tools that ignore mission_type (mavmission.py) then keep its items
+        for mission_type, items in sorted(self.info.missions.items(), reverse=True):
+            for seq, item in enumerate(items):
+                rec(0.0, item.message(seq, mission_type))
+        rec(0.0, info.home if info.home is not None else home_position(self.scenario.station))
+
+    def source(self, name):
+        """The latest state's message ``name`` (what the vehicle streams and serves)."""
+        if self.row is None or name not in self._names:
+            return None
+        return self.builder.build(name, self.t_s, self.row, self.prev)
+
+    def on_tick(self, t_s, row):
+        if self.speed is not None:
+            self._pace(t_s)
+        self.t_s, self.prev, self.row = t_s, self.row, row
+        state = vehicle_state(row, self.battery)
+        if state != self.state or t_s >= self._next_write:  # most ticks record nothing
+            self._record(t_s, row, state)
+        if self.vehicle is not None:
+            self.vehicle.service(self.source)
+
+    def _record(self, t_s, row, state):
+        changed = state != self.state
+        if changed:
+            self._state_change(t_s, self.state, state)
+            self.state = state
+        fast = t_s >= self._next_fast - 1e-9
+        slow = t_s >= self._next_slow - 1e-9
+        names = (self.fast if fast else ()) + (SLOW if slow else ())
+        if changed:  # the state-bearing messages now, unless they are due anyway
+            names += (() if fast else ("HEARTBEAT",)) + (() if slow else ("BATTERY_STATUS",))
+        build, prev, values = self.builder.build, self.prev, row.tolist()  # Python floats: faster
+        for name in names:
+            msg = build(name, t_s, values, prev)
+            if msg is not None:
+                self.tlog.record(t_s, msg)
+        if fast:
+            self._next_fast, self._fast_at = (math.floor(t_s / TLOG_FAST_S + 1e-9) + 1) * TLOG_FAST_S, t_s
+        if slow:
+            self._next_slow, self._slow_at = (math.floor(t_s / TLOG_SLOW_S + 1e-9) + 1) * TLOG_SLOW_S, t_s
+        self._next_write = min(self._next_fast, self._next_slow) - 1e-9
+
+    def _state_change(self, t_s, old, new):
+        texts = []
+        if old is None or old[0] != new[0]:
+            warn = new[0] in (MODE_STALL_PROTECT, MODE_BATTERY_EMPTY)
+            name, text = MODES[new[0]]
+            texts.append((mavlink.MAV_SEVERITY_WARNING if warn else mavlink.MAV_SEVERITY_INFO, f"{name}: {text}"))
+        if old is not None and old[1] != new[1]:
+            floor = 100 * self.battery.min_soc
+            texts.append((mavlink.MAV_SEVERITY_CRITICAL, f"battery below the {floor:g} % floor")
+                         if new[1] == mavlink.MAV_STATE_CRITICAL else
+                         (mavlink.MAV_SEVERITY_INFO, f"battery back above the {floor:g} % floor"))  # fmt: skip
+        for severity, text in texts:
+            msg = statustext(severity, text)
+            self.tlog.record(t_s, msg)
+            if self.vehicle is not None:
+                self.vehicle.statustext(msg)
+
+    def _pace(self, t_s):
+        now = self.clock()
+        if self._t0 is None:
+            self._t0 = now - t_s / self.speed
+        target = self._t0 + t_s / self.speed
+        if now < target:
+            wait_until(target, self.vehicle, self.source, self.clock, self.sleep)
+        elif now - target > MAX_LAG_S:
+            self._t0 = now - t_s / self.speed
+
+    def finish(self, lost=False, reason=None):
+        """The last records and packets: the whole set at the final state, a STATUSTEXT and
+        the last HEARTBEAT (POWEROFF, or EMERGENCY for a lost aircraft)."""
+        if self.row is None:
+            return
+        t_s, row, build = self.t_s, self.row, self.builder.build
+        names = (self.fast if self._fast_at != t_s else ()) + (SLOW if self._slow_at != t_s else ())
+        if names:
+            for name in names:
+                msg = build(name, t_s, row, self.prev)
+                if msg is not None:
+                    self.tlog.record(t_s, msg)
+        if lost:
+            text = statustext(mavlink.MAV_SEVERITY_EMERGENCY, f"aircraft lost: {reason or 'see metrics.json'}")
+            last = heartbeat(self.state[0], mavlink.MAV_STATE_EMERGENCY)
+        else:
+            text = statustext(mavlink.MAV_SEVERITY_INFO, f"flight ended after {t_s / 3600.0:.2f} h")
+            last = heartbeat(self.state[0], mavlink.MAV_STATE_POWEROFF)
+        self.tlog.record(t_s, text)
+        self.tlog.record(t_s, last)
+        if self.vehicle is not None:
+            self.vehicle.flush_text()
+            self.vehicle.send_all(text)
+            self.vehicle.send_all(last)
+
+    def report(self):
+        out = {"tlog": self.tlog.report(), "speed": self.speed}
+        if self.vehicle is not None:
+            out.update(self.vehicle.report())
+        return out

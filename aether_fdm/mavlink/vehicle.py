@@ -1,0 +1,407 @@
+"""The MAVLink vehicle: telemetry streams at wall-clock rates, and the answers a ground station
+expects, over any number of links; best-effort and bounded, it never blocks its caller.
+
+``Vehicle.service(source)`` is called often (the flight calls it every guidance tick, the
+pacing loop while it waits). It sends every stream whose period has passed, built by
+``source(name)`` from the latest state (so faster than real time the streams are
+decimated in simulated time), reads inbound packets at most every POLL_INTERVAL_S, and
+sends queued replies at most REPLY_RATE_HZ per link. Work per wall second is therefore
+bounded whatever arrives: a flood costs at most MAX_PACKETS_PER_POLL parses per poll.
+
+Inbound (see docs/mavlink.md): COMMAND_LONG/COMMAND_INT (REQUEST_MESSAGE for
+AUTOPILOT_VERSION, HOME_POSITION and every streamed message, GET_HOME_POSITION,
+REQUEST_AUTOPILOT_CAPABILITIES; anything else: COMMAND_ACK UNSUPPORTED), the parameter
+protocol (read-only: PARAM_SET is answered with the unchanged value), mission download
+(MISSION and FENCE; uploads and clears are DENIED), PING, and MAVLink FTP (NAKed: no
+files). With a signing key, unsigned and wrongly signed packets are dropped and counted.
+"""
+
+import hashlib
+import math
+import struct
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+from .messages import COMPONENT_ID, SYSTEM_ID, MissionItem, autopilot_version, mavlink, param_value
+
+LIVE_RATES_HZ = {
+    "HEARTBEAT": 1.0, "ATTITUDE": 15.0, "GLOBAL_POSITION_INT": 5.0, "VFR_HUD": 4.0, "SYS_STATUS": 1.0,
+    "GPS_RAW_INT": 1.0, "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
+    "BATTERY_STATUS": 0.5, "HOME_POSITION": 0.5, "WIND_COV": 0.5,
+}  # fmt: skip  PX4's "normal" link rates
+HIGH_LATENCY_RATES_HZ = {"HIGH_LATENCY2": 0.2}  # every 5 s, as ArduPilot on a satellite link
+POLL_INTERVAL_S = 0.01
+MAX_PACKETS_PER_POLL = 16  # datagrams (or TCP reads) per link and poll
+REPLY_RATE_HZ = 400.0  # replies per link and second (token bucket) ...
+REPLY_BURST = 100  # ... of this depth
+REPLY_QUEUE = 256  # replies waiting; beyond it the oldest are dropped and counted
+STATUSTEXT_INTERVAL_S = 1.0  # live STATUSTEXT at most this often; the latest one wins
+SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
+
+# MAVLink FTP (payload: seq u16, session u8, opcode u8, size u8, req_opcode u8, burst u8, pad u8, offset u32, data)
+FTP_HEADER = struct.Struct("<HBBBBBBI")
+FTP_NAK = 129
+FTP_FILE_NOT_FOUND, FTP_INVALID_SESSION, FTP_UNKNOWN_COMMAND = 10, 4, 7
+_FTP_ERRORS = {3: FTP_FILE_NOT_FOUND, 4: FTP_FILE_NOT_FOUND, 8: FTP_FILE_NOT_FOUND, 10: FTP_FILE_NOT_FOUND,
+               12: FTP_FILE_NOT_FOUND, 13: FTP_FILE_NOT_FOUND, 14: FTP_FILE_NOT_FOUND,
+               1: FTP_INVALID_SESSION, 5: FTP_INVALID_SESSION, 7: FTP_INVALID_SESSION, 15: FTP_INVALID_SESSION}  # fmt: skip
+
+
+def stream_rates(high_latency=None):
+    """Stream rates [Hz] for ``high_latency`` None (full stream), "also" or "only"."""
+    if high_latency is None:
+        return dict(LIVE_RATES_HZ)
+    if high_latency == "only":
+        return dict(HIGH_LATENCY_RATES_HZ)
+    return {**LIVE_RATES_HZ, **HIGH_LATENCY_RATES_HZ}
+
+
+def signing_key(data):
+    """32-byte MAVLink 2 signing key from a key file's bytes: 64 hex digits, or a passphrase
+    (printable text, hashed with SHA-256 as MAVProxy's and QGroundControl's signing setup
+    do), or 32 raw bytes. ValueError otherwise."""
+    stripped = data.strip()
+    if len(stripped) == 64 and all(c in b"0123456789abcdefABCDEF" for c in stripped):
+        return bytes.fromhex(stripped.decode("ascii"))
+    try:
+        text = data.decode("utf-8").strip()
+    except UnicodeDecodeError:
+        text = None
+    if text and text.isprintable():
+        return hashlib.sha256(text.encode("utf-8")).digest()
+    if len(data) == 32:
+        return bytes(data)
+    raise ValueError("expected 64 hex digits, a passphrase on one line, or 32 raw bytes")
+
+
+def _signing_now():
+    return int((max(time.time(), SIGNING_EPOCH_S) - SIGNING_EPOCH_S) * 100_000)
+
+
+@dataclass(frozen=True)
+class VehicleInfo:
+    """What the vehicle serves on request: parameters ((name, value), ...), missions
+    {MAV_MISSION_TYPE: (MissionItem, ...)}, AUTOPILOT_VERSION and HOME_POSITION messages."""
+
+    params: tuple = ()
+    missions: dict = field(default_factory=dict)
+    autopilot_version: object = None
+    home: object = None
+
+
+class _Channel:
+    """One link: its encoder (sequence numbers, signing), parsers per peer, reply queue."""
+
+    def __init__(self, link, link_id, key):
+        self.link = link
+        self.encoder = mavlink.MAVLink(self, SYSTEM_ID, COMPONENT_ID)
+        if key is not None:
+            s = self.encoder.signing
+            s.secret_key, s.sign_outgoing, s.link_id, s.timestamp = key, True, link_id, _signing_now()
+        self.key = key
+        self.parsers = {}
+        self.replies = deque()
+        self.param_next = None  # index of the next PARAM_VALUE of a PARAM_REQUEST_LIST
+        self.tokens = float(REPLY_BURST)
+        self.refilled = None  # clock time of the last token refill
+
+    def write(self, packet):  # the encoder's "file"
+        self.link.send(packet)
+
+    def parser(self, peer):
+        p = self.parsers.get(peer)
+        if p is None:
+            if len(self.parsers) >= 16:  # bounded: a spoofer cannot grow it
+                self.parsers.pop(next(iter(self.parsers)))
+            p = mavlink.MAVLink(None, 0, 0)
+            p.robust_parsing = True
+            if self.key is not None:
+                p.signing.secret_key = self.key
+                p.signing.timestamp = _signing_now()  # streams older than a minute are replays
+            self.parsers[peer] = p
+        return p
+
+
+class Vehicle:
+    """A MAVLink vehicle on ``links`` (from links.open_links), serving ``info``."""
+
+    def __init__(self, links, info, key=None, rates=None, clock=time.monotonic):
+        self.clock = clock
+        self.info = info
+        self.rates = stream_rates() if rates is None else dict(rates)
+        self.channels = [_Channel(link, i, key) for i, link in enumerate(links)]
+        self.signing = key is not None
+        now = clock()
+        self._due = {name: now for name in self.rates}  # everything at once on the first call
+        self._next_stream = now
+        self._next_poll = now
+        self._text = None  # the STATUSTEXT waiting for its turn
+        self._next_text = now
+        self._source = lambda name: None
+        self.accepted = self.unsigned = self.bad_signature = self.malformed = 0
+        self.answered = self.replies_dropped = self.encode_errors = 0
+        self.last_encode_error = None
+
+    # ------------------------------------------------------------ outgoing
+    def _send(self, channel, msg):
+        try:
+            channel.encoder.send(msg)
+        except Exception as exc:  # a value out of a field's range: skip the packet, never the flight
+            self.encode_errors += 1
+            self.last_encode_error = f"{msg.get_type()}: {type(exc).__name__}: {exc}"
+
+    def send_all(self, msg):
+        """Send ``msg`` on every link now."""
+        if self.signing:
+            self._sync_signing()
+        for ch in self.channels:
+            self._send(ch, msg)
+
+    def statustext(self, msg):
+        """Queue a STATUSTEXT; sent at most every STATUSTEXT_INTERVAL_S (the latest wins)."""
+        self._text = msg
+
+    def flush_text(self):
+        """Send a waiting STATUSTEXT now (at the end: nothing comes after it)."""
+        if self._text is not None:
+            self.send_all(self._text)
+            self._text = None
+
+    def _sync_signing(self):
+        now = _signing_now()
+        for ch in self.channels:
+            s = ch.encoder.signing
+            s.timestamp = max(s.timestamp, now)  # signing timestamps follow the wall clock
+
+    def next_deadline(self):
+        """Clock time by which ``service`` should run again."""
+        deadline = min(self._next_stream, self._next_poll)
+        return min(deadline, self._next_text) if self._text is not None else deadline
+
+    def service(self, source, now=None):
+        """Send due streams from ``source(name) -> message or None``, read inbound, send replies."""
+        now = self.clock() if now is None else now
+        self._source = source
+        if now >= self._next_stream:
+            if self.signing:
+                self._sync_signing()
+            nearest = math.inf
+            for name, rate in self.rates.items():
+                due = self._due[name]
+                if now >= due:
+                    msg = source(name)
+                    if msg is not None:
+                        for ch in self.channels:
+                            self._send(ch, msg)
+                    period = 1.0 / rate
+                    due = due + period if due + period > now else now + period  # no bursts after a stall
+                    self._due[name] = due
+                nearest = min(nearest, due)
+            self._next_stream = nearest
+        if self._text is not None and now >= self._next_text:
+            self.send_all(self._text)
+            self._text, self._next_text = None, now + STATUSTEXT_INTERVAL_S
+        if now >= self._next_poll:
+            self._next_poll = now + POLL_INTERVAL_S
+            for ch in self.channels:
+                self._poll(ch)
+                self._flush(ch, now)
+
+    # ------------------------------------------------------------ inbound
+    def _poll(self, ch):
+        try:
+            received = ch.link.receive(MAX_PACKETS_PER_POLL)
+        except Exception:  # never let a socket surprise reach the flight
+            return
+        datagrams = getattr(ch.link, "datagrams", False)
+        for peer, data in received:
+            parser = ch.parser(peer)
+            try:
+                msgs = parser.parse_buffer(data) or ()
+            except Exception:  # the parser's own guards missed it: count and move on
+                self.malformed += 1
+                ch.parsers.pop(peer, None)
+                continue
+            if datagrams and parser.buf_len() > 0:
+                # a UDP datagram holds whole packets: a partial one at its end is junk, and must
+                # not swallow the start of the next datagram
+                self.malformed += 1
+                parser.buf, parser.buf_index = bytearray(), 0
+                parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+            for msg in msgs:
+                self._classify(ch, peer, msg)
+
+    def _classify(self, ch, peer, msg):
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            data = bytes(msg.data)
+            if msg.reason == "Invalid signature":
+                if len(data) > 2 and data[0] == mavlink.PROTOCOL_MARKER_V2 and data[2] & mavlink.MAVLINK_IFLAG_SIGNED:
+                    self.bad_signature += 1
+                else:
+                    self.unsigned += 1
+            else:
+                self.malformed += 1
+            return
+        if kind.startswith("UNKNOWN_"):  # an id outside the common dialect: its signature is never checked
+            self.malformed += 1
+            return
+        self.accepted += 1
+        ch.link.accept_peer(peer)
+        if msg.get_srcSystem() == SYSTEM_ID and msg.get_srcComponent() == COMPONENT_ID:
+            return  # our own packets echoed back (broadcast)
+        try:
+            self._handle(ch, msg, kind)
+        except Exception:  # hostile field values (e.g. NaN indices): ignore the request
+            self.malformed += 1
+
+    def _for_us(self, msg):
+        system = getattr(msg, "target_system", 0)
+        component = getattr(msg, "target_component", 0)
+        return system in (0, SYSTEM_ID) and component in (0, COMPONENT_ID)
+
+    def _reply(self, ch, msg):
+        if len(ch.replies) >= REPLY_QUEUE:
+            ch.replies.popleft()
+            self.replies_dropped += 1
+        ch.replies.append(msg)
+
+    def _flush(self, ch, now):
+        last = now if ch.refilled is None else ch.refilled
+        ch.tokens = min(REPLY_BURST, ch.tokens + (now - last) * REPLY_RATE_HZ)
+        ch.refilled = now
+        if (ch.replies or ch.param_next is not None) and self.signing:
+            self._sync_signing()
+        while ch.tokens >= 1.0 and ch.replies:
+            self._send(ch, ch.replies.popleft())
+            ch.tokens -= 1.0
+            self.answered += 1
+        params = self.info.params
+        while ch.tokens >= 1.0 and ch.param_next is not None:
+            if ch.param_next < len(params):
+                self._send(ch, param_value(params, ch.param_next))
+                ch.tokens -= 1.0
+                self.answered += 1
+                ch.param_next += 1
+            if ch.param_next >= len(params):
+                ch.param_next = None
+
+    def _handle(self, ch, msg, kind):
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if kind == "HEARTBEAT" or not self._for_us(msg):
+            return
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            self._command(ch, msg, src)
+        elif kind == "PARAM_REQUEST_LIST":
+            if ch.param_next is None:  # a list already on its way is not restarted by repeats
+                ch.param_next = 0
+        elif kind in ("PARAM_REQUEST_READ", "PARAM_SET"):
+            self._param(ch, msg, kind, src)
+        elif kind == "MISSION_REQUEST_LIST":
+            items = self.info.missions.get(msg.mission_type, ())
+            self._reply(ch, mavlink.MAVLink_mission_count_message(*src, len(items), msg.mission_type))
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            items = self.info.missions.get(msg.mission_type, ())
+            if 0 <= msg.seq < len(items):
+                item = items[msg.seq]
+                build = item.message if kind == "MISSION_REQUEST_INT" else item.float_message
+                self._reply(ch, build(msg.seq, msg.mission_type, *src))
+            else:
+                self._reply(ch, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_INVALID_SEQUENCE,
+                                                                    msg.mission_type))  # fmt: skip
+        elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
+            # the mission is the schedule's: read-only
+            self._reply(ch, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED, msg.mission_type))
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            self._ftp_nak(ch, msg, src)
+        elif kind == "PING" and msg.target_system == 0:  # a ping request, not a reply
+            self._reply(ch, mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, *src))
+        # REQUEST_DATA_STREAM, SET_MESSAGE_INTERVAL (a command), SETUP_SIGNING ...: the rates and
+        # the key are fixed by the operator
+
+    def _command(self, ch, msg, src):
+        cmd = msg.command
+        answer = None
+        if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            answer = self._message_by_id(msg.param1)
+        elif cmd == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            answer = self._message_by_id(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        elif cmd == mavlink.MAV_CMD_GET_HOME_POSITION:
+            answer = self._message_by_id(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+        result = mavlink.MAV_RESULT_UNSUPPORTED if answer is None else mavlink.MAV_RESULT_ACCEPTED
+        self._reply(ch, mavlink.MAVLink_command_ack_message(cmd, result, 0, 0, *src))
+        if answer is not None:
+            self._reply(ch, answer)  # the spec's order: the ACK, then the message
+
+    def _message_by_id(self, msg_id):
+        if not (isinstance(msg_id, (int, float)) and math.isfinite(msg_id)):
+            return None
+        cls = mavlink.mavlink_map.get(int(msg_id))
+        if cls is None:
+            return None
+        name = cls.msgname
+        if name == "AUTOPILOT_VERSION":
+            version = self.info.autopilot_version
+            return version if version is not None else autopilot_version()
+        msg = self._source(name) if name in self.rates or name == "HOME_POSITION" else None
+        if msg is None and name == "HOME_POSITION":
+            msg = self.info.home
+        return msg
+
+    def _param(self, ch, msg, kind, src):
+        params = self.info.params
+        name = msg.param_id.decode("ascii", "replace") if isinstance(msg.param_id, bytes) else str(msg.param_id)
+        index = msg.param_index if kind == "PARAM_REQUEST_READ" else -1
+        if index < 0:
+            index = next((i for i, (n, _) in enumerate(params) if n == name), -1)
+        if 0 <= index < len(params):
+            self._reply(ch, param_value(params, index))  # PARAM_SET too: the unchanged value
+        elif hasattr(mavlink, "MAVLink_param_error_message"):  # a pymavlink without it: no answer, as before it
+            self._reply(ch, mavlink.MAVLink_param_error_message(*src, name.encode("ascii", "replace")[:16],
+                                                                msg.param_index if kind == "PARAM_REQUEST_READ" else -1,
+                                                                mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST))  # fmt: skip
+
+    def _ftp_nak(self, ch, msg, src):
+        payload = bytes(msg.payload)
+        if len(payload) < FTP_HEADER.size:
+            payload = payload + bytes(FTP_HEADER.size - len(payload))
+        seq, session, opcode = FTP_HEADER.unpack_from(payload)[:3]
+        error = _FTP_ERRORS.get(opcode, FTP_UNKNOWN_COMMAND)
+        nak = FTP_HEADER.pack((seq + 1) & 0xFFFF, session, FTP_NAK, 1, opcode, 0, 0, 0) + bytes([error])
+        self._reply(ch, mavlink.MAVLink_file_transfer_protocol_message(0, *src, list(nak.ljust(251, b"\0"))))
+
+    # ------------------------------------------------------------ the end
+    def close(self):
+        for ch in self.channels:
+            try:
+                ch.link.close()
+            except OSError:
+                pass
+
+    def report(self):
+        outputs = []
+        for ch in self.channels:
+            c = ch.link.counters
+            outputs.append({"url": ch.link.endpoint.text, "packets_sent": c.packets_sent, "bytes_sent": c.bytes_sent,
+                            "send_errors": c.send_errors, "send_dropped": c.send_dropped, "last_error": c.last_error,
+                            **ch.link.describe()})  # fmt: skip
+        total = lambda key: sum(o[key] for o in outputs)  # noqa: E731
+        return {
+            "outputs": outputs, "signing": self.signing, "streams_hz": dict(self.rates),
+            "packets_sent": total("packets_sent"), "bytes_sent": total("bytes_sent"),
+            "send_errors": total("send_errors"), "send_dropped": total("send_dropped"),
+            "encode_errors": self.encode_errors, "last_encode_error": self.last_encode_error,
+            "inbound_accepted": self.accepted,
+            "inbound_rejected": {"unsigned": self.unsigned, "bad_signature": self.bad_signature,
+                                 "malformed": self.malformed},
+            "replies_sent": self.answered, "replies_dropped": self.replies_dropped,
+        }  # fmt: skip
+
+
+def mission_items(messages):
+    """{mission_type: (MissionItem, ...)} from MISSION_ITEM_INT messages (a tlog's)."""
+    by_type = {}
+    for msg in messages:
+        by_type.setdefault(msg.mission_type, {})[msg.seq] = MissionItem.from_message(msg)
+    return {t: tuple(items[s] for s in sorted(items)) for t, items in by_type.items()}

@@ -1,0 +1,129 @@
+"""``python -m aether_fdm.replay``: replay a flight.tlog to ground stations, as the vehicle would.
+
+The replayed vehicle behaves like the live one (docs/mavlink.md): the tlog's latest state
+of every streamed message goes out at the live wall-clock rates, STATUSTEXTs as they come,
+and requests are answered from what the tlog holds (its parameters, mission and fence
+items, AUTOPILOT_VERSION, HOME_POSITION).
+"""
+
+import argparse
+import sys
+import time
+
+from .cli import Parser, run
+from .errors import InputError
+from .fly import add_mavlink_options, mavlink_summary
+
+EXAMPLES = """
+examples:
+  python -m aether_fdm.replay runs/fly/flight.tlog --mavlink udpout:127.0.0.1:14550
+  python -m aether_fdm.replay flight.tlog --mavlink udpout:127.0.0.1:14550 --speed 120
+  python -m aether_fdm.replay flight.tlog --mavlink tcpin:0.0.0.0:5760 --high-latency only
+
+the tlog's time is simulated time: --speed 1 replays a 24 h flight in 24 h, --speed 120 in
+12 min. exit status: 0 replayed to the end, 130 interrupted (Ctrl-C), 2 bad input (a
+missing or corrupt tlog, a bad connection string or key file: one line on stderr).
+"""
+
+
+def parser():
+    p = Parser(
+        prog="python -m aether_fdm.replay",
+        description="Replay a flight.tlog (written by python -m aether_fdm.fly, or another tool's tlog) to "
+        "MAVLink ground stations at a chosen speed.",
+        epilog=EXAMPLES,
+        formatter_class=lambda prog: argparse.RawDescriptionHelpFormatter(prog, max_help_position=32),
+    )
+    p.add_argument("tlog", metavar="FILE.tlog", help="the telemetry log")
+    p.add_argument("--quiet", action="store_true", help="no report at the end")
+    add_mavlink_options(p, "replay")
+    return p
+
+
+def vehicle_info(tlog):
+    """VehicleInfo from what a tlog holds (the last value of each parameter, its mission items)."""
+    from .mavlink import VehicleInfo, autopilot_version
+    from .mavlink.messages import mavlink
+    from .mavlink.vehicle import mission_items
+
+    ids = {mavlink.MAVLINK_MSG_ID_PARAM_VALUE, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+           mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mavlink.MAVLINK_MSG_ID_HOME_POSITION}  # fmt: skip
+    params, items, version, home = {}, [], None, None
+    for _, msg in tlog.decode(ids):
+        kind = msg.get_type()
+        if kind == "PARAM_VALUE":
+            params[msg.param_id] = (msg.param_index, float(msg.param_value))
+        elif kind == "MISSION_ITEM_INT":
+            items.append(msg)
+        elif kind == "AUTOPILOT_VERSION":
+            version = msg
+        elif home is None:
+            home = msg
+    ordered = tuple((name, value) for name, (_, value) in sorted(params.items(), key=lambda kv: kv[1][0]))
+    return VehicleInfo(ordered, mission_items(items), version or autopilot_version(), home)
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    from .fly import mavlink_settings
+    from .mavlink import Vehicle, open_links, read_tlog, stream_rates
+    from .mavlink.telemetry import wait_until
+
+    if not args.mavlink:
+        raise InputError("--mavlink: give at least one ground station to replay to (e.g. udpout:127.0.0.1:14550)")
+    endpoints, key, speed = mavlink_settings(args)
+    tlog = read_tlog(args.tlog)
+    rates = stream_rates(args.high_latency)
+    from .mavlink.messages import mavlink
+
+    if args.high_latency and not any(True for _ in tlog.decode({mavlink.MAVLINK_MSG_ID_HIGH_LATENCY2})):
+        raise InputError(f"{args.tlog}: holds no HIGH_LATENCY2; fly with --high-latency to record them")
+    info = vehicle_info(tlog)
+    vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=rates)
+    latest = {}
+    source = latest.get
+    first_us = tlog.records[0][0]
+    t0 = time.monotonic()
+    replayed = skipped = 0
+    status = 0
+    system = None  # the vehicle's system id: the first autopilot heartbeat's
+    try:
+        last_us = first_us
+        for us, msg in tlog.decode():
+            if system is None and msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS:
+                system = msg.get_srcSystem()
+            if system is not None and msg.get_srcSystem() != system:
+                skipped += 1  # a ground station's packets in the log
+                continue
+            last_us = max(last_us, us)  # a foreign tlog's clock may step back: never wait for it
+            if speed is not None:
+                wait_until(t0 + (last_us - first_us) / 1e6 / speed, vehicle, source)
+            kind = msg.get_type()
+            if kind == "STATUSTEXT":
+                vehicle.statustext(msg)
+            elif kind in rates or kind == "HOME_POSITION":
+                latest[kind] = msg
+            replayed += 1
+            vehicle.service(source)
+        vehicle.flush_text()  # the last STATUSTEXT (flight ended / lost) may still be waiting
+        if "HEARTBEAT" in latest:
+            vehicle.send_all(latest["HEARTBEAT"])  # the final state (POWEROFF / EMERGENCY) once more
+    except KeyboardInterrupt:
+        status = 130
+    finally:
+        vehicle.close()
+    if not args.quiet:
+        span_h = (last_us - first_us) / 3.6e9
+        wall = time.monotonic() - t0
+        pace = "as fast as it can" if speed is None else f"{speed:g}x real time"
+        print(f"Aether replay: {args.tlog}, {span_h:.2f} h of flight in {wall:.1f} s ({pace}), {replayed} messages"
+              + (f", {skipped} from other systems skipped" if skipped else "")
+              + (", truncated last record dropped" if tlog.truncated else "")
+              + (", interrupted" if status else ""))  # fmt: skip
+        size = {"packets": len(tlog.records), "bytes": sum(len(p) + 8 for _, p in tlog.records)}
+        print(mavlink_summary({"tlog": size, **vehicle.report()}, "tlog"))
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(run(main, sys.argv[1:]))
