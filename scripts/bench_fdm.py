@@ -4,17 +4,25 @@ Prints, in one run, at the scenario's physics rate (30 Hz):
   (a) a bare ``fdm.run()`` loop of the aether_haps model after the same trim;
   (b) the full-featured flight (guidance, wind, energy, trajectory logging) of the seed's
       optimised schedule, over the same span;
-  their real-time factors (median of 3) and ratio, and (c) the wall time of a whole 24 h
-  flight with default settings.
-Usage: python scripts/bench_fdm.py [--hours-per-run H] [--no-24h]
+  their real-time factors (median of 3) and ratio, (c) the wall time of a whole 24 h
+  flight with default settings, and (d) the cost of MAVLink telemetry: the real-time factor
+  of the flight with no hook, as ``fly`` runs it without --mavlink (recording flight.tlog)
+  and with ``--mavlink udpout:127.0.0.1:<free port>`` at unlimited speed (tlog + live
+  stream, nobody listening), median of 3 interleaved runs, their ratios (also in process
+  CPU time), and, less sensitive to a busy machine, the share of the flight's time spent
+  inside the telemetry hook.
+Usage: python scripts/bench_fdm.py [--hours-per-run H] [--no-24h] [--only-mavlink]
 """
 
 import argparse
+import socket
 import statistics
 import time
 
 from aether_fdm import jsbsim_model as jm
 from aether_fdm.flight import fly_schedule
+from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links
 from aether_fdm.planner import optimize_schedule
 from aether_fdm.scenario import load_scenario
 
@@ -32,14 +40,44 @@ def bare_loop(scenario, hours):
     return hours * 3600 / (time.perf_counter() - start)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--hours-per-run", type=float, default=2.0, help="simulated hours per timed run (default: 2)")
-    ap.add_argument("--no-24h", action="store_true", help="skip the whole 24 h flight")
-    args = ap.parse_args()
-    scenario = load_scenario("seed")
-    schedule = optimize_schedule(scenario, seed=0).schedule
-    h = args.hours_per_run
+def free_udp_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def mavlink_costs(scenario, schedule, hours, runs=3):
+    """(d): real-time factors (wall and process CPU time) of the flight with no hook, with the
+    tlog only and with tlog + live udpout, interleaved; and the time spent inside the hook."""
+    planned = simulate_schedule(scenario, schedule, hours=hours)
+    info, mission = flight_info(scenario, schedule, planned, hours, scenario.mission.closed_loop, scenario.fdm.rate_hz)
+    url = f"udpout:127.0.0.1:{free_udp_port()}"
+    wall, cpu, hook = ({"bare": [], "tlog": [], "live": []} for _ in range(3))
+
+    def timed(key, telemetry=None):
+        spent = [0.0]
+
+        def on_tick(t_s, row):
+            start = time.perf_counter()
+            telemetry.on_tick(t_s, row)
+            spent[0] += time.perf_counter() - start
+
+        start = time.process_time()
+        flight = fly_schedule(scenario, schedule, hours=hours, on_tick=on_tick if telemetry else None)
+        cpu[key].append(hours * 3600 / (time.process_time() - start))
+        wall[key].append(flight.real_time_factor)
+        hook[key].append(100 * spent[0] / flight.wall_s)
+
+    for _ in range(runs):
+        timed("bare")
+        timed("tlog", FlightTelemetry(scenario, info, mission))
+        vehicle = Vehicle(open_links([url]), info)
+        timed("live", FlightTelemetry(scenario, info, mission, vehicle=vehicle))
+        vehicle.close()
+    return wall, cpu, hook, url
+
+
+def bare_and_full(scenario, schedule, h, no_24h):
     bare = [bare_loop(scenario, h) for _ in range(3)]
     full = [fly_schedule(scenario, schedule, hours=h).real_time_factor for _ in range(3)]
     b, f = statistics.median(bare), statistics.median(full)
@@ -49,9 +87,34 @@ def main():
     print(f"(a) bare fdm.run() loop       : {b:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in bare)})")
     print(f"(b) full-featured flight      : {f:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in full)})")
     print(f"    full-featured / bare time : {b / f:8.2f}x slower")
-    if not args.no_24h:
+    if not no_24h:
         flight = fly_schedule(scenario, schedule)
         print(f"(c) 24 h flight, default settings: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--hours-per-run", type=float, default=2.0, help="simulated hours per timed run (default: 2)")
+    ap.add_argument("--no-24h", action="store_true", help="skip the whole 24 h flight")
+    ap.add_argument("--only-mavlink", action="store_true", help="run (d) only")
+    args = ap.parse_args()
+    scenario = load_scenario("seed")
+    schedule = optimize_schedule(scenario, seed=0).schedule
+    h = args.hours_per_run
+    if not args.only_mavlink:
+        bare_and_full(scenario, schedule, h, args.no_24h)
+    wall, cpu, hook, url = mavlink_costs(scenario, schedule, h)
+    med = {k: statistics.median(v) for k, v in wall.items()}
+    cmed = {k: statistics.median(v) for k, v in cpu.items()}
+    print(f"(d) MAVLink telemetry, {h:g} h per run, median of 3 interleaved runs, unlimited speed")
+    for key, label in (("bare", "no telemetry hook"), ("tlog", "fly without --mavlink (tlog)"),
+                       ("live", f"fly --mavlink {url}")):  # fmt: skip
+        print(f"    {label:<38}: {med[key]:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in wall[key])})")
+    print(f"    {'with --mavlink / without':<38}: {med['live'] / med['tlog']:8.3f}  (the issue asks >= 0.90)")
+    print(f"    {'tlog only / no hook':<38}: {med['tlog'] / med['bare']:8.3f}")
+    print(f"    {'the same two ratios in CPU time':<38}: {cmed['live'] / cmed['tlog']:8.3f}, {cmed['tlog'] / cmed['bare']:.3f}")
+    for key, label in (("tlog", "time in the hook, tlog only"), ("live", "time in the hook, tlog + live")):
+        print(f"    {label:<38}: {statistics.median(hook[key]):8.2f} % of the flight's wall time")
 
 
 if __name__ == "__main__":
