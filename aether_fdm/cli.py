@@ -88,6 +88,22 @@ def scenario_for_schedule(scenario_option, doc):
     return scenario
 
 
+def schedule_inputs(args):
+    """(scenario, schedule) of a command's --schedule and --scenario, with --hours and
+    --rate-hz checked where the command has them; InputError before anything runs."""
+    from .schedule import read_schedule_document, schedule_from_dict
+
+    doc = read_schedule_document(args.schedule)
+    scenario = scenario_for_schedule(args.scenario, doc)
+    schedule = schedule_from_dict(doc, args.schedule, scenario)
+    hours, rate_hz = getattr(args, "hours", None), getattr(args, "rate_hz", None)
+    if hours is not None and hours > 24 * 31:
+        raise InputError(f"--hours: {hours:g} h is longer than the 744 h limit")
+    if rate_hz is not None and not 10 <= rate_hz <= 1000:
+        raise InputError(f"--rate-hz: {rate_hz:g} Hz is outside 10-1000 Hz")
+    return scenario, schedule
+
+
 def default_out(scenario_name, kind):
     stamp = time.strftime("%Y%m%d-%H%M%S")
     base = Path("runs") / f"{scenario_name}-{kind}-{stamp}"

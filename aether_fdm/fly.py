@@ -3,13 +3,12 @@
 import math
 import sys
 
-from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, scenario_for_schedule
+from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, schedule_inputs
 from .cli import summary_table, write_outputs
 from .compare import verdict_table
 from .errors import InputError
 from .kinematics import simulate_schedule
 from .mavlink.telemetry import parse_speed
-from .schedule import read_schedule_document, schedule_from_dict
 from .storage import json_text
 
 EXIT_LOST = 3
@@ -89,13 +88,7 @@ def mavlink_settings(args):
 def main(argv=None):
     args = parser().parse_args(argv)
     endpoints, key, speed = mavlink_settings(args)
-    doc = read_schedule_document(args.schedule)
-    scenario = scenario_for_schedule(args.scenario, doc)
-    schedule = schedule_from_dict(doc, args.schedule, scenario)
-    if args.hours is not None and args.hours > 24 * 31:
-        raise InputError(f"--hours: {args.hours:g} h is longer than the 744 h limit")
-    if args.rate_hz is not None and not 10 <= args.rate_hz <= 1000:
-        raise InputError(f"--rate-hz: {args.rate_hz:g} Hz is outside 10-1000 Hz")
+    scenario, schedule = schedule_inputs(args)
     out_dir = args.out or default_out(scenario.name, "fly")
     from .mavlink import FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
     from .storage import check_output_dir

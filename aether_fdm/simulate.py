@@ -2,10 +2,9 @@
 
 import sys
 
-from .cli import add_common, default_out, make_parser, run, scenario_for_schedule, summary_table, write_outputs
+from .cli import add_common, default_out, make_parser, run, schedule_inputs, summary_table, write_outputs
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
-from .schedule import read_schedule_document, schedule_from_dict
 
 EXAMPLES = """
 examples:
@@ -31,9 +30,7 @@ def parser():
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    doc = read_schedule_document(args.schedule)
-    scenario = scenario_for_schedule(args.scenario, doc)
-    schedule = schedule_from_dict(doc, args.schedule, scenario)
+    scenario, schedule = schedule_inputs(args)
     closed_loop = False if args.open_loop else None
     traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop)
     metrics = compute_metrics(scenario, traj)

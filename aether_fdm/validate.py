@@ -2,10 +2,8 @@
 
 import sys
 
-from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, scenario_for_schedule
+from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, schedule_inputs
 from .compare import verdict_table
-from .errors import InputError
-from .schedule import read_schedule_document, schedule_from_dict
 from .storage import OutputDir, check_output_dir, json_text
 
 EXIT_NOT_FLYABLE = 4
@@ -37,13 +35,7 @@ def parser():
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    doc = read_schedule_document(args.schedule)
-    scenario = scenario_for_schedule(args.scenario, doc)
-    schedule = schedule_from_dict(doc, args.schedule, scenario)
-    if args.hours is not None and args.hours > 24 * 31:
-        raise InputError(f"--hours: {args.hours:g} h is longer than the 744 h limit")
-    if args.rate_hz is not None and not 10 <= args.rate_hz <= 1000:
-        raise InputError(f"--rate-hz: {args.rate_hz:g} Hz is outside 10-1000 Hz")
+    scenario, schedule = schedule_inputs(args)
     out_dir = args.out or default_out(scenario.name, "validate")
     check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
     from .validation import validate_schedule
