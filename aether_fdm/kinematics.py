@@ -75,7 +75,11 @@ def _fly(controls, segment_s, n_steps, dt_s, start_h, x0_m, y0_m, z0_m, energy0_
             else:
                 v, psi, theta, alpha, beta = v_cmd, psi_cmd, theta_cmd, 0.0, 0.0
             if psi != psi_last:
-                cos_psi, sin_psi, psi_last = math.cos(psi), math.sin(psi), psi
+                if alpha == 1.0:  # heading straight home: cos and sin of atan2(-y, -x) without trigonometry
+                    d_home = math.sqrt(x * x + y * y)
+                    cos_psi, sin_psi, psi_last = -x / d_home, -y / d_home, psi
+                else:
+                    cos_psi, sin_psi, psi_last = math.cos(psi), math.sin(psi), psi
             if theta != theta_last:
                 cos_theta, sin_theta, theta_last = math.cos(theta), math.sin(theta), theta
             w_n, w_e = wind_velocity(wind_kind, wind_params, x, y, z, t_h)
