@@ -15,6 +15,7 @@ that would act next, which no integral counts.
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -24,6 +25,8 @@ from .battery import battery_step
 from .guidance import guidance
 from .solar import solar_power_w
 from .wind import wind_velocity
+
+CHUNK_PARTICLES = 2  # particles per scheduling chunk of the parallel swarm loop
 
 # Trajectory channels, in SI units and radians.
 CHANNELS = (
@@ -157,11 +160,14 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hou
     trajectory = np.empty((n_p, n_steps + 1, len(CHANNELS)) if record else (0, 0, len(CHANNELS)))
     summary = np.empty((n_p, len(SUMMARY)))
     st, b = scenario.station, scenario.battery
-    _fly(controls, segment_h * 3600.0, n_steps, dt_s, scenario.mission.start_time_h,
-         0.0, 0.0, st.initial_altitude_m, b.initial_soc * b.capacity_wh,
-         scenario.airframe, b, scenario.sun, scenario.guidance, bool(closed_loop),
-         scenario.wind.kind, scenario.wind.params,
-         st.radius_m, st.altitude_min_m, st.altitude_max_m, trajectory, summary)  # fmt: skip
+    # hand particles to the threads a few at a time: their cost differs by 5x (guidance busy
+    # or not), and the default static split can leave one thread with all the dear ones
+    with numba.parallel_chunksize(CHUNK_PARTICLES):
+        _fly(controls, segment_h * 3600.0, n_steps, dt_s, scenario.mission.start_time_h,
+             0.0, 0.0, st.initial_altitude_m, b.initial_soc * b.capacity_wh,
+             scenario.airframe, b, scenario.sun, scenario.guidance, bool(closed_loop),
+             scenario.wind.kind, scenario.wind.params,
+             st.radius_m, st.altitude_min_m, st.altitude_max_m, trajectory, summary)  # fmt: skip
     return summary, (trajectory if record else None)
 
 

@@ -36,6 +36,29 @@ from aether_fdm.solar import solar_power_w
 from aether_fdm.wind import wind_velocity
 
 
+@numba.njit(cache=True, parallel=True)
+def _probe_loop(n, out):
+    for p in numba.prange(out.size):
+        s = 0.0
+        for k in range(n):
+            s += math.sin(k * 1e-3 + p) * math.exp(-k * 1e-7)
+        out[p] = s
+
+
+def machine_probe():
+    """Seconds for a fixed compiled loop (64 x 2e5 sin + exp) on all threads and on one:
+    shared machines change speed, and this says how fast this one was during the run (a
+    quiet 2-core machine here: about 0.075 s and 0.146 s)."""
+    out = np.empty(64)
+    _probe_loop(10, out)
+    threads = numba.get_num_threads()
+    t_all = median_time(lambda: _probe_loop(200_000, out), 5)
+    numba.set_num_threads(1)
+    t_one = median_time(lambda: _probe_loop(200_000, out), 5)
+    numba.set_num_threads(threads)
+    return f"{t_all:.3f} s on {threads} threads, {t_one:.3f} s on 1"
+
+
 def median_time(fn, repeats):
     times = []
     for _ in range(repeats):
@@ -191,10 +214,12 @@ def main():
     args = ap.parse_args()
     scenario = load_scenario("seed")
     seeds = range(2) if args.quick else range(5)
-    print(f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores")
+    print(f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores; "
+          f"machine probe {machine_probe()}")  # fmt: skip
     bench_simulator(scenario, 5 if args.quick else 30)
     plans = bench_optimisation(scenario, seeds)
     bench_quality(scenario, plans, seeds)
+    print(f"machine probe at the end: {machine_probe()}")
 
 
 if __name__ == "__main__":
