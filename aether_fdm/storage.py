@@ -17,13 +17,13 @@ import numpy as np
 
 from .errors import InputError
 
-# trajectory.csv: (header with unit, channel, scale from SI, formatter)
+# trajectory.csv: (header with its unit, channel or (north, east) pair for a magnitude, scale from SI)
 _DEG = 180.0 / math.pi
 TRAJECTORY_COLUMNS = (
     ("t_h", "time_h", 1.0), ("x_km", "x_m", 1e-3), ("y_km", "y_m", 1e-3), ("z_m", "altitude_m", 1.0),
     ("distance_km", "distance_m", 1e-3), ("airspeed_mps", "airspeed_mps", 1.0), ("heading_deg", "heading_rad", _DEG),
-    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", None, 1.0), ("ground_north_mps", "ground_north_mps", 1.0),
-    ("ground_east_mps", "ground_east_mps", 1.0), ("climb_mps", "climb_mps", 1.0), ("wind_mps", None, 1.0),
+    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", ("ground_north_mps", "ground_east_mps"), 1.0), ("ground_north_mps", "ground_north_mps", 1.0),
+    ("ground_east_mps", "ground_east_mps", 1.0), ("climb_mps", "climb_mps", 1.0), ("wind_mps", ("wind_north_mps", "wind_east_mps"), 1.0),
     ("wind_north_mps", "wind_north_mps", 1.0), ("wind_east_mps", "wind_east_mps", 1.0),
     ("density_kgpm3", "density_kgpm3", 1.0), ("cl", "cl", 1.0), ("cd", "cd", 1.0), ("drag_n", "drag_n", 1.0),
     ("p_solar_w", "solar_w", 1.0), ("p_prop_w", "prop_w", 1.0), ("p_out_w", "out_w", 1.0),
@@ -53,9 +53,8 @@ def trajectory_table(traj, every=1):
     rows = np.unique(np.append(np.arange(0, traj.data.shape[0], every), traj.data.shape[0] - 1))
     cols = []
     for _, channel, scale in columns:
-        if channel is None:
-            pair = ("ground_north_mps", "ground_east_mps") if len(cols) < 10 else ("wind_north_mps", "wind_east_mps")
-            cols.append(np.hypot(getattr(traj, pair[0]), getattr(traj, pair[1]))[rows])
+        if isinstance(channel, tuple):
+            cols.append(np.hypot(getattr(traj, channel[0]), getattr(traj, channel[1]))[rows] * scale)
         else:
             cols.append(getattr(traj, channel)[rows] * scale)
     return [c[0] for c in columns], np.column_stack(cols)
