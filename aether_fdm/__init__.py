@@ -18,12 +18,15 @@ __version__ = "0.1.0"
 
 import os as _os
 
+import numba as _numba
+
 # Compiled kernels are cached per release: a cache left by another version could name
-# classes that no longer exist, and numba fails while reading such an index.
-_os.environ.setdefault(
-    "NUMBA_CACHE_DIR",
-    _os.path.join(_os.environ.get("XDG_CACHE_HOME") or _os.path.expanduser("~/.cache"), "aether_fdm", f"numba-{__version__}"),
-)
+# classes that no longer exist, and numba fails while reading such an index. (A cache
+# folder the user chose, NUMBA_CACHE_DIR, is kept.)
+if not _numba.config.CACHE_DIR:
+    _numba.config.CACHE_DIR = _os.path.join(
+        _os.environ.get("XDG_CACHE_HOME") or _os.path.expanduser("~/.cache"), "aether_fdm", f"numba-{__version__}"
+    )
 
 from .errors import InputError
 from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate_schedule
