@@ -12,7 +12,6 @@ import math
 import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
-from pathlib import Path
 from typing import NamedTuple
 
 from .aerodynamics import Airframe, stall_speed_mps
@@ -23,6 +22,7 @@ from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .planner import OptimizerSettings
 from .atmosphere import pressure_pa
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
+from .storage import read_input
 from .wind import LinearShearWind, WindField
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
@@ -289,14 +289,8 @@ def _read_toml(name_or_path):
         res = resources.files("aether_fdm.scenarios") / f"{name_or_path}.toml"
         label, text = f"{name_or_path}.toml (shipped)", res.read_text(encoding="utf-8")
     else:
-        path = Path(name_or_path)
-        label = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InputError(f"{label}: no such scenario file (shipped scenarios: {', '.join(shipped_scenarios())})") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"{label}: cannot read scenario: {exc}") from None
+        label = str(name_or_path)
+        text = read_input(name_or_path, "scenario", hint=f" (shipped scenarios: {', '.join(shipped_scenarios())})", text=True)
     try:
         return label, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

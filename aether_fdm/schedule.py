@@ -10,11 +10,11 @@ Inside, angles are radians; degrees exist only in the file.
 import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
+from .storage import read_input
 
 FORMAT = "aether-schedule/1"
 SEGMENT_FIELDS = ("airspeed_mps", "heading_deg", "pitch_deg")
@@ -122,12 +122,7 @@ def check_bounds(schedule, scenario, label="schedule"):
 def read_schedule_document(path):
     """Parse a schedule file's JSON (InputError when missing, unreadable or malformed)."""
     label = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{label}: no such schedule file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{label}: cannot read schedule: {exc}") from None
+    text = read_input(path, "schedule", text=True)
     try:
         return json.loads(text, parse_constant=lambda c: float(c))
     except json.JSONDecodeError as exc:

@@ -87,6 +87,20 @@ def _umask():
     return mask
 
 
+def read_input(path, what="", label=None, hint="", text=False):
+    """Contents of a file the user named (bytes, or UTF-8 text); InputError, labelled with the
+    option or the path, when it is missing or unreadable."""
+    label = str(path) if label is None else label
+    kind = f" {what}" if what else ""
+    try:
+        data = Path(path).read_bytes()
+        return data.decode("utf-8") if text else data
+    except FileNotFoundError:
+        raise InputError(f"{label}: no such{kind} file{hint}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{label}: cannot read{kind}: {getattr(exc, 'strerror', None) or exc}") from None
+
+
 def write_atomic(path, data):
     """Write text or bytes to ``path`` through a temporary file and a rename."""
     path = Path(path)

@@ -10,9 +10,9 @@
 docs/mavlink.md describes what a ground station sees.
 """
 
-from pathlib import Path
 
 from ..errors import InputError
+from ..storage import read_input
 from .links import open_links, parse_endpoint
 from .messages import autopilot_version, home_position, mavlink, mission_plan, scenario_parameters
 from .telemetry import FlightTelemetry, parse_speed
@@ -38,12 +38,7 @@ def flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz):
 
 def load_signing_key(path):
     """The signing key in a key file (see vehicle.signing_key); InputError when unusable."""
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"--signing-key {path}: no such file") from None
-    except OSError as exc:
-        raise InputError(f"--signing-key {path}: cannot read: {exc.strerror or exc}") from None
+    data = read_input(path, label=f"--signing-key {path}")
     try:
         return signing_key(data)
     except ValueError as exc:

@@ -15,6 +15,7 @@ reader never stalls the flight. Serial ports and files are not links here (a blo
 write could stall the flight; the tlog is the file). Host names are resolved once, at open.
 """
 
+import contextlib
 import errno
 import socket
 import time
@@ -77,6 +78,19 @@ class Counters:
         self.last_error = f"{type(exc).__name__}: {exc}"
 
 
+@contextlib.contextmanager
+def _closed_on_failure(sock, endpoint):
+    """Close ``sock`` if opening the endpoint fails; an OSError becomes a one-line InputError."""
+    try:
+        yield
+    except OSError as exc:
+        sock.close()
+        raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
+    except InputError:
+        sock.close()
+        raise
+
+
 class _UdpLink:
     """udpout / udpbcast (fixed destination) and udpin (peers that spoke to us)."""
 
@@ -88,7 +102,7 @@ class _UdpLink:
         self.sock.setblocking(False)
         self.peers = OrderedDict()  # udpin: address -> last time heard [clock s]
         self.destination = None
-        try:
+        with _closed_on_failure(self.sock, endpoint):
             address = _resolve(endpoint, socket.SOCK_DGRAM)
             if endpoint.kind == "udpin":
                 self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -98,12 +112,6 @@ class _UdpLink:
                     self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
                 self.sock.bind(("0.0.0.0", 0))
                 self.destination = address
-        except OSError as exc:
-            self.sock.close()
-            raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
-        except InputError:
-            self.sock.close()
-            raise
 
     @property
     def local_address(self):
@@ -271,18 +279,12 @@ class _TcpServer:
     def __init__(self, endpoint, clock=time.monotonic):
         self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        try:
+        with _closed_on_failure(self.sock, endpoint):
             address = _resolve(endpoint, socket.SOCK_STREAM)
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             self.sock.bind(address)
             self.sock.listen(MAX_PEERS)
             self.sock.setblocking(False)
-        except OSError as exc:
-            self.sock.close()
-            raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
-        except InputError:
-            self.sock.close()
-            raise
         self.clients = deque()
 
     @property

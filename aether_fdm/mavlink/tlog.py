@@ -7,9 +7,9 @@ replays as 24 h. ``read_tlog`` frames a tlog (ours or another tool's) for the re
 
 import struct
 from collections import Counter
-from pathlib import Path
 
 from ..errors import InputError
+from ..storage import read_input
 from .messages import COMPONENT_ID, SYSTEM_ID, mavlink
 
 _TIME = struct.Struct(">Q")
@@ -93,12 +93,7 @@ def read_tlog(path):
     """Frame a tlog file; InputError when it is missing, unreadable, empty or corrupt (a
     truncated last record, as a killed logger leaves, is dropped)."""
     label = str(path)
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{label}: no such tlog file") from None
-    except OSError as exc:
-        raise InputError(f"{label}: cannot read tlog: {exc.strerror or exc}") from None
+    data = read_input(path, "tlog")
     records, i, n = [], 0, len(data)
     while i < n:
         if i + 9 > n:
