@@ -38,8 +38,24 @@ from .schedule import Schedule, load_schedule
 from .storage import save_schedule
 
 __all__ = [
-    "CHANNELS", "InputError", "PlanResult", "Scenario", "Schedule", "Trajectory",
-    "compute_metrics", "figures", "fly_swarm", "load_scenario", "load_schedule", "optimize_schedule",
-    "plot_convergence", "plot_distributions", "plot_energy", "plot_trajectory",
-    "save_schedule", "shipped_scenarios", "simulate_schedule", "upwind_schedule",
-]  # fmt: skip
+    "CHANNELS",
+    "InputError",
+    "PlanResult",
+    "Scenario",
+    "Schedule",
+    "Trajectory",
+    "compute_metrics",
+    "figures",
+    "fly_swarm",
+    "load_scenario",
+    "load_schedule",
+    "optimize_schedule",
+    "plot_convergence",
+    "plot_distributions",
+    "plot_energy",
+    "plot_trajectory",
+    "save_schedule",
+    "shipped_scenarios",
+    "simulate_schedule",
+    "upwind_schedule",
+]

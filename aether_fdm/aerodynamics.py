@@ -66,6 +66,4 @@ def flight_power(airframe, density_kgpm3, airspeed_mps, gamma_rad):
 @njit(cache=True)
 def stall_speed_mps(airframe, density_kgpm3):
     """True airspeed at which level flight needs CL_max: sqrt(2 m g / (rho S CL_max))."""
-    return math.sqrt(
-        2.0 * airframe.mass_kg * G_MPS2 / (density_kgpm3 * airframe.wing_area_m2 * airframe.cl_max)
-    )
+    return math.sqrt(2.0 * airframe.mass_kg * G_MPS2 / (density_kgpm3 * airframe.wing_area_m2 * airframe.cl_max))

@@ -59,7 +59,9 @@ def make_parser(prog, description, examples):
 
 def add_common(parser):
     parser.add_argument("--scenario", metavar="NAME|PATH", help="shipped scenario name or TOML file (default: seed)")
-    parser.add_argument("--out", metavar="DIR", type=Path, help="output folder (default: runs/<scenario>-<kind>-<time>)")
+    parser.add_argument(
+        "--out", metavar="DIR", type=Path, help="output folder (default: runs/<scenario>-<kind>-<time>)"
+    )
     parser.add_argument("--force", action="store_true", help="overwrite outputs already in --out")
     parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
@@ -128,8 +130,19 @@ def run(main, argv):
         return 130
 
 
-def write_outputs(out_dir, force, files, scenario, traj, metrics, plan=None, schedule=None, figures=True,
-                  extra_figures=None, csv_every=1):  # fmt: skip
+def write_outputs(
+    out_dir,
+    force,
+    files,
+    scenario,
+    traj,
+    metrics,
+    plan=None,
+    schedule=None,
+    figures=True,
+    extra_figures=None,
+    csv_every=1,
+):
     """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
     ``extra_figures()`` returns more {name: figure} when figures are drawn."""
     figs = {}
@@ -160,18 +173,25 @@ def summary_table(scenario, metrics):
     m, st = metrics, scenario.station
     t_min = m["min_soc_time_h"]
     stall_note = "penalised" if scenario.cost.stall_penalty else "not penalised"
-    return "\n".join([
-        "Mission success indicators",
-        f"  Battery          {_ok(m['battery_ok'])}  min SoC {m['min_soc_pct']:.1f} % at "
-        f"{int(t_min) % 24:02d}:{int(round(60 * (t_min % 1))) % 60:02d} (day {int(t_min // 24) + 1}), "
-        f"final {m['final_soc_pct']:.1f} % (floor {100 * scenario.battery.min_soc:g} %)",
-        f"  Altitude         {_ok(m['altitude_ok'])}  {m['altitude_min_m'] / 1000:.2f} - {m['altitude_max_m'] / 1000:.2f} km "
-        f"(band {st.altitude_min_m / 1000:g} - {st.altitude_max_m / 1000:g} km), {m['altitude_violation_s']:.0f} s outside",
-        f"  Station-keeping  {_ok(m['station_ok'])}  avg {m['avg_distance_km']:.2f} km, max {m['max_distance_km']:.2f} km, "
-        f"TWR50 {m['time_in_station_pct']:.1f} % (radius {st.radius_m / 1000:g} km)",
-        f"  Stall                  {m['stall_time_pct']:.1f} % of the time above CL_max {scenario.airframe.cl_max:g} "
-        f"(max CL {m['max_cl']:.2f}, {stall_note})",
-        f"  Energy                 solar {m['solar_energy_kwh']:.2f} kWh, consumed {m['consumed_energy_kwh']:.2f} kWh, "
-        f"curtailed {m['curtailed_energy_kwh']:.2f} kWh, ledger error {m['energy_ledger_error_pct']:.1e} %",
-        f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            "Mission success indicators",
+            f"  Battery          {_ok(m['battery_ok'])}  min SoC {m['min_soc_pct']:.1f} % at "
+            f"{int(t_min) % 24:02d}:{int(round(60 * (t_min % 1))) % 60:02d} (day {int(t_min // 24) + 1}), "
+            f"final {m['final_soc_pct']:.1f} % (floor {100 * scenario.battery.min_soc:g} %)",
+            f"  Altitude         {_ok(m['altitude_ok'])}  {m['altitude_min_m'] / 1000:.2f} - "
+            f"{m['altitude_max_m'] / 1000:.2f} km "
+            f"(band {st.altitude_min_m / 1000:g} - {st.altitude_max_m / 1000:g} km), "
+            f"{m['altitude_violation_s']:.0f} s outside",
+            f"  Station-keeping  {_ok(m['station_ok'])}  avg {m['avg_distance_km']:.2f} km, max "
+            f"{m['max_distance_km']:.2f} km, "
+            f"TWR50 {m['time_in_station_pct']:.1f} % (radius {st.radius_m / 1000:g} km)",
+            f"  Stall                  {m['stall_time_pct']:.1f} % of the time above CL_max "
+            f"{scenario.airframe.cl_max:g} "
+            f"(max CL {m['max_cl']:.2f}, {stall_note})",
+            f"  Energy                 solar {m['solar_energy_kwh']:.2f} kWh, consumed "
+            f"{m['consumed_energy_kwh']:.2f} kWh, "
+            f"curtailed {m['curtailed_energy_kwh']:.2f} kWh, ledger error {m['energy_ledger_error_pct']:.1e} %",
+            f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
+        ]
+    )

@@ -45,7 +45,11 @@ def _stats(diff):
     diff = diff[np.isfinite(diff)]
     if diff.size == 0:
         return {"rms": float("nan"), "max_abs": float("nan"), "mean": float("nan")}
-    return {"rms": float(np.sqrt(np.mean(diff**2))), "max_abs": float(np.max(np.abs(diff))), "mean": float(np.mean(diff))}
+    return {
+        "rms": float(np.sqrt(np.mean(diff**2))),
+        "max_abs": float(np.max(np.abs(diff))),
+        "mean": float(np.mean(diff)),
+    }
 
 
 def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics):
@@ -60,8 +64,12 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
         return np.interp(t, t_fdm, values)
 
     series = {"time_h": t}
-    pairs = {"distance_km": ("distance_m", 1e-3), "altitude_m": ("altitude_m", 1.0),
-             "airspeed_mps": ("airspeed_mps", 1.0), "soc_pct": ("soc", 100.0)}  # fmt: skip
+    pairs = {
+        "distance_km": ("distance_m", 1e-3),
+        "altitude_m": ("altitude_m", 1.0),
+        "airspeed_mps": ("airspeed_mps", 1.0),
+        "soc_pct": ("soc", 100.0),
+    }
     stats = {}
     for name, (channel, scale) in pairs.items():
         k_val = getattr(kinematic, channel)[keep] * scale
@@ -83,8 +91,13 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
     periods = []
     for key, flag in flags.items():
         for start_h, end_h, segs, a, b in _periods(t_fdm, flag, fdm.dt_s, fdm.segment):
-            period = {"start_h": start_h, "end_h": end_h, "duration_s": (end_h - start_h) * 3600.0,
-                      "reason": REASONS[key], "segments": segs}  # fmt: skip
+            period = {
+                "start_h": start_h,
+                "end_h": end_h,
+                "duration_s": (end_h - start_h) * 3600.0,
+                "reason": REASONS[key],
+                "segments": segs,
+            }
             if key == "stall_protection":
                 period["commanded_airspeed_mps"] = float(np.min(fdm.airspeed_cmd_mps[a:b]))
                 period["flown_airspeed_mps"] = float(np.mean(fdm.airspeed_mps[a:b]))
@@ -99,16 +112,34 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
             share = float(np.mean(flags["stall_protection"][:-1][in_seg]))
             if share > 0.0:
                 seg_protected.append({"segment": seg, "stall_protection_pct": 100.0 * share})
-    keys = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct",
-            "consumed_energy_kwh", "altitude_min_m", "altitude_max_m", "stall_time_pct", "cost")  # fmt: skip
+    keys = (
+        "avg_distance_km",
+        "max_distance_km",
+        "time_in_station_pct",
+        "min_soc_pct",
+        "final_soc_pct",
+        "consumed_energy_kwh",
+        "altitude_min_m",
+        "altitude_max_m",
+        "stall_time_pct",
+        "cost",
+    )
     report = {
         "horizon_h": float(t_end),
         "lost": flight.lost,
-        "metrics": {k: {"kinematic": kinematic_metrics[k], "fdm": fdm_metrics[k], "difference": fdm_metrics[k] - kinematic_metrics[k]}
-                    for k in keys},  # fmt: skip
+        "metrics": {
+            k: {
+                "kinematic": kinematic_metrics[k],
+                "fdm": fdm_metrics[k],
+                "difference": fdm_metrics[k] - kinematic_metrics[k],
+            }
+            for k in keys
+        },
         "differences": stats,
         "could_not_follow": periods,
-        "could_not_follow_pct": {REASONS[k]: 100.0 * float(np.count_nonzero(v[:-1])) * fdm.dt_s / flown_s for k, v in flags.items()},
+        "could_not_follow_pct": {
+            REASONS[k]: 100.0 * float(np.count_nonzero(v[:-1])) * fdm.dt_s / flown_s for k, v in flags.items()
+        },
         "stall_protected_segments": seg_protected,
     }
     return report, series
@@ -116,8 +147,11 @@ def compare_flights(scenario, kinematic, flight, kinematic_metrics, fdm_metrics)
 
 # Agreement the 6-DoF flight must show with the kinematic plan for the plan to count as
 # flyable (the acceptance of plans a real aircraft can fly).
-TOLERANCES = {"time_in_station_pct": ("TWR50", 2.0, "pp"), "min_soc_pct": ("min SoC", 2.0, "pp"),
-              "avg_distance_km": ("average distance", 10.0, "%")}  # fmt: skip
+TOLERANCES = {
+    "time_in_station_pct": ("TWR50", 2.0, "pp"),
+    "min_soc_pct": ("min SoC", 2.0, "pp"),
+    "avg_distance_km": ("average distance", 10.0, "%"),
+}
 
 
 def verdict(report):
@@ -128,10 +162,26 @@ def verdict(report):
     for key, (name, limit, unit) in TOLERANCES.items():
         m = report["metrics"][key]
         diff = m["difference"] if unit == "pp" else 100.0 * m["difference"] / max(abs(m["kinematic"]), 1e-9)
-        rows.append({"check": name, "kinematic": m["kinematic"], "fdm": m["fdm"], "difference": diff,
-                     "limit": f"{limit:g} {unit}", "ok": bool(abs(diff) <= limit)})  # fmt: skip
-    rows.append({"check": "flown to the end", "kinematic": True, "fdm": not report["lost"], "difference": None,
-                 "limit": "not lost", "ok": not report["lost"]})  # fmt: skip
+        rows.append(
+            {
+                "check": name,
+                "kinematic": m["kinematic"],
+                "fdm": m["fdm"],
+                "difference": diff,
+                "limit": f"{limit:g} {unit}",
+                "ok": bool(abs(diff) <= limit),
+            }
+        )
+    rows.append(
+        {
+            "check": "flown to the end",
+            "kinematic": True,
+            "fdm": not report["lost"],
+            "difference": None,
+            "limit": "not lost",
+            "ok": not report["lost"],
+        }
+    )
     return {"flyable": all(r["ok"] for r in rows), "checks": rows}
 
 
@@ -140,11 +190,15 @@ def verdict_table(result):
     lines = [f"{'check':<18s} {'kinematic':>10s} {'6-DoF':>10s} {'difference':>11s} {'limit':>9s}  verdict"]
     for r in result["checks"]:
         if r["difference"] is None:
-            lines.append(f"{r['check']:<18s} {'yes':>10s} {('yes' if r['fdm'] else 'LOST'):>10s} {'':>11s} {r['limit']:>9s}  "
-                         f"{'PASS' if r['ok'] else 'FAIL'}")  # fmt: skip
+            lines.append(
+                f"{r['check']:<18s} {'yes':>10s} {('yes' if r['fdm'] else 'LOST'):>10s} {'':>11s} {r['limit']:>9s}  "
+                f"{'PASS' if r['ok'] else 'FAIL'}"
+            )
         else:
             unit = r["limit"].split()[-1]
-            lines.append(f"{r['check']:<18s} {r['kinematic']:>10.2f} {r['fdm']:>10.2f} {r['difference']:>+9.2f} {unit:<2s}"
-                         f"{r['limit']:>9s}  {'PASS' if r['ok'] else 'FAIL'}")  # fmt: skip
+            lines.append(
+                f"{r['check']:<18s} {r['kinematic']:>10.2f} {r['fdm']:>10.2f} {r['difference']:>+9.2f} {unit:<2s}"
+                f"{r['limit']:>9s}  {'PASS' if r['ok'] else 'FAIL'}"
+            )
     lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
     return lines

@@ -47,7 +47,9 @@ def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
     over_avg_km = np.maximum(0.0, (avg_m - weights.avg_limit_m) / 1000.0)
     distance = weights.lambda_dist * over_max_km**2 + weights.lambda_avg * over_avg_km**2
     violation_km_h = s[..., kin.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
-    altitude = weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., kin.S_ALTITUDE_VIOLATION_TIME] / 60.0
+    altitude = (
+        weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., kin.S_ALTITUDE_VIOLATION_TIME] / 60.0
+    )
     stall = np.zeros_like(tracking)
     if weights.stall_penalty:
         stall = weights.lambda_stall * (s[..., kin.S_STALL_INTEGRAL] / 3600.0) ** 2
@@ -56,5 +58,12 @@ def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
         soc_lost_pp = np.maximum(0.0, 100.0 * (initial_soc - s[..., kin.S_SOC_FINAL]))
         periodic = weights.lambda_periodic * (soc_lost_pp**2 + (s[..., kin.S_DISTANCE_FINAL] / 1000.0) ** 2)
     total = tracking + battery + distance + altitude + stall + periodic
-    return {"tracking": tracking, "battery": battery, "distance": distance, "altitude": altitude, "stall": stall,
-            "periodic": periodic, "total": total}  # fmt: skip
+    return {
+        "tracking": tracking,
+        "battery": battery,
+        "distance": distance,
+        "altitude": altitude,
+        "stall": stall,
+        "periodic": periodic,
+        "total": total,
+    }

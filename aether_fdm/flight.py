@@ -87,8 +87,9 @@ def _first_command(scenario, schedule, closed_loop):
     return v, psi, theta
 
 
-def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None,
-                 on_tick=None):  # fmt: skip
+def fly_schedule(
+    scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None, on_tick=None
+):
     """Fly ``schedule`` in JSBSim for ``hours`` (default: the schedule's horizon).
 
     ``progress(sim_s, wall_s)`` is called every simulated minute; ``on_tick(sim_s, row)``
@@ -148,39 +149,91 @@ def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None,
         gamma = math.asin(max(-1.0, min(1.0, climb / tas))) if tas > 0 else math.nan
         dist = math.hypot(x, y)
         record[k] = (
-            t_h, x, y, z, dist, tas, r[R["heading_rad"]] % (2 * math.pi), gamma,
-            r[R["v_north_fps"]] * jm.FT_M, r[R["v_east_fps"]] * jm.FT_M, climb, w_n, w_e,
-            rho, cl, cd, 0.5 * rho * tas * tas * air.wing_area_m2 * cd,
-            solar_w, motor_w, out_w, curt_w, loss_w, unserved_w, energy, energy / bat.capacity_wh, alpha, beta, seg,
-            v_c, psi_c, th_c, r[R["roll_rad"]], r[R["pitch_rad"]], r[R["aoa_rad"]], r[R["eas_fps"]] * jm.FT_M,
-            r[R["throttle"]], motor_w, r[R["shaft_w"]], r[R["stall_speed_mps"]], r[R["stall_protection"]],
-            r[R["bank_limited"]], r[R["power_limited"]], r[R["throttle_saturated"]], power_available,
-        )  # fmt: skip
+            t_h,
+            x,
+            y,
+            z,
+            dist,
+            tas,
+            r[R["heading_rad"]] % (2 * math.pi),
+            gamma,
+            r[R["v_north_fps"]] * jm.FT_M,
+            r[R["v_east_fps"]] * jm.FT_M,
+            climb,
+            w_n,
+            w_e,
+            rho,
+            cl,
+            cd,
+            0.5 * rho * tas * tas * air.wing_area_m2 * cd,
+            solar_w,
+            motor_w,
+            out_w,
+            curt_w,
+            loss_w,
+            unserved_w,
+            energy,
+            energy / bat.capacity_wh,
+            alpha,
+            beta,
+            seg,
+            v_c,
+            psi_c,
+            th_c,
+            r[R["roll_rad"]],
+            r[R["pitch_rad"]],
+            r[R["aoa_rad"]],
+            r[R["eas_fps"]] * jm.FT_M,
+            r[R["throttle"]],
+            motor_w,
+            r[R["shaft_w"]],
+            r[R["stall_speed_mps"]],
+            r[R["stall_protection"]],
+            r[R["bank_limited"]],
+            r[R["power_limited"]],
+            r[R["throttle_saturated"]],
+            power_available,
+        )
 
         # events: results, not crashes
-        if not np.all(np.isfinite(record[k, :_COL["segment"]])):
+        if not np.all(np.isfinite(record[k, : _COL["segment"]])):
             events.append(Event(t_h, "lost", "non-finite state", True))
             lost = True
         aoa, roll, pitch = r[R["aoa_rad"]], r[R["roll_rad"]], r[R["pitch_rad"]]
         if not lost and (abs(roll) > DEPARTURE_ROLL_RAD or abs(pitch) > DEPARTURE_PITCH_RAD or aoa > DEPARTURE_AOA_RAD):
-            events.append(Event(t_h, "lost", f"departure from controlled flight: bank {math.degrees(roll):.0f} deg, "
-                                f"pitch {math.degrees(pitch):.0f} deg, angle of attack {math.degrees(aoa):.0f} deg", True))  # fmt: skip
+            events.append(
+                Event(
+                    t_h,
+                    "lost",
+                    f"departure from controlled flight: bank {math.degrees(roll):.0f} deg, "
+                    f"pitch {math.degrees(pitch):.0f} deg, angle of attack {math.degrees(aoa):.0f} deg",
+                    True,
+                )
+            )
             lost = True
         if not lost and z < f.lost_altitude_m:
             events.append(Event(t_h, "lost", f"fell below {f.lost_altitude_m / 1000:g} km", True))
             lost = True
         if (aoa > jm.STALL_AOA_RAD) != stalled:
             stalled = not stalled
-            events.append(Event(t_h, "stall" if stalled else "stall_recovered",
-                                f"angle of attack {math.degrees(aoa):.1f} deg, {tas:.1f} m/s TAS, segment {seg}"))  # fmt: skip
+            events.append(
+                Event(
+                    t_h,
+                    "stall" if stalled else "stall_recovered",
+                    f"angle of attack {math.degrees(aoa):.1f} deg, {tas:.1f} m/s TAS, segment {seg}",
+                )
+            )
         band = st.altitude_min_m <= z <= st.altitude_max_m
         if band == out_of_band:
             out_of_band = not band
             events.append(Event(t_h, "left_band" if out_of_band else "back_in_band", f"altitude {z:.0f} m"))
         if (energy_next <= 0.0) != empty:
             empty = not empty
-            events.append(Event(t_h, "battery_empty" if empty else "battery_recovered",
-                                f"solar {solar_w:.0f} W, load {out_w:.0f} W"))  # fmt: skip
+            events.append(
+                Event(
+                    t_h, "battery_empty" if empty else "battery_recovered", f"solar {solar_w:.0f} W, load {out_w:.0f} W"
+                )
+            )
         if on_tick is not None:
             on_tick(t_s, record[k])
         if lost or k == n_ticks:
@@ -214,8 +267,9 @@ def fly_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None,
     wall = time.perf_counter() - start
     data = record[: k + 1]
     traj = Trajectory(data, summarize(scenario, data, tick_s, FDM_CHANNELS), tick_s, closed_loop, FDM_CHANNELS)
-    return FlightResult(traj, tuple(events), lost, planned_h, (data.shape[0] - 1) * tick_s / 3600.0, wall,
-                        rate_hz, 1.0 / tick_s, v_trim)  # fmt: skip
+    return FlightResult(
+        traj, tuple(events), lost, planned_h, (data.shape[0] - 1) * tick_s / 3600.0, wall, rate_hz, 1.0 / tick_s, v_trim
+    )
 
 
 def fdm_metrics(scenario, flight):

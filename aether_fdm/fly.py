@@ -3,8 +3,17 @@
 import math
 import sys
 
-from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, schedule_inputs
-from .cli import summary_table, write_outputs
+from .cli import (
+    add_common,
+    default_out,
+    make_parser,
+    nonnegative_int,
+    positive_float,
+    run,
+    schedule_inputs,
+    summary_table,
+    write_outputs,
+)
 from .compare import verdict_table
 from .errors import InputError
 from .kinematics import simulate_schedule
@@ -32,19 +41,33 @@ written), 2 bad input or a start that cannot be trimmed (nothing written).
 
 
 def parser():
-    p = make_parser("python -m aether_fdm.fly",
-                    "Fly a schedule in the JSBSim 6-DoF model through the planner's guidance layer, in the same wind "
-                    "and energy model, and compare it with the kinematic replay.", EXAMPLES)  # fmt: skip
+    p = make_parser(
+        "python -m aether_fdm.fly",
+        "Fly a schedule in the JSBSim 6-DoF model through the planner's guidance layer, in the same wind "
+        "and energy model, and compare it with the kinematic replay.",
+        EXAMPLES,
+    )
     p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
     add_common(p)
     p.add_argument("--hours", type=positive_float, help="flight length [h] (default: the schedule's horizon)")
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed, for turbulence (default: 0)")
-    p.add_argument("--turbulence", type=nonnegative_int, default=0, choices=range(8), metavar="0-7",
-                   help="MIL-F-8785C Dryden turbulence severity (default: 0, off)")  # fmt: skip
+    p.add_argument(
+        "--turbulence",
+        type=nonnegative_int,
+        default=0,
+        choices=range(8),
+        metavar="0-7",
+        help="MIL-F-8785C Dryden turbulence severity (default: 0, off)",
+    )
     p.add_argument("--open-loop", action="store_true", help="fly the commands without the guidance layer")
-    p.add_argument("--csv-interval", type=positive_float, default=10.0, metavar="S",
-                   help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)")  # fmt: skip
+    p.add_argument(
+        "--csv-interval",
+        type=positive_float,
+        default=10.0,
+        metavar="S",
+        help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)",
+    )
     add_mavlink_options(p, "flight")
     return p
 
@@ -52,20 +75,36 @@ def parser():
 def add_mavlink_options(p, what):
     """The live-telemetry options of fly and replay."""
     g = p.add_argument_group("MAVLink telemetry (docs/mavlink.md)")
-    g.add_argument("--mavlink", action="append", metavar="URL",
-                   help=f"stream the {what} to a ground station: udpout:HOST:PORT (QGroundControl on this "
-                        "machine: udpout:127.0.0.1:14550), udpin:HOST:PORT, udpbcast:ADDR:PORT, tcp:HOST:PORT or "
-                        "tcpin:HOST:PORT; repeatable")  # fmt: skip
+    g.add_argument(
+        "--mavlink",
+        action="append",
+        metavar="URL",
+        help=f"stream the {what} to a ground station: udpout:HOST:PORT (QGroundControl on this "
+        "machine: udpout:127.0.0.1:14550), udpin:HOST:PORT, udpbcast:ADDR:PORT, tcp:HOST:PORT or "
+        "tcpin:HOST:PORT; repeatable",
+    )
     unpaced = "; without --mavlink the flight runs as fast as it can" if what == "flight" else ""
-    g.add_argument("--speed", type=parse_speed, metavar="X|max",
-                   help=f"with --mavlink: X times real time (default: 1, real time; max: as fast as it can{unpaced})")
-    g.add_argument("--high-latency", nargs="?", const="also", choices=("also", "only"),
-                   help="with --mavlink: send HIGH_LATENCY2 every 5 s of wall time besides the full stream "
-                        "(only: instead of it, as over a satellite link)")  # fmt: skip
-    g.add_argument("--signing-key", metavar="FILE",
-                   help="with --mavlink: sign every packet (MAVLink 2) and drop inbound packets that are unsigned "
-                        "or signed with another key; FILE holds 64 hex digits, a passphrase (hashed with SHA-256, "
-                        "as QGroundControl and MAVProxy do) or 32 raw bytes")  # fmt: skip
+    g.add_argument(
+        "--speed",
+        type=parse_speed,
+        metavar="X|max",
+        help=f"with --mavlink: X times real time (default: 1, real time; max: as fast as it can{unpaced})",
+    )
+    g.add_argument(
+        "--high-latency",
+        nargs="?",
+        const="also",
+        choices=("also", "only"),
+        help="with --mavlink: send HIGH_LATENCY2 every 5 s of wall time besides the full stream "
+        "(only: instead of it, as over a satellite link)",
+    )
+    g.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="with --mavlink: sign every packet (MAVLink 2) and drop inbound packets that are unsigned "
+        "or signed with another key; FILE holds 64 hex digits, a passphrase (hashed with SHA-256, "
+        "as QGroundControl and MAVProxy do) or 32 raw bytes",
+    )
 
 
 def mavlink_settings(args):
@@ -74,8 +113,11 @@ def mavlink_settings(args):
     from .mavlink import load_signing_key, parse_endpoint
 
     if not args.mavlink:
-        for flag, value in (("--speed", args.speed), ("--high-latency", args.high_latency),
-                            ("--signing-key", args.signing_key)):  # fmt: skip
+        for flag, value in (
+            ("--speed", args.speed),
+            ("--high-latency", args.high_latency),
+            ("--signing-key", args.signing_key),
+        ):
             if value is not None:
                 raise InputError(f"{flag} needs --mavlink (without it the flight runs as fast as it can)")
         return (), None, None
@@ -105,14 +147,22 @@ def main(argv=None):
     vehicle = None
     if endpoints:
         vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=stream_rates(args.high_latency))
-    telemetry = FlightTelemetry(scenario, info, mission, vehicle=vehicle, speed=speed,
-                                high_latency=args.high_latency is not None)  # fmt: skip
+    telemetry = FlightTelemetry(
+        scenario, info, mission, vehicle=vehicle, speed=speed, high_latency=args.high_latency is not None
+    )
     bar = None
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=round(hours * 3600), desc="flying", unit="sim-s", unit_scale=True, file=sys.stderr,
-                   dynamic_ncols=True, disable=None)  # fmt: skip
+        bar = tqdm(
+            total=round(hours * 3600),
+            desc="flying",
+            unit="sim-s",
+            unit_scale=True,
+            file=sys.stderr,
+            dynamic_ncols=True,
+            disable=None,
+        )
 
     def progress(sim_s, wall_s):
         if bar is not None:
@@ -124,9 +174,19 @@ def main(argv=None):
         telemetry.finish(flight.lost, lost[0] if lost else None)
 
     try:
-        v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, closed_loop=closed_loop,
-                              seed=args.seed, turbulence=args.turbulence, progress=progress,
-                              on_tick=telemetry.on_tick, kinematic=kinematic, finish=finish)  # fmt: skip
+        v = validate_schedule(
+            scenario,
+            schedule,
+            hours=args.hours,
+            rate_hz=args.rate_hz,
+            closed_loop=closed_loop,
+            seed=args.seed,
+            turbulence=args.turbulence,
+            progress=progress,
+            on_tick=telemetry.on_tick,
+            kinematic=kinematic,
+            finish=finish,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -134,10 +194,16 @@ def main(argv=None):
             vehicle.close()
     flight, metrics, extra, report, series = v.flight, v.metrics, v.fdm_metrics, v.report, v.series
     traj = flight.trajectory
-    out_metrics = {"scenario": scenario.name, "scenario_source": scenario.source, "schedule": str(args.schedule),
-                   "model": "6-DoF JSBSim " + scenario.fdm.aircraft, **metrics, **extra,
-                   "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
-                   "mavlink": telemetry.report()}  # fmt: skip
+    out_metrics = {
+        "scenario": scenario.name,
+        "scenario_source": scenario.source,
+        "schedule": str(args.schedule),
+        "model": "6-DoF JSBSim " + scenario.fdm.aircraft,
+        **metrics,
+        **extra,
+        "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
+        "mavlink": telemetry.report(),
+    }
 
     def comparison_figure():
         from .plots import plot_comparison
@@ -146,25 +212,44 @@ def main(argv=None):
 
     every = max(1, int(round(args.csv_interval / traj.dt_s)))
     files = {"compare.json": json_text(report), "flight.tlog": telemetry.tlog.getvalue()}
-    out = write_outputs(out_dir, args.force, files, scenario, traj, out_metrics,
-                        schedule=schedule, figures=not args.no_figures, extra_figures=comparison_figure,
-                        csv_every=every)  # fmt: skip
+    out = write_outputs(
+        out_dir,
+        args.force,
+        files,
+        scenario,
+        traj,
+        out_metrics,
+        schedule=schedule,
+        figures=not args.no_figures,
+        extra_figures=comparison_figure,
+        csv_every=every,
+    )
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
-        print(f"Aether 6-DoF flight: {args.schedule} on {scenario.name}, {flight.flown_h:.2f} of {hours:g} h, {loop}, "
-              f"{flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time")  # fmt: skip
+        print(
+            f"Aether 6-DoF flight: {args.schedule} on {scenario.name}, {flight.flown_h:.2f} of {hours:g} h, {loop}, "
+            f"{flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time"
+        )
         print(summary_table(scenario, metrics))
-        print(f"  6-DoF                  min airspeed margin over stall {extra['min_airspeed_margin_pct']:.1f} %, "
-              f"max bank {extra['max_bank_deg']:.1f} deg, {extra['stall_events']} stall events; "
-              f"stall protection {extra['stall_protection_pct']:.0f} %, power limit {extra['power_limit_pct']:.0f} % of the time")  # fmt: skip
+        print(
+            f"  6-DoF                  min airspeed margin over stall {extra['min_airspeed_margin_pct']:.1f} %, "
+            f"max bank {extra['max_bank_deg']:.1f} deg, {extra['stall_events']} stall events; "
+            f"stall protection {extra['stall_protection_pct']:.0f} %, power limit "
+            f"{extra['power_limit_pct']:.0f} % of the time"
+        )
         m = report["metrics"]
-        print(f"  vs kinematic           avg distance {m['avg_distance_km']['fdm']:.2f} vs {m['avg_distance_km']['kinematic']:.2f} km, "
-              f"TWR50 {m['time_in_station_pct']['fdm']:.1f} vs {m['time_in_station_pct']['kinematic']:.1f} %, "
-              f"min SoC {m['min_soc_pct']['fdm']:.1f} vs {m['min_soc_pct']['kinematic']:.1f} %, "
-              f"separation max {report['differences']['separation_km']['max_abs']:.1f} km")  # fmt: skip
+        print(
+            f"  vs kinematic           avg distance {m['avg_distance_km']['fdm']:.2f} vs "
+            f"{m['avg_distance_km']['kinematic']:.2f} km, "
+            f"TWR50 {m['time_in_station_pct']['fdm']:.1f} vs {m['time_in_station_pct']['kinematic']:.1f} %, "
+            f"min SoC {m['min_soc_pct']['fdm']:.1f} vs {m['min_soc_pct']['kinematic']:.1f} %, "
+            f"separation max {report['differences']['separation_km']['max_abs']:.1f} km"
+        )
         for seg in report["stall_protected_segments"]:
-            print(f"  segment {seg['segment']:2d}: commanded airspeed below the stall floor for "
-                  f"{seg['stall_protection_pct']:.0f} % of it (stall protection held the floor)")
+            print(
+                f"  segment {seg['segment']:2d}: commanded airspeed below the stall floor for "
+                f"{seg['stall_protection_pct']:.0f} % of it (stall protection held the floor)"
+            )
         for e in extra["events"]:
             if e["ends_flight"]:
                 print(f"  LOST at {e['time_h']:.3f} h: {e['detail']}")
@@ -179,13 +264,17 @@ def mavlink_summary(report, tlog_label="flight.tlog"):
     t = report["tlog"]
     lines = [f"  MAVLink                {tlog_label} {t['packets']} packets, {t['bytes'] / 1e6:.2f} MB"]
     for o in report.get("outputs", ()):
-        lines.append(f"  {o['url']:<22} {o['packets_sent']} packets sent, {o['send_errors']} send errors, "
-                     f"{o['send_dropped']} dropped" + (f" (last error: {o['last_error']})" if o["last_error"] else ""))  # fmt: skip
+        lines.append(
+            f"  {o['url']:<22} {o['packets_sent']} packets sent, {o['send_errors']} send errors, "
+            f"{o['send_dropped']} dropped" + (f" (last error: {o['last_error']})" if o["last_error"] else "")
+        )
     if "outputs" in report:
         r = report["inbound_rejected"]
-        lines.append(f"  {'inbound':<22} {report['inbound_accepted']} accepted, {sum(r.values())} rejected "
-                     f"({r['unsigned']} unsigned, {r['bad_signature']} bad signature, {r['malformed']} malformed); "
-                     f"{report['replies_sent']} replies" + (", signed" if report["signing"] else ""))  # fmt: skip
+        lines.append(
+            f"  {'inbound':<22} {report['inbound_accepted']} accepted, {sum(r.values())} rejected "
+            f"({r['unsigned']} unsigned, {r['bad_signature']} bad signature, {r['malformed']} malformed); "
+            f"{report['replies_sent']} replies" + (", signed" if report["signing"] else "")
+        )
     return "\n".join(lines)
 
 

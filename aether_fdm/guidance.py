@@ -51,7 +51,9 @@ def stall_floor_mps(params, altitude_m):
     """Lowest true airspeed the guidance flies at ``altitude_m`` (0 when the floor is off)."""
     if params.stall_margin <= 0.0:
         return 0.0
-    return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO_SEA_LEVEL_KGPM3 / density_scalar(altitude_m))
+    return (
+        params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO_SEA_LEVEL_KGPM3 / density_scalar(altitude_m))
+    )
 
 
 @njit(cache=True)

@@ -137,10 +137,17 @@ class HapsFDM:
         self._check_airframe(scenario)
         a, f = scenario.airframe, scenario.fdm
         k_induced = 1.0 / (math.pi * a.oswald_efficiency * a.aspect_ratio)
-        for key, value in [("mass_kg", a.mass_kg), ("wing_area_m2", a.wing_area_m2), ("cl_max", a.cl_max),
-                           ("cd0", a.cd0), ("k_induced", k_induced),
-                           ("stall_margin", f.stall_margin), ("bank_limit_rad", f.bank_limit_rad),
-                           ("motor_efficiency", f.motor_efficiency), ("random_seed", seed)]:  # fmt: skip
+        for key, value in [
+            ("mass_kg", a.mass_kg),
+            ("wing_area_m2", a.wing_area_m2),
+            ("cl_max", a.cl_max),
+            ("cd0", a.cd0),
+            ("k_induced", k_induced),
+            ("stall_margin", f.stall_margin),
+            ("bank_limit_rad", f.bank_limit_rad),
+            ("motor_efficiency", f.motor_efficiency),
+            ("random_seed", seed),
+        ]:
             self.write(key, value)
         if turbulence_severity > 0:
             self.write("turbulence_type", 3)  # MIL-F-8785C Dryden
@@ -162,8 +169,10 @@ class HapsFDM:
         }
         for key, (theirs, ours, unit, tolerance) in model.items():
             if abs(theirs - ours) > tolerance * abs(theirs):
-                raise InputError(f"{scenario.source}: aircraft.{key}: {ours:g} {unit} does not match the JSBSim model "
-                                 f"{scenario.fdm.aircraft!r} ({theirs:.4g} {unit})".replace("  ", " "))  # fmt: skip
+                raise InputError(
+                    f"{scenario.source}: aircraft.{key}: {ours:g} {unit} does not match the JSBSim model "
+                    f"{scenario.fdm.aircraft!r} ({theirs:.4g} {unit})".replace("  ", " ")
+                )
 
     def write(self, key, value):
         self._w[key].set_double_value(float(value))
@@ -195,8 +204,9 @@ class HapsFDM:
                 self.fdm[WRITE["trim"]] = 1
         except jsbsim.TrimFailureError as exc:
             why = "; ".join(line for line in said if "trim" in line.lower()) or str(exc).strip()
-            raise TrimError(f"could not trim level flight at {tas_mps:.1f} m/s true airspeed, {altitude_m:.0f} m, "
-                            f"still air: {why}") from None  # fmt: skip
+            raise TrimError(
+                f"could not trim level flight at {tas_mps:.1f} m/s true airspeed, {altitude_m:.0f} m, still air: {why}"
+            ) from None
 
     def engage(self, airspeed_mps, heading_rad, gamma_rad):
         self.command(airspeed_mps, heading_rad, gamma_rad)

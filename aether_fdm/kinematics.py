@@ -53,9 +53,29 @@ SUMMARY = (
 
 
 @njit(cache=True, parallel=True)
-def _fly(controls, segment_s, n_steps, dt_s, start_h, x0_m, y0_m, z0_m, energy0_wh,
-         airframe, battery, sun, guide, closed_loop, wind_kind, wind_params,
-         radius_m, altitude_min_m, altitude_max_m, trajectory, summary):  # fmt: skip
+def _fly(
+    controls,
+    segment_s,
+    n_steps,
+    dt_s,
+    start_h,
+    x0_m,
+    y0_m,
+    z0_m,
+    energy0_wh,
+    airframe,
+    battery,
+    sun,
+    guide,
+    closed_loop,
+    wind_kind,
+    wind_params,
+    radius_m,
+    altitude_min_m,
+    altitude_max_m,
+    trajectory,
+    summary,
+):
     n_particles, n_segments = controls.shape[0], controls.shape[1]
     record = trajectory.shape[0] == n_particles
     dt_h = dt_s / 3600.0
@@ -163,11 +183,29 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hou
     # hand particles to the threads a few at a time: their cost differs by 5x (guidance busy
     # or not), and the default static split can leave one thread with all the dear ones
     with numba.parallel_chunksize(CHUNK_PARTICLES):
-        _fly(controls, segment_h * 3600.0, n_steps, dt_s, scenario.mission.start_time_h,
-             0.0, 0.0, st.initial_altitude_m, b.initial_soc * b.capacity_wh,
-             scenario.airframe, b, scenario.sun, scenario.guidance, bool(closed_loop),
-             scenario.wind.kind, scenario.wind.params,
-             st.radius_m, st.altitude_min_m, st.altitude_max_m, trajectory, summary)  # fmt: skip
+        _fly(
+            controls,
+            segment_h * 3600.0,
+            n_steps,
+            dt_s,
+            scenario.mission.start_time_h,
+            0.0,
+            0.0,
+            st.initial_altitude_m,
+            b.initial_soc * b.capacity_wh,
+            scenario.airframe,
+            b,
+            scenario.sun,
+            scenario.guidance,
+            bool(closed_loop),
+            scenario.wind.kind,
+            scenario.wind.params,
+            st.radius_m,
+            st.altitude_min_m,
+            st.altitude_max_m,
+            trajectory,
+            summary,
+        )
     return summary, (trajectory if record else None)
 
 

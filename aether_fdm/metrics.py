@@ -38,7 +38,12 @@ def energy_ledger(traj):
         "stored_change": float(traj.energy_wh[-1] - traj.energy_wh[0]),
     }
     flows["residual"] = (
-        flows["solar"] - flows["consumed"] - flows["curtailed"] - flows["losses"] + flows["unserved"] - flows["stored_change"]
+        flows["solar"]
+        - flows["consumed"]
+        - flows["curtailed"]
+        - flows["losses"]
+        + flows["unserved"]
+        - flows["stored_change"]
     )
     return flows
 

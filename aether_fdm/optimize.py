@@ -4,7 +4,17 @@ import argparse
 import sys
 
 from . import __version__
-from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, positive_int, run, summary_table, write_outputs
+from .cli import (
+    add_common,
+    default_out,
+    make_parser,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+    run,
+    summary_table,
+    write_outputs,
+)
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
@@ -29,19 +39,32 @@ exit status: 0 done, 2 bad input (nothing written).
 
 
 def parser():
-    p = make_parser("python -m aether_fdm.optimize",
-                    "Optimise a 24 h station-keeping schedule (PSO on the kinematic model) and report it.", EXAMPLES)
+    p = make_parser(
+        "python -m aether_fdm.optimize",
+        "Optimise a 24 h station-keeping schedule (PSO on the kinematic model) and report it.",
+        EXAMPLES,
+    )
     add_common(p)
     p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default: 0)")
     p.add_argument("--particles", type=positive_int, help="swarm size (default: the scenario's)")
     p.add_argument("--iterations", type=nonnegative_int, help="PSO iterations (default: the scenario's)")
     p.add_argument("--segments", type=positive_int, help="schedule segments over the horizon (default: the scenario's)")
-    p.add_argument("--hours", type=positive_float, help="planning horizon [h], e.g. 72 (default: the scenario's; "
-                   "keeps the segment length unless --segments is given)")  # fmt: skip
-    p.add_argument("--stall-aware", action="store_true", help="plan no airspeed below the stall margin (fdm.stall_margin)")
+    p.add_argument(
+        "--hours",
+        type=positive_float,
+        help="planning horizon [h], e.g. 72 (default: the scenario's; "
+        "keeps the segment length unless --segments is given)",
+    )
+    p.add_argument(
+        "--stall-aware", action="store_true", help="plan no airspeed below the stall margin (fdm.stall_margin)"
+    )
     p.add_argument("--periodic", action="store_true", help="end the horizon with the starting SoC, over the station")
-    p.add_argument("--day-of-year", type=day_of_year, metavar="DAY",
-                   help="date of t = 0, 1-366 (geometric sun only; default: the scenario's)")  # fmt: skip
+    p.add_argument(
+        "--day-of-year",
+        type=day_of_year,
+        metavar="DAY",
+        help="date of t = 0, 1-366 (geometric sun only; default: the scenario's)",
+    )
     p.add_argument("--latitude", type=latitude, metavar="DEG", help="station latitude [deg] (geometric sun only)")
     return p
 
@@ -66,10 +89,15 @@ def latitude(text):
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario = load_scenario(args.scenario or "seed").with_options(
-        args.particles, args.iterations, args.segments, hours=args.hours,
-        stall_aware=True if args.stall_aware else None, periodic=True if args.periodic else None,
-        day_of_year=args.day_of_year, latitude_deg=args.latitude,
-    )  # fmt: skip
+        args.particles,
+        args.iterations,
+        args.segments,
+        hours=args.hours,
+        stall_aware=True if args.stall_aware else None,
+        periodic=True if args.periodic else None,
+        day_of_year=args.day_of_year,
+        latitude_deg=args.latitude,
+    )
     out_dir = args.out or default_out(scenario.name, "plan")
     check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
     bar = None
@@ -91,21 +119,37 @@ def main(argv=None):
             bar.close()
     traj = simulate_schedule(scenario, plan.schedule)
     metrics = compute_metrics(scenario, traj)
-    report = {"scenario": scenario.name, "scenario_source": scenario.source, "seed": plan.seed,
-              "evaluations": plan.nfev, "pso_cost": plan.pso_fun, **metrics}  # fmt: skip
+    report = {
+        "scenario": scenario.name,
+        "scenario_source": scenario.source,
+        "seed": plan.seed,
+        "evaluations": plan.nfev,
+        "pso_cost": plan.pso_fun,
+        **metrics,
+    }
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
     best = plan.schedule.to_dict(
-        scenario=scenario.name, seed=plan.seed, generator=f"aether_fdm {__version__}",
-        planning={"stall_aware": scenario.bounds.stall_aware, "periodic": scenario.cost.periodic,
-                  **({"day_of_year": scenario.sun.day_of_year, "latitude_deg": scenario.station.latitude_deg}
-                     if scenario.sun.model == GEOMETRIC else {})},
+        scenario=scenario.name,
+        seed=plan.seed,
+        generator=f"aether_fdm {__version__}",
+        planning={
+            "stall_aware": scenario.bounds.stall_aware,
+            "periodic": scenario.cost.periodic,
+            **(
+                {"day_of_year": scenario.sun.day_of_year, "latitude_deg": scenario.station.latitude_deg}
+                if scenario.sun.model == GEOMETRIC
+                else {}
+            ),
+        },
         metrics={k: metrics[k] for k in keep},
-    )  # fmt: skip
+    )
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}
     out = write_outputs(out_dir, args.force, files, scenario, traj, report, plan=plan, figures=not args.no_figures)
     if not args.quiet:
-        print(f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
-              f"seed {plan.seed}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s")  # fmt: skip
+        print(
+            f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
+            f"seed {plan.seed}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
+        )
         print(summary_table(scenario, metrics))
         print(f"wrote {out}/")
     return 0

@@ -39,7 +39,9 @@ class OptimizerSettings(NamedTuple):
     refine_rounds: int
 
     def pso_options(self):
-        return PSOOptions(self.n_particles, self.n_iterations, self.inertia, self.cognitive, self.social, self.velocity_clamp)
+        return PSOOptions(
+            self.n_particles, self.n_iterations, self.inertia, self.cognitive, self.social, self.velocity_clamp
+        )
 
 
 def search_box(scenario, n_segments):
@@ -49,8 +51,10 @@ def search_box(scenario, n_segments):
     b = scenario.bounds
     v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, scenario.station.altitude_min_m))
     if v_min >= b.airspeed_max_mps:
-        raise InputError(f"{scenario.source}: bounds.airspeed_max: {b.airspeed_max_mps:g} m/s is below the stall floor "
-                         f"{v_min:.1f} m/s at {scenario.station.altitude_min_m:g} m")  # fmt: skip
+        raise InputError(
+            f"{scenario.source}: bounds.airspeed_max: {b.airspeed_max_mps:g} m/s is below the stall floor "
+            f"{v_min:.1f} m/s at {scenario.station.altitude_min_m:g} m"
+        )
     lower = np.tile([v_min, 0.0, b.pitch_min_rad], n_segments)
     upper = np.tile([b.airspeed_max_mps, 2 * math.pi, b.pitch_max_rad], n_segments)
     circular = np.tile([False, True, False], n_segments)
@@ -61,7 +65,10 @@ def upwind_schedule(scenario, n_segments=None, samples_per_segment=16):
     """Head into each segment's mean wind at the initial altitude, airspeed = its speed."""
     n = scenario.mission.n_segments if n_segments is None else n_segments
     seg_h = scenario.mission.duration_h / n
-    t = scenario.mission.start_time_h + (np.arange(n)[:, None] + (np.arange(samples_per_segment) + 0.5) / samples_per_segment) * seg_h
+    t = (
+        scenario.mission.start_time_h
+        + (np.arange(n)[:, None] + (np.arange(samples_per_segment) + 0.5) / samples_per_segment) * seg_h
+    )
     north, east = scenario.wind.velocity_mps(0.0, 0.0, scenario.station.initial_altitude_m, t)
     wn, we = north.mean(axis=1), east.mean(axis=1)
     b = scenario.bounds

@@ -60,17 +60,40 @@ def _fit_to_data(ax, values, limits, axis="y"):
         if v in near and axis == "x":
             ax.axvline(v, color=LIMIT_COLOR, ls="--", lw=1.3)
             right_half = v > (v_min + v_max) / 2
-            ax.annotate(text, (v, 1), xycoords=("data", "axes fraction"), xytext=(-3 if right_half else 3, -3),
-                        ha="right" if right_half else "left", va="top", **style)  # fmt: skip
+            ax.annotate(
+                text,
+                (v, 1),
+                xycoords=("data", "axes fraction"),
+                xytext=(-3 if right_half else 3, -3),
+                ha="right" if right_half else "left",
+                va="top",
+                **style,
+            )
         elif v in near:
             ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=1.3)
-            ax.annotate(text, (1, v), xycoords=("axes fraction", "data"), xytext=(-3, 2), ha="right", va="bottom", **style)
+            ax.annotate(
+                text, (1, v), xycoords=("axes fraction", "data"), xytext=(-3, 2), ha="right", va="bottom", **style
+            )
         elif axis == "x":  # off-scale: an arrow at the side where the limit lies
-            ax.annotate(f"{text} \u2192" if v > hi else f"\u2190 {text}", (1 if v > hi else 0, 1), xycoords="axes fraction",
-                        xytext=(-4 if v > hi else 4, -4), ha="right" if v > hi else "left", va="top", **style)  # fmt: skip
+            ax.annotate(
+                f"{text} \u2192" if v > hi else f"\u2190 {text}",
+                (1 if v > hi else 0, 1),
+                xycoords="axes fraction",
+                xytext=(-4 if v > hi else 4, -4),
+                ha="right" if v > hi else "left",
+                va="top",
+                **style,
+            )
         else:
-            ax.annotate(f"{text} \u2191" if v > hi else f"{text} \u2193", (1, 1 if v > hi else 0), xycoords="axes fraction",
-                        xytext=(-4, -4 if v > hi else 4), ha="right", va="top" if v > hi else "bottom", **style)  # fmt: skip
+            ax.annotate(
+                f"{text} \u2191" if v > hi else f"{text} \u2193",
+                (1, 1 if v > hi else 0),
+                xycoords="axes fraction",
+                xytext=(-4, -4 if v > hi else 4),
+                ha="right",
+                va="top" if v > hi else "bottom",
+                **style,
+            )
 
 
 def _decimate(n_rows, max_points):
@@ -147,10 +170,14 @@ def _indicator_panel(ax, scenario, metrics):
     r_km = st.radius_m / 1000.0
     checks = [
         ("Battery", "battery_ok", f"min SoC {m['min_soc_pct']:.1f} % vs floor {100 * scenario.battery.min_soc:g} %"),
-        ("Altitude", "altitude_ok", f"{m['altitude_violation_s'] / 60:.0f} min outside "
-                                    f"{st.altitude_min_m / 1000:g}-{st.altitude_max_m / 1000:g} km"),
+        (
+            "Altitude",
+            "altitude_ok",
+            f"{m['altitude_violation_s'] / 60:.0f} min outside "
+            f"{st.altitude_min_m / 1000:g}-{st.altitude_max_m / 1000:g} km",
+        ),
         ("Station-keeping", "station_ok", f"max {m['max_distance_km']:.1f} km vs radius {r_km:g} km"),
-    ]  # fmt: skip
+    ]
     station = [
         ("Avg distance", f"{m['avg_distance_km']:.2f} km"),
         ("Max distance", f"{m['max_distance_km']:.2f} km"),
@@ -167,8 +194,15 @@ def _indicator_panel(ax, scenario, metrics):
     top = (96 + 14.5 * len(station)) / 2  # half the block's height [pt]
 
     def put(x_pt, y_pt, text, **kw):  # y_pt: points below the block's top
-        ax.annotate(text, (0, 0.5), xytext=(x_pt, top - y_pt), xycoords="axes fraction",
-                    textcoords="offset points", va="top", **kw)  # fmt: skip
+        ax.annotate(
+            text,
+            (0, 0.5),
+            xytext=(x_pt, top - y_pt),
+            xycoords="axes fraction",
+            textcoords="offset points",
+            va="top",
+            **kw,
+        )
 
     ax.axis("off")
     put(0, 0, "Mission success indicators", fontsize=12, weight="bold")
@@ -176,8 +210,17 @@ def _indicator_panel(ax, scenario, metrics):
         ok = bool(m[key])
         y = 26 + 22 * i
         put(0, y, name, fontsize=11.5, weight="bold")
-        put(150, y, "OK" if ok else "FAIL", gid=f"indicator-{key}", fontsize=11, weight="bold", color="white", ha="center",
-            bbox=dict(boxstyle="round,pad=0.25", facecolor=OK_COLOR if ok else FAIL_COLOR, edgecolor="none"))  # fmt: skip
+        put(
+            150,
+            y,
+            "OK" if ok else "FAIL",
+            gid=f"indicator-{key}",
+            fontsize=11,
+            weight="bold",
+            color="white",
+            ha="center",
+            bbox=dict(boxstyle="round,pad=0.25", facecolor=OK_COLOR if ok else FAIL_COLOR, edgecolor="none"),
+        )
         put(185, y + 1, detail, fontsize=9.5)
     for x, rows in ((0, station), (255, energy)):
         width = max(len(name) for name, _ in rows) + 2
@@ -233,18 +276,25 @@ def plot_energy(scenario, traj, metrics=None):
     power.plot(t, net_kw, color=NET_COLOR, lw=1.5, label="net (solar - out)")
     power.axhline(0, color="k", lw=0.8)
     power.set_ylabel("Power [kW]")
-    power.set_title(f"Power balance: peak solar {traj.solar_w.max() / 1000:.1f} kW, "
-                    f"mean power out {np.mean(traj.out_w[:n]) / 1000:.2f} kW")
+    power.set_title(
+        f"Power balance: peak solar {traj.solar_w.max() / 1000:.1f} kW, "
+        f"mean power out {np.mean(traj.out_w[:n]) / 1000:.2f} kW"
+    )
     power.legend(loc="upper left", fontsize=9)
 
-    flows = [("solar in", traj.solar_w, SOLAR_COLOR), ("consumed", traj.out_w, OUT_COLOR),
-             ("curtailed (battery full)", traj.curtailed_w, CURTAILED_COLOR)]  # fmt: skip
+    flows = [
+        ("solar in", traj.solar_w, SOLAR_COLOR),
+        ("consumed", traj.out_w, OUT_COLOR),
+        ("curtailed (battery full)", traj.curtailed_w, CURTAILED_COLOR),
+    ]
     for name, p_w, color in flows:
         e = _cumulative_kwh(p_w, traj)
         energy.plot(t, e, color=color, lw=2, label=f"{name}: {e[-1]:.1f} kWh")
     energy.set_ylabel("Cumulative energy [kWh]")
-    energy.set_title(f"Cumulative energy: stored {metrics['stored_energy_change_kwh']:+.1f} kWh, "
-                     f"ledger error {metrics['energy_ledger_error_pct']:.1e} %")
+    energy.set_title(
+        f"Cumulative energy: stored {metrics['stored_energy_change_kwh']:+.1f} kWh, "
+        f"ledger error {metrics['energy_ledger_error_pct']:.1e} %"
+    )
     energy.legend(loc="upper left", fontsize=9)
 
     soc_pct = 100.0 * traj.soc
@@ -252,16 +302,19 @@ def plot_energy(scenario, traj, metrics=None):
     # Row k's power acts over [t_k, t_k+1): a run of rows i..j is shaded from t_i to t_j+1.
     for sign, color, name in ((1, NET_COLOR, "charging (net > 0)"), (-1, OUT_COLOR, "discharging (net < 0)")):
         on = sign * net_kw[:n] > 0
-        soc.fill_between(t, 0, 100, where=np.r_[on, False] | np.r_[False, on], step="post",
-                         color=color, alpha=0.15, lw=0, label=name)  # fmt: skip
+        soc.fill_between(
+            t, 0, 100, where=np.r_[on, False] | np.r_[False, on], step="post", color=color, alpha=0.15, lw=0, label=name
+        )
     soc.plot(t, soc_pct, color="k", lw=1.8, label="state of charge")
     soc.axhline(floor_pct, color=LIMIT_COLOR, ls="--", lw=1.3, label=f"SoC floor {floor_pct:g} %")
     i_min = int(np.argmin(soc_pct))
     soc.plot(t[i_min], soc_pct[i_min], "v", color=LIMIT_COLOR, ms=8)
     soc.set_ylim(0, 105)
     soc.set_ylabel("State of charge [%]")
-    soc.set_title(f"Battery ({scenario.battery.capacity_wh / 1000:g} kWh): min SoC {metrics['min_soc_pct']:.1f} % "
-                  f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %")
+    soc.set_title(
+        f"Battery ({scenario.battery.capacity_wh / 1000:g} kWh): min SoC {metrics['min_soc_pct']:.1f} % "
+        f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %"
+    )
     soc.legend(loc="lower right", fontsize=8.5, ncol=2)
     for ax in (power, energy, soc):
         _grid(ax)
@@ -275,8 +328,14 @@ def plot_energy(scenario, traj, metrics=None):
 
 def _station_circle(ax, radius_km):
     a = np.linspace(0.0, 2 * math.pi, 361)
-    ax.plot(radius_km * np.sin(a), radius_km * np.cos(a), color=LIMIT_COLOR, ls="--", lw=1.5,
-            label=f"station radius {radius_km:g} km")  # fmt: skip
+    ax.plot(
+        radius_km * np.sin(a),
+        radius_km * np.cos(a),
+        color=LIMIT_COLOR,
+        ls="--",
+        lw=1.5,
+        label=f"station radius {radius_km:g} km",
+    )
 
 
 def plot_trajectory(scenario, traj, metrics=None):
@@ -327,8 +386,14 @@ def plot_trajectory(scenario, traj, metrics=None):
     alt_ax.axhspan(st.altitude_min_m / 1000, st.altitude_max_m / 1000, color=NET_COLOR, alpha=0.1, lw=0)
     alt_ax.plot(t, alt, color=PATH_COLOR, lw=1.5)
     alt_ax.axhline(st.target_altitude_m / 1000, color="0.4", ls=":", lw=1)
-    _fit_to_data(alt_ax, alt, [(st.altitude_min_m / 1000, f"min {st.altitude_min_m / 1000:g} km"),
-                               (st.altitude_max_m / 1000, f"max {st.altitude_max_m / 1000:g} km")])  # fmt: skip
+    _fit_to_data(
+        alt_ax,
+        alt,
+        [
+            (st.altitude_min_m / 1000, f"min {st.altitude_min_m / 1000:g} km"),
+            (st.altitude_max_m / 1000, f"max {st.altitude_max_m / 1000:g} km"),
+        ],
+    )
     alt_ax.set_ylabel("Altitude [km]")
     _grid(alt_ax)
     alt_ax.set_title(f"Altitude (band shaded, target {st.target_altitude_m / 1000:g} km dotted)")
@@ -336,11 +401,15 @@ def plot_trajectory(scenario, traj, metrics=None):
 
     dist_ax = fig.add_subplot(grid[1, 1], sharex=alt_ax)
     dist_ax.plot(t, traj.distance_m / 1000, color=PATH_COLOR, lw=1.5)
-    _fit_to_data(dist_ax, np.r_[0.0, traj.distance_m / 1000], [(st.radius_m / 1000, f"radius {st.radius_m / 1000:g} km")])
+    _fit_to_data(
+        dist_ax, np.r_[0.0, traj.distance_m / 1000], [(st.radius_m / 1000, f"radius {st.radius_m / 1000:g} km")]
+    )
     dist_ax.set_ylabel("Distance from station [km]")
     _grid(dist_ax)
-    dist_ax.set_title(f"Station-keeping error: mean {metrics['avg_distance_km']:.2f} km, "
-                      f"{metrics['time_in_station_pct']:.0f} % in station")  # fmt: skip
+    dist_ax.set_title(
+        f"Station-keeping error: mean {metrics['avg_distance_km']:.2f} km, "
+        f"{metrics['time_in_station_pct']:.0f} % in station"
+    )
     _time_axis(dist_ax, t)
     _title(fig, scenario, "trajectory", traj)
     return fig
@@ -356,8 +425,15 @@ def _histogram(ax, values, traj, xlabel, limits, color=PATH_COLOR, label=None, b
     """
     edges = np.histogram_bin_edges(values, bins=bins)
     # "stepfilled": one polygon per histogram, much cheaper to draw than a patch per bar
-    ax.hist(values, bins=edges, weights=np.full(len(values), traj.dt_s / 3600), histtype="stepfilled",
-            color=color, alpha=0.6, label=label)
+    ax.hist(
+        values,
+        bins=edges,
+        weights=np.full(len(values), traj.dt_s / 3600),
+        histtype="stepfilled",
+        color=color,
+        alpha=0.6,
+        label=label,
+    )
     ax.set_xlabel(xlabel)
     ax.set_ylabel("Time [h]")
     _grid(ax)
@@ -391,24 +467,36 @@ def plot_distributions(scenario, traj, metrics=None):
     alt.set_title(f"Altitude: {metrics['altitude_violation_s'] / 60:.0f} min outside the band")
 
     floor = 100 * scenario.battery.min_soc
-    _histogram(soc, 100 * traj.soc[steps], traj, "State of charge [%]", [(floor, f"floor {floor:g} %")], color=NET_COLOR)
+    _histogram(
+        soc, 100 * traj.soc[steps], traj, "State of charge [%]", [(floor, f"floor {floor:g} %")], color=NET_COLOR
+    )
     soc.set_title(f"SoC: min {metrics['min_soc_pct']:.1f} %, final {metrics['final_soc_pct']:.1f} %")
 
     # Ground speed = airspeed + wind: both on one axis, against the airspeed bounds.
     ground = np.hypot(traj.ground_north_mps, traj.ground_east_mps)[steps]
     edges = np.histogram_bin_edges(np.r_[traj.airspeed_mps[steps], ground], bins=60)
     _histogram(speed, traj.airspeed_mps[steps], traj, "Speed [m/s]", None, label="airspeed", bins=edges)
-    bounds = [(b.airspeed_min_mps, f"min airspeed {b.airspeed_min_mps:g} m/s"),
-              (b.airspeed_max_mps, f"max {b.airspeed_max_mps:g} m/s")]  # fmt: skip
+    bounds = [
+        (b.airspeed_min_mps, f"min airspeed {b.airspeed_min_mps:g} m/s"),
+        (b.airspeed_max_mps, f"max {b.airspeed_max_mps:g} m/s"),
+    ]
     _histogram(speed, ground, traj, "Speed [m/s]", bounds, color=END_COLOR, label="ground speed", bins=edges)
     speed.legend(loc="center right", fontsize=9)
-    speed.set_title(f"Speeds: mean airspeed {metrics['mean_airspeed_mps']:.1f} m/s, "
-                    f"mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s")  # fmt: skip
+    speed.set_title(
+        f"Speeds: mean airspeed {metrics['mean_airspeed_mps']:.1f} m/s, "
+        f"mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s"
+    )
 
     vz_max = b.airspeed_max_mps * math.sin(b.pitch_max_rad)  # steepest climb and descent the bounds allow
     vz_min = b.airspeed_max_mps * math.sin(b.pitch_min_rad)
-    _histogram(climb, traj.climb_mps[steps], traj, "Vertical speed [m/s]",
-               [(vz_min, f"{vz_min:.1f} m/s"), (vz_max, f"{vz_max:.1f} m/s")], color="#8c564b")  # fmt: skip
+    _histogram(
+        climb,
+        traj.climb_mps[steps],
+        traj,
+        "Vertical speed [m/s]",
+        [(vz_min, f"{vz_min:.1f} m/s"), (vz_max, f"{vz_max:.1f} m/s")],
+        color="#8c564b",
+    )
     climb.set_title("Vertical speed (limits: max airspeed x sin(pitch bounds))")
     _title(fig, scenario, "distributions", traj)
     return fig
@@ -434,8 +522,12 @@ def figures(scenario, traj, metrics, plan=None, schedule=None):
 
 # ---------------------------------------------------------------------------- 6-DoF vs kinematic
 
-_PERIOD_COLORS = {"stall protection": "#9467bd", "bank limit": "#17becf", "power limit": "#e377c2",
-                  "empty battery": "#7f7f7f"}  # fmt: skip
+_PERIOD_COLORS = {
+    "stall protection": "#9467bd",
+    "bank limit": "#17becf",
+    "power limit": "#e377c2",
+    "empty battery": "#7f7f7f",
+}
 
 
 def plot_comparison(scenario, report, series):
@@ -445,14 +537,20 @@ def plot_comparison(scenario, report, series):
     fig = Figure(figsize=(13, 11), layout="constrained")
     axes = fig.subplots(3, 2, sharex=True).ravel()
     t = series["time_h"]
-    panels = [("distance_km", "Distance from station [km]", 1.0), ("altitude_m", "Altitude [km]", 1e-3),
-              ("airspeed_mps", "True airspeed [m/s]", 1.0), ("soc_pct", "State of charge [%]", 1.0)]  # fmt: skip
+    panels = [
+        ("distance_km", "Distance from station [km]", 1.0),
+        ("altitude_m", "Altitude [km]", 1e-3),
+        ("airspeed_mps", "True airspeed [m/s]", 1.0),
+        ("soc_pct", "State of charge [%]", 1.0),
+    ]
     for ax, (key, label, scale) in zip(axes, panels):
         ax.plot(t, series[f"kinematic_{key}"] * scale, color=PATH_COLOR, lw=1.6, label="kinematic")
         ax.plot(t, series[f"fdm_{key}"] * scale, color=END_COLOR, lw=1.2, label="6-DoF (JSBSim)")
         d = report["differences"][key]
         unit = label[label.index("[") + 1 : -1]
-        ax.set_title(f"RMS difference {d['rms'] * scale:.3g} {unit}, max {d['max_abs'] * scale:.3g} {unit}", fontsize=10)
+        ax.set_title(
+            f"RMS difference {d['rms'] * scale:.3g} {unit}, max {d['max_abs'] * scale:.3g} {unit}", fontsize=10
+        )
         ax.set_ylabel(label)
         ax.ticklabel_format(axis="y", useOffset=False)
         _grid(ax)
@@ -467,8 +565,9 @@ def plot_comparison(scenario, report, series):
     reasons = list(_PERIOD_COLORS)
     for p in report["could_not_follow"]:
         row = reasons.index(p["reason"])
-        per.broken_barh([(p["start_h"], max(p["end_h"] - p["start_h"], 1e-3))], (row - 0.4, 0.8),
-                        color=_PERIOD_COLORS[p["reason"]])  # fmt: skip
+        per.broken_barh(
+            [(p["start_h"], max(p["end_h"] - p["start_h"], 1e-3))], (row - 0.4, 0.8), color=_PERIOD_COLORS[p["reason"]]
+        )
     per.set_yticks(range(len(reasons)), [f"{r} ({report['could_not_follow_pct'][r]:.0f} %)" for r in reasons])
     per.set_ylim(-0.6, len(reasons) - 0.4)
     per.set_title("Could not follow the command (share of the flight)", fontsize=10)
@@ -476,6 +575,10 @@ def plot_comparison(scenario, report, series):
     for ax in axes[4:]:
         _time_axis(ax, t)
     lost = " - aircraft LOST" if report["lost"] else ""
-    fig.suptitle(f"{scenario.name}: 6-DoF flight vs kinematic replay ({report['horizon_h']:g} h){lost}",
-                 fontsize=13, weight="bold", color=FAIL_COLOR if report["lost"] else "black")  # fmt: skip
+    fig.suptitle(
+        f"{scenario.name}: 6-DoF flight vs kinematic replay ({report['horizon_h']:g} h){lost}",
+        fontsize=13,
+        weight="bold",
+        color=FAIL_COLOR if report["lost"] else "black",
+    )
     return fig

@@ -46,8 +46,12 @@ def vehicle_info(tlog):
     from .mavlink.messages import mavlink
     from .mavlink.vehicle import mission_items
 
-    ids = {mavlink.MAVLINK_MSG_ID_PARAM_VALUE, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
-           mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, mavlink.MAVLINK_MSG_ID_HOME_POSITION}  # fmt: skip
+    ids = {
+        mavlink.MAVLINK_MSG_ID_PARAM_VALUE,
+        mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+        mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+        mavlink.MAVLINK_MSG_ID_HOME_POSITION,
+    }
     params, items, version, home = {}, [], None, None
     for _, msg in tlog.decode(ids):
         kind = msg.get_type()
@@ -116,10 +120,12 @@ def main(argv=None):
         span_h = (last_us - first_us) / 3.6e9
         wall = time.monotonic() - t0
         pace = "as fast as it can" if speed is None else f"{speed:g}x real time"
-        print(f"Aether replay: {args.tlog}, {span_h:.2f} h of flight in {wall:.1f} s ({pace}), {replayed} messages"
-              + (f", {skipped} from other systems skipped" if skipped else "")
-              + (", truncated last record dropped" if tlog.truncated else "")
-              + (", interrupted" if status else ""))  # fmt: skip
+        print(
+            f"Aether replay: {args.tlog}, {span_h:.2f} h of flight in {wall:.1f} s ({pace}), {replayed} messages"
+            + (f", {skipped} from other systems skipped" if skipped else "")
+            + (", truncated last record dropped" if tlog.truncated else "")
+            + (", interrupted" if status else "")
+        )
         size = {"packets": len(tlog.records), "bytes": sum(len(p) + 8 for _, p in tlog.records)}
         print(mavlink_summary({"tlog": size, **vehicle.report()}, "tlog"))
     return status

@@ -15,12 +15,12 @@ from importlib import resources
 from typing import NamedTuple
 
 from .aerodynamics import Airframe, stall_speed_mps
+from .atmosphere import pressure_pa
 from .battery import Battery
 from .cost import CostWeights
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .planner import OptimizerSettings
-from .atmosphere import pressure_pa
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
 from .storage import read_input
 from .wind import LinearShearWind, WindField
@@ -48,9 +48,22 @@ NUMBER, INTEGER, BOOL, TEXT = "number", "integer", "bool", "text"
 
 # Entries a file may leave out: either/or alternatives and the optional mass budget; the
 # rules that tie them together are in ``load_scenario``.
-OPTIONAL = {"description", "base", "battery.capacity", "battery.cell_mass", "battery.specific_energy",
-            "solar.sunrise", "solar.sunset", "solar.day_of_year", "mass.structure", "mass.solar_panels",
-            "mass.battery", "mass.propulsion", "mass.avionics_payload", "mass.other"}  # fmt: skip
+OPTIONAL = {
+    "description",
+    "base",
+    "battery.capacity",
+    "battery.cell_mass",
+    "battery.specific_energy",
+    "solar.sunrise",
+    "solar.sunset",
+    "solar.day_of_year",
+    "mass.structure",
+    "mass.solar_panels",
+    "mass.battery",
+    "mass.propulsion",
+    "mass.avionics_payload",
+    "mass.other",
+}
 
 # section -> key -> (kind, unit the model uses). Kind is a dimension from UNITS or one of the above.
 SCHEMA = {
@@ -179,8 +192,18 @@ class Scenario:
     def segment_h(self):
         return self.mission.duration_h / self.mission.n_segments
 
-    def with_options(self, particles=None, iterations=None, segments=None, closed_loop=None, hours=None,
-                     stall_aware=None, periodic=None, day_of_year=None, latitude_deg=None):  # fmt: skip
+    def with_options(
+        self,
+        particles=None,
+        iterations=None,
+        segments=None,
+        closed_loop=None,
+        hours=None,
+        stall_aware=None,
+        periodic=None,
+        day_of_year=None,
+        latitude_deg=None,
+    ):
         """A copy with the optimiser/mission overrides that the CLIs offer (None keeps).
 
         ``hours`` changes the horizon and, unless ``segments`` is given too, keeps the
@@ -196,8 +219,10 @@ class Scenario:
             cost = cost._replace(periodic=bool(periodic))
         sun, station = self.sun, self.station
         if (day_of_year is not None or latitude_deg is not None) and sun.model != GEOMETRIC:
-            raise InputError(f"{self.source or self.name}: solar.model: --day-of-year and --latitude need the "
-                             f"geometric sun (this scenario has the half-sine day)")  # fmt: skip
+            raise InputError(
+                f"{self.source or self.name}: solar.model: --day-of-year and --latitude need the "
+                f"geometric sun (this scenario has the half-sine day)"
+            )
         if day_of_year is not None:
             sun = sun._replace(day_of_year=float(day_of_year))
         if latitude_deg is not None:
@@ -211,7 +236,9 @@ class Scenario:
             mis = mis._replace(n_segments=int(segments))
         if closed_loop is not None:
             mis = mis._replace(closed_loop=bool(closed_loop))
-        out = replace(self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide, sun=sun, station=station)
+        out = replace(
+            self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide, sun=sun, station=station
+        )
         out.validate()
         return out
 
@@ -220,8 +247,16 @@ class Scenario:
 
     def validate(self):
         """Raise InputError naming the first parameter that is out of its physical range."""
-        a, b, s, st, bd, g, m, o = (self.airframe, self.battery, self.sun, self.station, self.bounds,
-                                    self.guidance, self.mission, self.optimizer)  # fmt: skip
+        a, b, s, st, bd, g, m, o = (
+            self.airframe,
+            self.battery,
+            self.sun,
+            self.station,
+            self.bounds,
+            self.guidance,
+            self.mission,
+            self.optimizer,
+        )
         checks = [
             ("aircraft.mass", a.mass_kg > 0, "must be > 0"),
             ("aircraft.wing_area", a.wing_area_m2 > 0, "must be > 0"),
@@ -239,18 +274,34 @@ class Scenario:
             ("solar.panel_area", s.panel_area_m2 >= 0, "must be >= 0"),
             ("solar.panel_efficiency", 0 <= s.panel_efficiency <= 1, "must be in [0, 100] %"),
             ("solar.irradiance", s.irradiance_wpm2 >= 0, "must be >= 0"),
-            ("solar.sunset", s.model != HALF_SINE or 0 <= s.sunrise_h < s.sunset_h <= 24,
-             "needs 0 <= sunrise < sunset <= 24 h"),
+            (
+                "solar.sunset",
+                s.model != HALF_SINE or 0 <= s.sunrise_h < s.sunset_h <= 24,
+                "needs 0 <= sunrise < sunset <= 24 h",
+            ),
             ("solar.day_of_year", s.model != GEOMETRIC or 1 <= s.day_of_year < 367, "must be in [1, 366]"),
             ("station.radius", st.radius_m > 0, "must be > 0"),
             ("station.altitude_max", st.altitude_min_m < st.altitude_max_m, "must exceed altitude_min"),
-            ("station.initial_altitude", st.altitude_min_m <= st.initial_altitude_m <= st.altitude_max_m,
-             "must lie in the altitude band"),
-            ("station.target_altitude", st.altitude_min_m <= st.target_altitude_m <= st.altitude_max_m,
-             "must lie in the altitude band"),
-            ("bounds.airspeed_min", 0 < bd.airspeed_min_mps < bd.airspeed_max_mps, "needs 0 < airspeed_min < airspeed_max"),
-            ("bounds.pitch_min", -math.pi / 2 < bd.pitch_min_rad <= bd.pitch_max_rad < math.pi / 2,
-             "needs -90 deg < pitch_min <= pitch_max < 90 deg"),
+            (
+                "station.initial_altitude",
+                st.altitude_min_m <= st.initial_altitude_m <= st.altitude_max_m,
+                "must lie in the altitude band",
+            ),
+            (
+                "station.target_altitude",
+                st.altitude_min_m <= st.target_altitude_m <= st.altitude_max_m,
+                "must lie in the altitude band",
+            ),
+            (
+                "bounds.airspeed_min",
+                0 < bd.airspeed_min_mps < bd.airspeed_max_mps,
+                "needs 0 < airspeed_min < airspeed_max",
+            ),
+            (
+                "bounds.pitch_min",
+                -math.pi / 2 < bd.pitch_min_rad <= bd.pitch_max_rad < math.pi / 2,
+                "needs -90 deg < pitch_min <= pitch_max < 90 deg",
+            ),
             ("guidance.alpha_full", 0 <= g.alpha_start_m < g.alpha_full_m, "needs 0 <= alpha_start < alpha_full"),
             ("guidance.beta_full", 0 <= g.beta_start_m < g.beta_full_m, "needs 0 <= beta_start < beta_full"),
             ("guidance.kp", g.kp_rad_per_m >= 0, "must be >= 0"),
@@ -262,10 +313,18 @@ class Scenario:
             ("fdm.rate", 10 <= self.fdm.rate_hz <= 1000, "must be in [10, 1000] Hz"),
             ("fdm.guidance_rate", 0 < self.fdm.guidance_rate_hz <= self.fdm.rate_hz, "must be in (0, fdm.rate] Hz"),
             ("fdm.stall_margin", 1 <= self.fdm.stall_margin <= 2, "must be in [1, 2]"),
-            ("fdm.bank_limit", math.radians(1) <= self.fdm.bank_limit_rad <= math.radians(60), "must be in [1, 60] deg"),
+            (
+                "fdm.bank_limit",
+                math.radians(1) <= self.fdm.bank_limit_rad <= math.radians(60),
+                "must be in [1, 60] deg",
+            ),
             ("fdm.wind_ramp", 1 <= self.fdm.wind_ramp_s <= 3600, "must be in [1, 3600] s"),
             ("fdm.motor_efficiency", 0 < self.fdm.motor_efficiency <= 1, "must be in (0, 100] %"),
-            ("fdm.lost_altitude", 0 <= self.fdm.lost_altitude_m < st.altitude_min_m, "must be >= 0 and below station.altitude_min"),
+            (
+                "fdm.lost_altitude",
+                0 <= self.fdm.lost_altitude_m < st.altitude_min_m,
+                "must be >= 0 and below station.altitude_min",
+            ),
             ("optimizer.particles", 2 <= o.n_particles <= 100000, "must be in [2, 100000]"),
             ("optimizer.iterations", 0 <= o.n_iterations <= 1000000, "must be in [0, 1000000]"),
             ("optimizer.velocity_clamp", 0 < o.velocity_clamp <= 1, "must be in (0, 100] %"),
@@ -290,7 +349,9 @@ def _read_toml(name_or_path):
         label, text = f"{name_or_path}.toml (shipped)", res.read_text(encoding="utf-8")
     else:
         label = str(name_or_path)
-        text = read_input(name_or_path, "scenario", hint=f" (shipped scenarios: {', '.join(shipped_scenarios())})", text=True)
+        text = read_input(
+            name_or_path, "scenario", hint=f" (shipped scenarios: {', '.join(shipped_scenarios())})", text=True
+        )
     try:
         return label, tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -380,8 +441,14 @@ def _sun(label, values):
     day = values["solar.day_of_year"]
     if not 1 <= day < 367:
         raise InputError(f"{label}: solar.day_of_year: must be in [1, 366], got {day:g}")
-    return geometric_sun(area, eff, math.radians(values["station.latitude"]), day, _pressure_ratio(values["station.target_altitude"]),
-                         irradiance)  # fmt: skip
+    return geometric_sun(
+        area,
+        eff,
+        math.radians(values["station.latitude"]),
+        day,
+        _pressure_ratio(values["station.target_altitude"]),
+        irradiance,
+    )
 
 
 def _pressure_ratio(altitude_m):
@@ -411,13 +478,19 @@ def _mass_budget(label, values):
     budget = tuple((k, values[f"mass.{k}"]) for k in keys)
     total = sum(m for _, m in budget)
     if abs(total - values["aircraft.mass"]) > 0.005 * values["aircraft.mass"]:
-        raise InputError(f"{label}: mass: the items add up to {total:g} kg, not aircraft.mass {values['aircraft.mass']:g} kg")
+        raise InputError(
+            f"{label}: mass: the items add up to {total:g} kg, not aircraft.mass {values['aircraft.mass']:g} kg"
+        )
     cells = values.get("battery.cell_mass")
     if cells is not None and abs(cells - values["mass.battery"]) > 1e-9:
-        raise InputError(f"{label}: mass.battery: {values['mass.battery']:g} kg differs from battery.cell_mass {cells:g} kg")
+        raise InputError(
+            f"{label}: mass.battery: {values['mass.battery']:g} kg differs from battery.cell_mass {cells:g} kg"
+        )
     if values["solar.panel_area"] > values["aircraft.wing_area"]:
-        raise InputError(f"{label}: solar.panel_area: {values['solar.panel_area']:g} m2 does not fit on the "
-                         f"{values['aircraft.wing_area']:g} m2 wing")  # fmt: skip
+        raise InputError(
+            f"{label}: solar.panel_area: {values['solar.panel_area']:g} m2 does not fit on the "
+            f"{values['aircraft.wing_area']:g} m2 wing"
+        )
     return budget
 
 
@@ -442,39 +515,105 @@ def load_scenario(name_or_path="seed"):
         raise InputError(f'{label}: wind.model: unknown model "{v("wind.model")}" (known: "linear-shear")')
     if not v("wind.period") > 0:
         raise InputError(f"{label}: wind.period: must be > 0")
-    airframe = Airframe(v("aircraft.mass"), v("aircraft.wing_area"), v("aircraft.aspect_ratio"),
-                        v("aircraft.oswald_efficiency"), v("aircraft.cd0"), v("aircraft.cl_max"),
-                        v("aircraft.prop_efficiency"), v("aircraft.avionics_power"))
+    airframe = Airframe(
+        v("aircraft.mass"),
+        v("aircraft.wing_area"),
+        v("aircraft.aspect_ratio"),
+        v("aircraft.oswald_efficiency"),
+        v("aircraft.cd0"),
+        v("aircraft.cl_max"),
+        v("aircraft.prop_efficiency"),
+        v("aircraft.avionics_power"),
+    )
     return Scenario(
         name=v("name"),
         description=v("description", ""),
         airframe=airframe,
-        battery=Battery(capacity_wh, v("battery.initial_soc"), v("battery.min_soc"),
-                        v("battery.charge_efficiency"), v("battery.discharge_efficiency")),
+        battery=Battery(
+            capacity_wh,
+            v("battery.initial_soc"),
+            v("battery.min_soc"),
+            v("battery.charge_efficiency"),
+            v("battery.discharge_efficiency"),
+        ),
         sun=sun,
-        wind=LinearShearWind(v("wind.base"), v("wind.amplitude"), v("wind.phase"), v("wind.period"),
-                             v("wind.shear"), v("wind.reference_altitude"), v("wind.direction")),
-        station=Station(v("station.radius"), v("station.altitude_min"), v("station.altitude_max"),
-                        v("station.initial_altitude"), v("station.target_altitude"),
-                        v("station.latitude"), v("station.longitude")),
-        bounds=Bounds(v("bounds.airspeed_min"), v("bounds.airspeed_max"), v("bounds.pitch_min"), v("bounds.pitch_max"),
-                      v("bounds.stall_aware")),
-        guidance=GuidanceParams(v("guidance.alpha_start"), v("guidance.alpha_full"), v("guidance.kp"),
-                                v("guidance.beta_start"), v("guidance.beta_full"), v("station.target_altitude"),
-                                v("bounds.pitch_min"), v("bounds.pitch_max"),
-                                v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
-                                stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3)),
-        mission=Mission(v("mission.start_time"), v("mission.duration"), v("mission.segments"),
-                        v("mission.time_step"), v("guidance.enabled")),
-        cost=CostWeights(v("cost.lambda_soc"), v("cost.lambda_dist"), v("cost.lambda_avg"), v("cost.avg_limit"),
-                         v("cost.lambda_alt"), v("cost.lambda_count"), v("cost.stall_penalty"), v("cost.lambda_stall"),
-                         v("cost.periodic"), v("cost.lambda_periodic")),
-        optimizer=OptimizerSettings(v("optimizer.particles"), v("optimizer.iterations"), v("optimizer.inertia"),
-                             v("optimizer.cognitive"), v("optimizer.social"), v("optimizer.velocity_clamp"),
-                             v("optimizer.guided_fraction"), v("optimizer.guided_spread"), v("optimizer.refine_rounds")),
-        fdm=FdmSettings(v("fdm.aircraft"), v("fdm.rate"), v("fdm.guidance_rate"), v("fdm.stall_margin"),
-                        v("fdm.bank_limit"), v("fdm.wind_ramp"), v("fdm.motor_efficiency"),
-                        v("fdm.lost_altitude")),
+        wind=LinearShearWind(
+            v("wind.base"),
+            v("wind.amplitude"),
+            v("wind.phase"),
+            v("wind.period"),
+            v("wind.shear"),
+            v("wind.reference_altitude"),
+            v("wind.direction"),
+        ),
+        station=Station(
+            v("station.radius"),
+            v("station.altitude_min"),
+            v("station.altitude_max"),
+            v("station.initial_altitude"),
+            v("station.target_altitude"),
+            v("station.latitude"),
+            v("station.longitude"),
+        ),
+        bounds=Bounds(
+            v("bounds.airspeed_min"),
+            v("bounds.airspeed_max"),
+            v("bounds.pitch_min"),
+            v("bounds.pitch_max"),
+            v("bounds.stall_aware"),
+        ),
+        guidance=GuidanceParams(
+            v("guidance.alpha_start"),
+            v("guidance.alpha_full"),
+            v("guidance.kp"),
+            v("guidance.beta_start"),
+            v("guidance.beta_full"),
+            v("station.target_altitude"),
+            v("bounds.pitch_min"),
+            v("bounds.pitch_max"),
+            v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
+            stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3),
+        ),
+        mission=Mission(
+            v("mission.start_time"),
+            v("mission.duration"),
+            v("mission.segments"),
+            v("mission.time_step"),
+            v("guidance.enabled"),
+        ),
+        cost=CostWeights(
+            v("cost.lambda_soc"),
+            v("cost.lambda_dist"),
+            v("cost.lambda_avg"),
+            v("cost.avg_limit"),
+            v("cost.lambda_alt"),
+            v("cost.lambda_count"),
+            v("cost.stall_penalty"),
+            v("cost.lambda_stall"),
+            v("cost.periodic"),
+            v("cost.lambda_periodic"),
+        ),
+        optimizer=OptimizerSettings(
+            v("optimizer.particles"),
+            v("optimizer.iterations"),
+            v("optimizer.inertia"),
+            v("optimizer.cognitive"),
+            v("optimizer.social"),
+            v("optimizer.velocity_clamp"),
+            v("optimizer.guided_fraction"),
+            v("optimizer.guided_spread"),
+            v("optimizer.refine_rounds"),
+        ),
+        fdm=FdmSettings(
+            v("fdm.aircraft"),
+            v("fdm.rate"),
+            v("fdm.guidance_rate"),
+            v("fdm.stall_margin"),
+            v("fdm.bank_limit"),
+            v("fdm.wind_ramp"),
+            v("fdm.motor_efficiency"),
+            v("fdm.lost_altitude"),
+        ),
         mass_budget=mass_budget,
         source=label,
-    )  # fmt: skip
+    )

@@ -20,8 +20,11 @@ exit status: 0 done, 2 bad input (nothing written).
 
 
 def parser():
-    p = make_parser("python -m aether_fdm.simulate",
-                    "Fly a schedule file in the kinematic model and write its metrics, trajectory and figures.", EXAMPLES)
+    p = make_parser(
+        "python -m aether_fdm.simulate",
+        "Fly a schedule file in the kinematic model and write its metrics, trajectory and figures.",
+        EXAMPLES,
+    )
     p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
     add_common(p)
     p.add_argument("--open-loop", action="store_true", help="fly the commands as they are, without the guidance layer")

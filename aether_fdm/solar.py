@@ -28,7 +28,6 @@ from typing import NamedTuple
 
 from numba import njit
 
-
 HALF_SINE, GEOMETRIC = 0, 1  # Sun.model codes
 
 
@@ -51,8 +50,7 @@ def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.
     return Sun(HALF_SINE, panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h, sunset_h)
 
 
-def geometric_sun(panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio,
-                  solar_constant_wpm2=None):  # fmt: skip
+def geometric_sun(panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio, solar_constant_wpm2=None):
     """Level panels under the real sun at a latitude and date (see the geometry below)."""
     s0 = SOLAR_CONSTANT_WPM2 if solar_constant_wpm2 is None else solar_constant_wpm2
     return Sun(GEOMETRIC, panel_area_m2, panel_efficiency, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio)
@@ -69,8 +67,9 @@ def solar_power_w(sun, time_h):
     """Electrical power from the panels [W] at ``time_h`` hours after local midnight of day 0
     (of ``sun.day_of_year`` for the geometric model; level panels)."""
     if sun.model == GEOMETRIC:
-        irradiance = irradiance_level_wpm2(sun.latitude_rad, sun.day_of_year, time_h, sun.pressure_ratio,
-                                           sun.irradiance_wpm2)  # fmt: skip
+        irradiance = irradiance_level_wpm2(
+            sun.latitude_rad, sun.day_of_year, time_h, sun.pressure_ratio, sun.irradiance_wpm2
+        )
         return sun.panel_efficiency * sun.panel_area_m2 * irradiance
     tod = time_h % 24.0
     if tod < sun.sunrise_h or tod > sun.sunset_h:
@@ -82,8 +81,10 @@ def daily_energy_wh(sun):
     """Harvest of the first day [Wh]: (2 / pi) P_max (t_set - t_rise) for the half-sine day,
     eta A times the daily irradiation for the geometric model."""
     if sun.model == GEOMETRIC:
-        return sun.panel_efficiency * sun.panel_area_m2 * daily_irradiation_wh_per_m2(
-            sun.latitude_rad, sun.day_of_year, sun.pressure_ratio, sun.irradiance_wpm2
+        return (
+            sun.panel_efficiency
+            * sun.panel_area_m2
+            * daily_irradiation_wh_per_m2(sun.latitude_rad, sun.day_of_year, sun.pressure_ratio, sun.irradiance_wpm2)
         )
     return 2.0 / math.pi * peak_power_w(sun) * (sun.sunset_h - sun.sunrise_h)
 
@@ -226,9 +227,7 @@ def transmittance(elevation_rad, pressure_ratio):
 
 
 @njit(cache=True)
-def direct_normal_irradiance_wpm2(
-    elevation_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2
-):
+def direct_normal_irradiance_wpm2(elevation_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2):
     """Direct beam on a surface facing the sun [W/m^2]: S0 (r0 / r)^2 T(el, p / p0); 0 for el <= 0.
 
     Sun elevation [rad], fractional ``day_of_year`` [d] (``day_of_year_at``), pressure ratio

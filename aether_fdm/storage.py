@@ -22,8 +22,9 @@ _DEG = 180.0 / math.pi
 TRAJECTORY_COLUMNS = (
     ("t_h", "time_h", 1.0), ("x_km", "x_m", 1e-3), ("y_km", "y_m", 1e-3), ("z_m", "altitude_m", 1.0),
     ("distance_km", "distance_m", 1e-3), ("airspeed_mps", "airspeed_mps", 1.0), ("heading_deg", "heading_rad", _DEG),
-    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", ("ground_north_mps", "ground_east_mps"), 1.0), ("ground_north_mps", "ground_north_mps", 1.0),
-    ("ground_east_mps", "ground_east_mps", 1.0), ("climb_mps", "climb_mps", 1.0), ("wind_mps", ("wind_north_mps", "wind_east_mps"), 1.0),
+    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", ("ground_north_mps", "ground_east_mps"), 1.0),
+    ("ground_north_mps", "ground_north_mps", 1.0), ("ground_east_mps", "ground_east_mps", 1.0),
+    ("climb_mps", "climb_mps", 1.0), ("wind_mps", ("wind_north_mps", "wind_east_mps"), 1.0),
     ("wind_north_mps", "wind_north_mps", 1.0), ("wind_east_mps", "wind_east_mps", 1.0),
     ("density_kgpm3", "density_kgpm3", 1.0), ("cl", "cl", 1.0), ("cd", "cd", 1.0), ("drag_n", "drag_n", 1.0),
     ("p_solar_w", "solar_w", 1.0), ("p_prop_w", "prop_w", 1.0), ("p_out_w", "out_w", 1.0),

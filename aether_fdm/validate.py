@@ -23,8 +23,9 @@ exit status: 0 survives, 4 does not survive, 3 aircraft lost, 2 bad input (nothi
 
 
 def parser():
-    p = make_parser("python -m aether_fdm.validate", "Fly a schedule in both models and say whether it survives 6-DoF.",
-                    EXAMPLES)  # fmt: skip
+    p = make_parser(
+        "python -m aether_fdm.validate", "Fly a schedule in both models and say whether it survives 6-DoF.", EXAMPLES
+    )
     p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
     add_common(p)
     p.add_argument("--hours", type=positive_float, help="horizon [h] (default: the schedule's)")
@@ -41,8 +42,12 @@ def main(argv=None):
     from .validation import validate_schedule
 
     v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed)
-    metrics = {"scenario": scenario.name, "schedule": str(args.schedule), "kinematic": v.kinematic_metrics,
-               "fdm": {**v.metrics, **v.fdm_metrics}}  # fmt: skip
+    metrics = {
+        "scenario": scenario.name,
+        "schedule": str(args.schedule),
+        "kinematic": v.kinematic_metrics,
+        "fdm": {**v.metrics, **v.fdm_metrics},
+    }
     with OutputDir(out_dir) as out:
         out.write("compare.json", json_text(v.report))
         out.write("metrics.json", json_text(metrics))
@@ -52,8 +57,11 @@ def main(argv=None):
             plot_comparison(scenario, v.report, v.series).savefig(out.file("fig5_compare.png"), dpi=110)
         written = out.commit()
     if not args.quiet:
-        print(f"Aether validation: {args.schedule} on {scenario.name}, {v.flight.flown_h:.2f} of {v.flight.planned_h:g} h "
-              f"({v.flight.wall_s:.1f} s of 6-DoF at {v.flight.real_time_factor:.0f}x real time)")  # fmt: skip
+        print(
+            f"Aether validation: {args.schedule} on {scenario.name}, {v.flight.flown_h:.2f} of "
+            f"{v.flight.planned_h:g} h "
+            f"({v.flight.wall_s:.1f} s of 6-DoF at {v.flight.real_time_factor:.0f}x real time)"
+        )
         print("\n".join(verdict_table(v.report["verdict"])))
         print(f"wrote {written}/")
     if v.flight.lost:

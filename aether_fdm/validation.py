@@ -20,14 +20,34 @@ class Validation:
     series: dict  # aligned time series for the comparison figure
 
 
-def validate_schedule(scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0,
-                      progress=None, on_tick=None, kinematic=None, finish=None):  # fmt: skip
+def validate_schedule(
+    scenario,
+    schedule,
+    hours=None,
+    rate_hz=None,
+    closed_loop=None,
+    seed=0,
+    turbulence=0,
+    progress=None,
+    on_tick=None,
+    kinematic=None,
+    finish=None,
+):
     """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare.
 
     ``kinematic`` is the replay when the caller has it already; ``finish(flight)`` runs
     right after the 6-DoF flight (telemetry closes its log there)."""
-    flight = fly_schedule(scenario, schedule, hours=hours, rate_hz=rate_hz, closed_loop=closed_loop, seed=seed,
-                          turbulence=turbulence, progress=progress, on_tick=on_tick)  # fmt: skip
+    flight = fly_schedule(
+        scenario,
+        schedule,
+        hours=hours,
+        rate_hz=rate_hz,
+        closed_loop=closed_loop,
+        seed=seed,
+        turbulence=turbulence,
+        progress=progress,
+        on_tick=on_tick,
+    )
     if finish is not None:
         finish(flight)
     traj = flight.trajectory

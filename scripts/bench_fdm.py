@@ -82,14 +82,18 @@ def bare_and_full(scenario, schedule, h, no_24h):
     full = [fly_schedule(scenario, schedule, hours=h).real_time_factor for _ in range(3)]
     b, f = statistics.median(bare), statistics.median(full)
     rate = scenario.fdm.rate_hz
-    print(f"aether_haps 6-DoF benchmark, {rate:g} Hz physics, {scenario.fdm.guidance_rate_hz:g} Hz guidance, "
-          f"{h:g} h per run, median of 3")  # fmt: skip
+    print(
+        f"aether_haps 6-DoF benchmark, {rate:g} Hz physics, {scenario.fdm.guidance_rate_hz:g} Hz guidance, "
+        f"{h:g} h per run, median of 3"
+    )
     print(f"(a) bare fdm.run() loop       : {b:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in bare)})")
     print(f"(b) full-featured flight      : {f:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in full)})")
     print(f"    full-featured / bare time : {b / f:8.2f}x slower")
     if not no_24h:
         flight = fly_schedule(scenario, schedule)
-        print(f"(c) 24 h flight, default settings: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time")
+        print(
+            f"(c) 24 h flight, default settings: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time"
+        )
 
 
 def main():
@@ -107,12 +111,18 @@ def main():
     med = {k: statistics.median(v) for k, v in wall.items()}
     cmed = {k: statistics.median(v) for k, v in cpu.items()}
     print(f"(d) MAVLink telemetry, {h:g} h per run, median of 3 interleaved runs, unlimited speed")
-    for key, label in (("bare", "no telemetry hook"), ("tlog", "fly without --mavlink (tlog)"),
-                       ("live", f"fly --mavlink {url}")):  # fmt: skip
+    for key, label in (
+        ("bare", "no telemetry hook"),
+        ("tlog", "fly without --mavlink (tlog)"),
+        ("live", f"fly --mavlink {url}"),
+    ):
         print(f"    {label:<38}: {med[key]:8.0f}x real time   ({', '.join(f'{x:.0f}' for x in wall[key])})")
     print(f"    {'with --mavlink / without':<38}: {med['live'] / med['tlog']:8.3f}  (the issue asks >= 0.90)")
     print(f"    {'tlog only / no hook':<38}: {med['tlog'] / med['bare']:8.3f}")
-    print(f"    {'the same two ratios in CPU time':<38}: {cmed['live'] / cmed['tlog']:8.3f}, {cmed['tlog'] / cmed['bare']:.3f}")
+    print(
+        f"    {'the same two ratios in CPU time':<38}: {cmed['live'] / cmed['tlog']:8.3f}, "
+        f"{cmed['tlog'] / cmed['bare']:.3f}"
+    )
     for key, label in (("tlog", "time in the hook, tlog only"), ("live", "time in the hook, tlog + live")):
         print(f"    {label:<38}: {statistics.median(hook[key]):8.2f} % of the flight's wall time")
 

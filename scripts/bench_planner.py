@@ -71,8 +71,9 @@ def median_time(fn, repeats):
 def python_loop(scenario, controls, segment_h):
     """The obvious implementation: one particle at a time, one step at a time, in Python,
     calling the package's physics as plain Python (``.py_func``, no compilation)."""
-    dens, power, sun, bat, guide, wind = (f.py_func for f in (density_scalar, flight_power, solar_power_w,
-                                                               battery_step, guidance, wind_velocity))  # fmt: skip
+    dens, power, sun, bat, guide, wind = (
+        f.py_func for f in (density_scalar, flight_power, solar_power_w, battery_step, guidance, wind_velocity)
+    )
     st, b, m = scenario.station, scenario.battery, scenario.mission
     n_steps = kin.step_count(controls.shape[1] * segment_h, m.time_step_s)
     dt_s = controls.shape[1] * segment_h * 3600.0 / n_steps
@@ -115,28 +116,35 @@ def swarms(scenario):
 def bench_simulator(scenario, repeats):
     steps = 64 * kin.step_count(24.0, scenario.mission.time_step_s)
     threads = numba.get_num_threads()
-    print("(a) compiled swarm simulator, 64 particles x 1440 one-minute steps, particle-steps/s (median of %d)" % repeats)
+    print(f"(a) compiled swarm simulator, 64 particles x 1440 one-minute steps, particle-steps/s (median of {repeats})")
     rates = {}
     for name, controls in swarms(scenario).items():
         kin.fly_swarm(scenario, controls, 2.0)  # compile / load cache
-        t_all = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+        t_all = median_time(lambda c=controls: kin.fly_swarm(scenario, c, 2.0), repeats)
         numba.set_num_threads(1)
-        t_one = median_time(lambda: kin.fly_swarm(scenario, controls, 2.0), repeats)
+        t_one = median_time(lambda c=controls: kin.fly_swarm(scenario, c, 2.0), repeats)
         numba.set_num_threads(threads)
         rates[name] = (steps / t_all, steps / t_one, controls)
-        print(f"    {name:<58s} {threads} threads {steps / t_all / 1e6:6.1f} M/s, 1 thread {steps / t_one / 1e6:6.1f} M/s")
+        print(
+            f"    {name:<58s} {threads} threads {steps / t_all / 1e6:6.1f} M/s, 1 thread {steps / t_one / 1e6:6.1f} M/s"
+        )
     name = next(iter(rates))
     rate_all, rate_one, controls = rates[name]
     n_py = 4
     t_py = median_time(lambda: python_loop(scenario, controls[:n_py], 2.0), 3)
     # the plain loop is the same model: check it lands where the compiled one does
     _, traj = kin.fly_swarm(scenario, controls[:n_py], 2.0, record=True)
-    for p, (x, y, z, e, dist_int) in enumerate(python_loop(scenario, controls[:n_py], 2.0)):
+    for p, (x, _, _, e, _) in enumerate(python_loop(scenario, controls[:n_py], 2.0)):
         assert abs(x - traj[p, -1, kin.C_X]) < 1e-6 and abs(e - traj[p, -1, kin.C_ENERGY]) < 1e-6
     rate_py = n_py * steps / 64 / t_py
-    print(f"(b) per-particle Python loop (same physics, interpreted), first {n_py} particles of the initial swarm, median of 3")
-    print(f"    {rate_py / 1e3:8.1f} k particle-steps/s   compiled/Python = {rate_all / rate_py:,.0f}x "
-          f"({rate_one / rate_py:,.0f}x on one thread)")  # fmt: skip
+    print(
+        f"(b) per-particle Python loop (same physics, interpreted), first {n_py} particles of the "
+        "initial swarm, median of 3"
+    )
+    print(
+        f"    {rate_py / 1e3:8.1f} k particle-steps/s   compiled/Python = {rate_all / rate_py:,.0f}x "
+        f"({rate_one / rate_py:,.0f}x on one thread)"
+    )
 
 
 def bench_optimisation(scenario, seeds):
@@ -147,11 +155,15 @@ def bench_optimisation(scenario, seeds):
         times.append(plan.wall_s)
         plans.append(plan)
     o = scenario.optimizer
-    print(f"(c) default optimisation ({o.n_particles} particles x {o.n_iterations} iterations + {o.refine_rounds} "
-          f"refinement rounds, {plans[0].nfev} schedules x 1440 steps)")  # fmt: skip
-    print(f"    optimisation wall time: median {statistics.median(times):.3f} s over seeds {list(seeds)} "
-          f"(min {min(times):.3f}, max {max(times):.3f}); "
-          f"{plans[0].nfev * 1440 / statistics.median(times) / 1e6:.1f} M particle-steps/s including the PSO")  # fmt: skip
+    print(
+        f"(c) default optimisation ({o.n_particles} particles x {o.n_iterations} iterations + {o.refine_rounds} "
+        f"refinement rounds, {plans[0].nfev} schedules x 1440 steps)"
+    )
+    print(
+        f"    optimisation wall time: median {statistics.median(times):.3f} s over seeds {list(seeds)} "
+        f"(min {min(times):.3f}, max {max(times):.3f}); "
+        f"{plans[0].nfev * 1440 / statistics.median(times) / 1e6:.1f} M particle-steps/s including the PSO"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "aether_fdm.optimize", "--quiet", "--force", "--out", tmp]
         subprocess.run(cmd, check=True)  # warm caches
@@ -160,7 +172,10 @@ def bench_optimisation(scenario, seeds):
             t = time.perf_counter()
             subprocess.run(cmd, check=True)
             walls.append(time.perf_counter() - t)
-    print(f"    whole command `python -m aether_fdm.optimize` (figures included): median {statistics.median(walls):.2f} s of 3")
+    print(
+        "    whole command `python -m aether_fdm.optimize` (figures included): median "
+        f"{statistics.median(walls):.2f} s of 3"
+    )
     return plans
 
 
@@ -175,8 +190,12 @@ def bench_quality(scenario, plans, seeds):
     feasible = [compute_metrics(scenario, kin.simulate_schedule(scenario, p.schedule)) for p in plans]
     feasible = [m["battery_ok"] and m["altitude_ok"] and m["station_ok"] for m in feasible]
     n_plain_it = budget // o.n_particles - 1
-    plain = [minimize(cost, lower, upper, PSOOptions(o.n_particles, n_plain_it), np.random.default_rng(s),
-                      circular=circular).fun for s in seeds]  # fmt: skip
+    plain = [
+        minimize(
+            cost, lower, upper, PSOOptions(o.n_particles, n_plain_it), np.random.default_rng(s), circular=circular
+        ).fun
+        for s in seeds
+    ]
     rows["plain PSO (document's rule, random start, same budget)"] = plain
     try:
         import pyswarms
@@ -184,9 +203,10 @@ def bench_quality(scenario, plans, seeds):
         logging.getLogger("pyswarms").setLevel(logging.ERROR)
         ps = []
         for s in seeds:
-            np.random.seed(s)  # pyswarms draws from numpy's global generator
-            opt = pyswarms.single.GlobalBestPSO(o.n_particles, lower.size, {"w": 0.5, "c1": 1.5, "c2": 1.5},
-                                                bounds=(lower, upper))  # fmt: skip
+            np.random.seed(s)  # noqa: NPY002 (pyswarms draws from numpy's global generator)
+            opt = pyswarms.single.GlobalBestPSO(
+                o.n_particles, lower.size, {"w": 0.5, "c1": 1.5, "c2": 1.5}, bounds=(lower, upper)
+            )
             ps.append(opt.optimize(cost, n_plain_it + 1, verbose=False)[0])
         rows["pyswarms GlobalBestPSO (w 0.5, c1 c2 1.5)"] = ps
     except ImportError:
@@ -197,15 +217,26 @@ def bench_quality(scenario, plans, seeds):
     maxiter = budget // (popsize * lower.size) - 1
     de = []
     for s in seeds:
-        res = differential_evolution(lambda x: cost(np.atleast_2d(x.T)), list(zip(lower, upper)), popsize=popsize,
-                                     maxiter=maxiter, seed=s, polish=False, vectorized=True, updating="deferred", tol=0)  # fmt: skip
+        res = differential_evolution(
+            lambda x: cost(np.atleast_2d(x.T)),
+            list(zip(lower, upper)),
+            popsize=popsize,
+            maxiter=maxiter,
+            seed=s,
+            polish=False,
+            vectorized=True,
+            updating="deferred",
+            tol=0,
+        )
         de.append(res.fun)
     rows["scipy differential_evolution (polish off)"] = de
     print(f"(d) best seed-scenario cost at an equal budget of {budget} evaluations, median over seeds {list(seeds)}")
     for name, values in rows.items():
         print(f"    {name:<56s} median {statistics.median(values):14.4f}   ({', '.join(f'{v:.4g}' for v in values)})")
-    print(f"    this planner: average distance median {statistics.median(avg_km):.3f} km "
-          f"({', '.join(f'{v:.3f}' for v in avg_km)}), every constraint met in {sum(feasible)} of {len(feasible)} runs")  # fmt: skip
+    print(
+        f"    this planner: average distance median {statistics.median(avg_km):.3f} km "
+        f"({', '.join(f'{v:.3f}' for v in avg_km)}), every constraint met in {sum(feasible)} of {len(feasible)} runs"
+    )
 
 
 def main():
@@ -214,8 +245,10 @@ def main():
     args = ap.parse_args()
     scenario = load_scenario("seed")
     seeds = range(2) if args.quick else range(5)
-    print(f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores; "
-          f"machine probe {machine_probe()}")  # fmt: skip
+    print(
+        f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores; "
+        f"machine probe {machine_probe()}"
+    )
     bench_simulator(scenario, 5 if args.quick else 30)
     plans = bench_optimisation(scenario, seeds)
     bench_quality(scenario, plans, seeds)

@@ -23,8 +23,18 @@ def test_stall_speed_at_20_km(seed, cl_max, v_stall):
     assert stall_speed_mps(airframe, density_kgpm3(20000.0)) == pytest.approx(v_stall, rel=0.01)
 
 
-@pytest.mark.parametrize("v, cd0, p_w", [(15, 0.015, 756), (20, 0.015, 680), (25, 0.015, 734), (30, 0.015, 900),
-                                         (35, 0.015, 1179), (25, 0.010, 627), (30, 0.020, 1086)])  # fmt: skip
+@pytest.mark.parametrize(
+    "v, cd0, p_w",
+    [
+        (15, 0.015, 756),
+        (20, 0.015, 680),
+        (25, 0.015, 734),
+        (30, 0.015, 900),
+        (35, 0.015, 1179),
+        (25, 0.010, 627),
+        (30, 0.020, 1086),
+    ],
+)
 def test_level_flight_power_matches_physics_notes(seed, v, cd0, p_w):
     airframe = seed.airframe._replace(cd0=cd0)
     _, _, _, prop_w, out_w = flight_power(airframe, density_kgpm3(20000.0), float(v), 0.0)

@@ -22,22 +22,56 @@ def cli(module, args, capsys):
 
 def test_optimize_end_to_end_writes_every_output(tmp_path):
     out = tmp_path / "plan"
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--out", out, "--seed", "1", *FAST],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "aether_fdm.optimize", "--out", out, "--seed", "1", *FAST],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     for name in ["best.json", "metrics.json", "trajectory.csv", "convergence.csv", *FIGURES]:
         assert (out / name).stat().st_size > 0, name
     assert "Mission success indicators" in proc.stdout and "Station-keeping" in proc.stdout
     metrics = json.loads((out / "metrics.json").read_text())
-    for key in ["avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct",
-                "altitude_min_m", "altitude_max_m", "altitude_violation_s", "stall_time_pct", "solar_energy_kwh",
-                "consumed_energy_kwh", "curtailed_energy_kwh", "energy_ledger_error_pct", "mean_heading_deg",
-                "battery_ok", "altitude_ok", "station_ok", "cost"]:  # fmt: skip
+    for key in [
+        "avg_distance_km",
+        "max_distance_km",
+        "time_in_station_pct",
+        "min_soc_pct",
+        "final_soc_pct",
+        "altitude_min_m",
+        "altitude_max_m",
+        "altitude_violation_s",
+        "stall_time_pct",
+        "solar_energy_kwh",
+        "consumed_energy_kwh",
+        "curtailed_energy_kwh",
+        "energy_ledger_error_pct",
+        "mean_heading_deg",
+        "battery_ok",
+        "altitude_ok",
+        "station_ok",
+        "cost",
+    ]:
         assert key in metrics, key
     assert metrics["energy_ledger_error_pct"] < 0.1
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
-    for col in ["t_h", "x_km", "y_km", "z_m", "distance_km", "airspeed_mps", "heading_deg", "pitch_deg",
-                "ground_speed_mps", "wind_mps", "cl", "p_solar_w", "p_out_w", "soc_pct"]:  # fmt: skip
+    for col in [
+        "t_h",
+        "x_km",
+        "y_km",
+        "z_m",
+        "distance_km",
+        "airspeed_mps",
+        "heading_deg",
+        "pitch_deg",
+        "ground_speed_mps",
+        "wind_mps",
+        "cl",
+        "p_solar_w",
+        "p_out_w",
+        "soc_pct",
+    ]:
         assert col in header, col
     rows = (out / "trajectory.csv").read_text().splitlines()
     assert len(rows) == 1 + 1441
@@ -48,8 +82,25 @@ def test_optimize_end_to_end_writes_every_output(tmp_path):
 def test_same_seed_gives_the_same_best_json(tmp_path, capsys):
     for name in ("a", "b", "c"):
         seed = "2" if name != "c" else "3"
-        assert cli(optimize, ["--out", tmp_path / name, "--seed", seed, "--no-figures", "--quiet",
-                              "--particles", "32", "--iterations", "60"], capsys)[0] == 0  # fmt: skip
+        assert (
+            cli(
+                optimize,
+                [
+                    "--out",
+                    tmp_path / name,
+                    "--seed",
+                    seed,
+                    "--no-figures",
+                    "--quiet",
+                    "--particles",
+                    "32",
+                    "--iterations",
+                    "60",
+                ],
+                capsys,
+            )[0]
+            == 0
+        )
     a, b, c = ((tmp_path / n / "best.json").read_bytes() for n in "abc")
     assert a == b and a != c
     assert (tmp_path / "a" / "metrics.json").read_bytes() == (tmp_path / "b" / "metrics.json").read_bytes()
@@ -64,8 +115,11 @@ def test_simulate_replays_best_json_and_open_loop_drifts(tmp_path, capsys):
     assert replay["cost"] == plan_metrics["cost"] and replay["avg_distance_km"] == plan_metrics["avg_distance_km"]
     for name in FIGURES:
         assert (tmp_path / "s" / name).exists()
-    north = {"format": "aether-schedule/1", "segment_hours": 2.0,
-             "segments": [{"airspeed_mps": 30.0, "heading_deg": 0.0, "pitch_deg": 0.0}] * 12}  # fmt: skip
+    north = {
+        "format": "aether-schedule/1",
+        "segment_hours": 2.0,
+        "segments": [{"airspeed_mps": 30.0, "heading_deg": 0.0, "pitch_deg": 0.0}] * 12,
+    }
     (tmp_path / "north.json").write_text(json.dumps(north))
     args = ["--schedule", tmp_path / "north.json", "--no-figures", "--quiet"]
     assert cli(simulate, [*args, "--open-loop", "--out", tmp_path / "o"], capsys)[0] == 0
@@ -95,16 +149,26 @@ GOOD_SEGMENT = {"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}
         (None, "no such schedule file"),
         ("{not json", "invalid JSON"),
         ('{"format": "aether-schedule/9", "segment_hours": 2, "segments": []}', "format: expected"),
-        ('{"format": "aether-schedule/1", "segment_hours": -1, "segments": [%s]}' % json.dumps(GOOD_SEGMENT),
-         "segment_hours: must be > 0"),
-        ('{"format": "aether-schedule/1", "segment_hours": 2, "segments": [{"airspeed_mps": NaN, "heading_deg": 0, "pitch_deg": 0}]}',
-         "segments[0].airspeed_mps: must be finite"),
-        ('{"format": "aether-schedule/1", "segment_hours": 2, "segments": [{"airspeed_mps": 12, "heading_deg": 0, "pitch_deg": 0}]}',
-         "segments[0].airspeed_mps: 12 m/s is outside"),
-        ('{"format": "aether-schedule/1", "segment_hours": 2, "segments": [{"airspeed_mps": 20, "heading_deg": 0}]}',
-         "segments[0].pitch_deg: missing"),
+        (
+            '{"format": "aether-schedule/1", "segment_hours": -1, "segments": [' + json.dumps(GOOD_SEGMENT) + "]}",
+            "segment_hours: must be > 0",
+        ),
+        (
+            '{"format": "aether-schedule/1", "segment_hours": 2, '
+            '"segments": [{"airspeed_mps": NaN, "heading_deg": 0, "pitch_deg": 0}]}',
+            "segments[0].airspeed_mps: must be finite",
+        ),
+        (
+            '{"format": "aether-schedule/1", "segment_hours": 2, '
+            '"segments": [{"airspeed_mps": 12, "heading_deg": 0, "pitch_deg": 0}]}',
+            "segments[0].airspeed_mps: 12 m/s is outside",
+        ),
+        (
+            '{"format": "aether-schedule/1", "segment_hours": 2, "segments": [{"airspeed_mps": 20, "heading_deg": 0}]}',
+            "segments[0].pitch_deg: missing",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_schedule_input(tmp_path, capsys, content, message):
     path = tmp_path / "in.json"
     if content is not None:
@@ -137,8 +201,12 @@ def test_bad_optimize_options(tmp_path, capsys, args, message):
 def test_bad_scenario_file_through_the_command(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "seed"\n[aircraft]\nmass = 75\n')
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--scenario", bad, "--out", tmp_path / "o"],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "aether_fdm.optimize", "--scenario", bad, "--out", tmp_path / "o"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert f"{bad}: aircraft.mass: missing unit" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()

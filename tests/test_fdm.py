@@ -138,19 +138,51 @@ def test_fly_end_to_end_writes_every_output(tmp_path, seed):
     path = tmp_path / "s.json"
     save_schedule(path, legs((27.0, 180.0, 0.0), (24.0, 200.0, 1.0), hours=0.25), scenario="seed")
     out = tmp_path / "fly"
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.fly", "--schedule", path, "--out", out],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "aether_fdm.fly", "--schedule", path, "--out", out],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
-    for name in ["metrics.json", "trajectory.csv", "compare.json", "fig1_convergence.png", "fig2_energy.png",
-                 "fig3_trajectory.png", "fig4_distributions.png", "fig5_compare.png"]:  # fmt: skip
+    for name in [
+        "metrics.json",
+        "trajectory.csv",
+        "compare.json",
+        "fig1_convergence.png",
+        "fig2_energy.png",
+        "fig3_trajectory.png",
+        "fig4_distributions.png",
+        "fig5_compare.png",
+    ]:
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "metrics.json").read_text())
-    for key in ["avg_distance_km", "time_in_station_pct", "min_soc_pct", "energy_ledger_error_pct", "stall_events",
-                "min_airspeed_margin_pct", "max_bank_deg", "lost", "events"]:  # fmt: skip
+    for key in [
+        "avg_distance_km",
+        "time_in_station_pct",
+        "min_soc_pct",
+        "energy_ledger_error_pct",
+        "stall_events",
+        "min_airspeed_margin_pct",
+        "max_bank_deg",
+        "lost",
+        "events",
+    ]:
         assert key in metrics, key
     assert metrics["flown_h"] == pytest.approx(0.5) and not metrics["lost"]
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
-    for col in ["t_h", "x_km", "z_m", "soc_pct", "roll_deg", "alpha_deg", "throttle", "p_motor_w", "tas_mps", "eas_mps"]:
+    for col in [
+        "t_h",
+        "x_km",
+        "z_m",
+        "soc_pct",
+        "roll_deg",
+        "alpha_deg",
+        "throttle",
+        "p_motor_w",
+        "tas_mps",
+        "eas_mps",
+    ]:
         assert col in header, col
     report = json.loads((out / "compare.json").read_text())
     assert {"metrics", "differences", "could_not_follow", "stall_protected_segments"} <= set(report)
@@ -160,17 +192,34 @@ def test_fly_end_to_end_writes_every_output(tmp_path, seed):
 
 def test_a_lost_aircraft_ends_the_flight_with_exit_3_and_keeps_its_data(tmp_path):
     scenario = tmp_path / "low.toml"
-    scenario.write_text('base = "seed"\nname = "low"\n[battery]\ncapacity = { value = 50.0, unit = "Wh" }\n'
-                        '[station]\naltitude_min = { value = 14.3, unit = "km" }\n'
-                        'initial_altitude = { value = 14.5, unit = "km" }\ntarget_altitude = { value = 14.5, unit = "km" }\n'
-                        '[fdm]\nlost_altitude = { value = 14.2, unit = "km" }\n'
-                        '[wind]\nbase = { value = 0.0, unit = "m/s" }\namplitude = { value = 0.0, unit = "m/s" }\n'
-                        'shear = { value = 0.0, unit = "m/s/km" }\n')  # fmt: skip
+    scenario.write_text(
+        'base = "seed"\nname = "low"\n[battery]\ncapacity = { value = 50.0, unit = "Wh" }\n'
+        '[station]\naltitude_min = { value = 14.3, unit = "km" }\n'
+        'initial_altitude = { value = 14.5, unit = "km" }\ntarget_altitude = { value = 14.5, unit = "km" }\n'
+        '[fdm]\nlost_altitude = { value = 14.2, unit = "km" }\n'
+        '[wind]\nbase = { value = 0.0, unit = "m/s" }\namplitude = { value = 0.0, unit = "m/s" }\n'
+        'shear = { value = 0.0, unit = "m/s/km" }\n'
+    )
     path = tmp_path / "s.json"
     save_schedule(path, legs((20.0, 0.0, 0.0), hours=2.0))
     out = tmp_path / "fly"
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.fly", "--schedule", path, "--scenario", scenario,
-                           "--out", out, "--no-figures"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "aether_fdm.fly",
+            "--schedule",
+            path,
+            "--scenario",
+            scenario,
+            "--out",
+            out,
+            "--no-figures",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 3, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["lost"] and "fell below 14.2 km" in metrics["lost_reason"] and metrics["flown_h"] < 2.0
@@ -181,8 +230,12 @@ def test_a_lost_aircraft_ends_the_flight_with_exit_3_and_keeps_its_data(tmp_path
 
 
 def test_fly_bad_input_is_one_line_and_exit_2(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.fly", "--schedule", tmp_path / "none.json",
-                           "--out", tmp_path / "o"], capture_output=True, text=True, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "aether_fdm.fly", "--schedule", tmp_path / "none.json", "--out", tmp_path / "o"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such schedule file" in proc.stderr
     assert not (tmp_path / "o").exists()
 

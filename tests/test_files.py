@@ -35,8 +35,10 @@ def test_seed_scenario_holds_the_documents_values(seed):
 
 def test_units_convert_and_base_overrides(tmp_path):
     path = tmp_path / "mine.toml"
-    path.write_text('base = "seed"\nname = "mine"\n[battery]\ncapacity = { value = 180.0, unit = "MJ" }\n'
-                    '[bounds]\nairspeed_min = { value = 90.0, unit = "km/h" }\n')  # fmt: skip
+    path.write_text(
+        'base = "seed"\nname = "mine"\n[battery]\ncapacity = { value = 180.0, unit = "MJ" }\n'
+        '[bounds]\nairspeed_min = { value = 90.0, unit = "km/h" }\n'
+    )
     sc = load_scenario(path)
     assert sc.name == "mine" and sc.battery.capacity_wh == pytest.approx(50000.0)
     assert sc.bounds.airspeed_min_mps == pytest.approx(25.0) and sc.airframe.mass_kg == 75.0
@@ -45,10 +47,16 @@ def test_units_convert_and_base_overrides(tmp_path):
 @pytest.mark.parametrize(
     "edit, message",
     [
-        (lambda t: t.replace("mass              = { value = 75.0, unit = \"kg\" }", "mass = 75.0"), "aircraft.mass: missing unit"),
+        (
+            lambda t: t.replace('mass              = { value = 75.0, unit = "kg" }', "mass = 75.0"),
+            "aircraft.mass: missing unit",
+        ),
         (lambda t: t.replace('unit = "kg"', 'unit = "m"'), 'aircraft.mass: unit "m" is not a unit of mass'),
         (lambda t: t + "\n[aircraft.extra]\n", "aircraft.extra: unknown key"),
-        (lambda t: t.replace("[optimizer]", "[optimizer]\nswarm_topology = 3"), "optimizer.swarm_topology: unknown key"),
+        (
+            lambda t: t.replace("[optimizer]", "[optimizer]\nswarm_topology = 3"),
+            "optimizer.swarm_topology: unknown key",
+        ),
         (lambda t: t + "\n[gusts]\nsigma = 1\n", "gusts: unknown section"),
         (lambda t: t.replace("cd0               = 0.015", ""), "aircraft.cd0: missing"),
         (lambda t: t.replace("cd0               = 0.015", "cd0 = -0.01"), "aircraft.cd0: must be > 0"),
@@ -88,7 +96,11 @@ def test_schedule_round_trip(tmp_path, seed):
     assert (tmp_path / "t.json").read_text() == path.read_text()
 
 
-GOOD = {"format": FORMAT, "segment_hours": 2.0, "segments": [{"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}] * 2}
+GOOD = {
+    "format": FORMAT,
+    "segment_hours": 2.0,
+    "segments": [{"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}] * 2,
+}
 
 
 @pytest.mark.parametrize(
@@ -102,14 +114,19 @@ GOOD = {"format": FORMAT, "segment_hours": 2.0, "segments": [{"airspeed_mps": 25
         ({**GOOD, "segments": []}, "segments: expected a non-empty list"),
         ({**GOOD, "segments": [{"airspeed_mps": 25.0, "heading_deg": 180.0}]}, "segments[0].pitch_deg: missing"),
         ({**GOOD, "segments": [{**GOOD["segments"][0], "roll_deg": 3.0}]}, "segments[0].roll_deg: unknown field"),
-        ({**GOOD, "segments": [GOOD["segments"][0], {**GOOD["segments"][0], "airspeed_mps": float("nan")}]},
-         "segments[1].airspeed_mps: must be finite"),
-        ({**GOOD, "segments": [{**GOOD["segments"][0], "airspeed_mps": 50.0}]}, "segments[0].airspeed_mps: 50 m/s is outside"),
+        (
+            {**GOOD, "segments": [GOOD["segments"][0], {**GOOD["segments"][0], "airspeed_mps": float("nan")}]},
+            "segments[1].airspeed_mps: must be finite",
+        ),
+        (
+            {**GOOD, "segments": [{**GOOD["segments"][0], "airspeed_mps": 50.0}]},
+            "segments[0].airspeed_mps: 50 m/s is outside",
+        ),
         ({**GOOD, "segments": [{**GOOD["segments"][0], "pitch_deg": 9.0}]}, "segments[0].pitch_deg: 9 deg is outside"),
         ({**GOOD, "segments": [{**GOOD["segments"][0], "heading_deg": 400.0}]}, "segments[0].heading_deg: 400 deg"),
         ({**GOOD, "segments": GOOD["segments"] * 400}, "exceeds the 744 h limit"),
     ],
-)  # fmt: skip
+)
 def test_bad_schedules_name_the_field(doc, message, seed):
     with pytest.raises(InputError) as err:
         schedule_from_dict(doc, "plan.json", seed)

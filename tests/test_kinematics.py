@@ -20,8 +20,12 @@ def still_air(scenario):
 
 
 def constant(v, heading_deg, pitch_deg, hours=2.0, segments=1):
-    return Schedule(hours / segments, np.full(segments, v), np.full(segments, math.radians(heading_deg)),
-                    np.full(segments, math.radians(pitch_deg)))  # fmt: skip
+    return Schedule(
+        hours / segments,
+        np.full(segments, v),
+        np.full(segments, math.radians(heading_deg)),
+        np.full(segments, math.radians(pitch_deg)),
+    )
 
 
 def test_zero_wind_straight_flight_covers_v_t(seed):
@@ -39,7 +43,9 @@ def test_constant_schedule_open_loop_matches_hand_computation(seed):
     x_hand = np.sum(wind - v) * traj.dt_s
     assert traj.x_m[-1] == pytest.approx(x_hand, rel=1e-9)
     # closed form of the wind integral, to the Euler step's accuracy
-    w_int = 20.0 * hours - 5.0 * 24.0 / (2 * math.pi) * (math.cos(2 * math.pi * (hours - 6) / 24) - math.cos(2 * math.pi * -6 / 24))
+    w_int = 20.0 * hours - 5.0 * 24.0 / (2 * math.pi) * (
+        math.cos(2 * math.pi * (hours - 6) / 24) - math.cos(2 * math.pi * -6 / 24)
+    )
     assert traj.x_m[-1] == pytest.approx((w_int - v * hours) * 3600.0, rel=2e-3)
     p_out = flight_power(seed.airframe, density_kgpm3(20000.0), v, 0.0)[4]
     e0 = seed.battery.initial_soc * seed.battery.capacity_wh

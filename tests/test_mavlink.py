@@ -22,12 +22,19 @@ from pymavlink.dialects.v20 import common as mav
 import aether_fdm.fly as fly
 import aether_fdm.replay as replay
 from aether_fdm.cli import run
-from aether_fdm.flight import FDM_CHANNELS, _COL, fly_schedule
+from aether_fdm.flight import _COL, FDM_CHANNELS, fly_schedule
 from aether_fdm.geodesy import geodetic_from_local
 from aether_fdm.kinematics import simulate_schedule
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links, read_tlog, stream_rates
-from aether_fdm.mavlink.messages import (MODE_ALT_HOLD, MODE_BATTERY_EMPTY, MODE_RETURN, MODE_STALL_PROTECT,
-                                         MessageBuilder, flight_mode, scenario_parameters)  # fmt: skip
+from aether_fdm.mavlink.messages import (
+    MODE_ALT_HOLD,
+    MODE_BATTERY_EMPTY,
+    MODE_RETURN,
+    MODE_STALL_PROTECT,
+    MessageBuilder,
+    flight_mode,
+    scenario_parameters,
+)
 from aether_fdm.mavlink.vehicle import MAX_PACKETS_PER_POLL, POLL_INTERVAL_S, REPLY_RATE_HZ, signing_key
 from aether_fdm.schedule import Schedule
 from aether_fdm.storage import save_schedule
@@ -52,8 +59,9 @@ def setup_flight(scenario, schedule=SCHEDULE, hours=HOURS):
 
 def ground_station(key=None):
     """A pymavlink ground station listening on a free loopback port: (connection, port)."""
-    gcs = mavutil.mavlink_connection("udpin:127.0.0.1:0", dialect="common", source_system=255,
-                                     source_component=190, robust_parsing=True)  # fmt: skip
+    gcs = mavutil.mavlink_connection(
+        "udpin:127.0.0.1:0", dialect="common", source_system=255, source_component=190, robust_parsing=True
+    )
     if key is not None:
         gcs.setup_signing(key, sign_outgoing=True)
     return gcs, gcs.port.getsockname()[1]
@@ -98,15 +106,27 @@ def row_at(flight, time_boot_ms):
 
 def test_listener_receives_heartbeat_position_attitude_battery_matching_the_trajectory(seed, streamed):
     kinds = Counter(m.get_type() for m in streamed.msgs)
-    for kind in ("HEARTBEAT", "SYS_STATUS", "BATTERY_STATUS", "GLOBAL_POSITION_INT", "GPS_RAW_INT", "ATTITUDE",
-                 "VFR_HUD", "HOME_POSITION", "EXTENDED_SYS_STATE", "WIND_COV", "SYSTEM_TIME"):  # fmt: skip
+    for kind in (
+        "HEARTBEAT",
+        "SYS_STATUS",
+        "BATTERY_STATUS",
+        "GLOBAL_POSITION_INT",
+        "GPS_RAW_INT",
+        "ATTITUDE",
+        "VFR_HUD",
+        "HOME_POSITION",
+        "EXTENDED_SYS_STATE",
+        "WIND_COV",
+        "SYSTEM_TIME",
+    ):
         assert kinds[kind] >= 1, kind
     assert {(m.get_srcSystem(), m.get_srcComponent()) for m in streamed.msgs} == {(1, 1)}
     hb = [m for m in streamed.msgs if m.get_type() == "HEARTBEAT"]
     assert all(h.type == mav.MAV_TYPE_FIXED_WING and h.autopilot == mav.MAV_AUTOPILOT_GENERIC for h in hb)
     assert hb[0].system_status == mav.MAV_STATE_ACTIVE and hb[-1].system_status == mav.MAV_STATE_POWEROFF
-    assert all(h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED and h.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-               for h in hb)  # fmt: skip
+    assert all(
+        h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED and h.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED for h in hb
+    )
     st = seed.station
     positions = [m for m in streamed.msgs if m.get_type() == "GLOBAL_POSITION_INT"]
     assert len({p.time_boot_ms for p in positions}) >= 2  # decimated in simulated time, not all at t = 0
@@ -128,20 +148,48 @@ def test_listener_receives_heartbeat_position_attitude_battery_matching_the_traj
         assert soc_pct.min() - 0.5 <= b.battery_remaining <= soc_pct.max() + 0.5
         assert b.charge_state in (mav.MAV_BATTERY_CHARGE_STATE_OK, mav.MAV_BATTERY_CHARGE_STATE_CHARGING)
     home = next(m for m in streamed.msgs if m.get_type() == "HOME_POSITION")
-    assert (home.latitude, home.longitude, home.altitude) == (round(st.latitude_deg * 1e7), round(st.longitude_deg * 1e7), 0)
-    assert next(m for m in streamed.msgs if m.get_type() == "EXTENDED_SYS_STATE").landed_state == mav.MAV_LANDED_STATE_IN_AIR
+    assert (home.latitude, home.longitude, home.altitude) == (
+        round(st.latitude_deg * 1e7),
+        round(st.longitude_deg * 1e7),
+        0,
+    )
+    assert (
+        next(m for m in streamed.msgs if m.get_type() == "EXTENDED_SYS_STATE").landed_state
+        == mav.MAV_LANDED_STATE_IN_AIR
+    )
     report = streamed.tel.report()
     assert report["packets_sent"] == len(streamed.msgs) and report["send_errors"] == 0
 
 
 def test_units_and_scalings_of_every_message(seed):
     row = np.zeros(len(FDM_CHANNELS))
-    values = {"time_h": 1.0, "x_m": 1500.0, "y_m": -2500.0, "altitude_m": 20123.4, "distance_m": 2915.5,
-              "airspeed_mps": 28.0, "eas_mps": 7.5, "heading_rad": math.radians(350.26), "ground_north_mps": 3.0,
-              "ground_east_mps": -4.0, "climb_mps": 0.75, "wind_north_mps": 12.0, "wind_east_mps": 5.0,
-              "soc": 0.423, "energy_wh": 21150.0, "solar_w": 100.0, "out_w": 600.0, "roll_rad": math.radians(-10),
-              "pitch_attitude_rad": math.radians(3.0), "throttle": 0.456, "airspeed_cmd_mps": 26.0,
-              "heading_cmd_rad": math.radians(10.0), "alpha": 0.25, "beta": 0.0, "segment": 3.0}  # fmt: skip
+    values = {
+        "time_h": 1.0,
+        "x_m": 1500.0,
+        "y_m": -2500.0,
+        "altitude_m": 20123.4,
+        "distance_m": 2915.5,
+        "airspeed_mps": 28.0,
+        "eas_mps": 7.5,
+        "heading_rad": math.radians(350.26),
+        "ground_north_mps": 3.0,
+        "ground_east_mps": -4.0,
+        "climb_mps": 0.75,
+        "wind_north_mps": 12.0,
+        "wind_east_mps": 5.0,
+        "soc": 0.423,
+        "energy_wh": 21150.0,
+        "solar_w": 100.0,
+        "out_w": 600.0,
+        "roll_rad": math.radians(-10),
+        "pitch_attitude_rad": math.radians(3.0),
+        "throttle": 0.456,
+        "airspeed_cmd_mps": 26.0,
+        "heading_cmd_rad": math.radians(10.0),
+        "alpha": 0.25,
+        "beta": 0.0,
+        "segment": 3.0,
+    }
     for name, value in values.items():
         row[_COL[name]] = value
     b = MessageBuilder(seed, epoch_us=1_700_000_000_000_000)
@@ -154,8 +202,12 @@ def test_units_and_scalings_of_every_message(seed):
     assert (v.airspeed, v.groundspeed, v.heading, v.throttle) == (7.5, 5.0, 350, 46)  # EAS, |v_ground|, deg, %
     assert v.alt == pytest.approx(20123.4) and v.climb == 0.75
     gps = build("GPS_RAW_INT")
-    assert (gps.time_usec, gps.fix_type, gps.vel, gps.cog) == (1_700_003_600_000_000, 3, 500, round(
-        math.degrees(math.atan2(-4.0, 3.0)) % 360 * 100))  # fmt: skip
+    assert (gps.time_usec, gps.fix_type, gps.vel, gps.cog) == (
+        1_700_003_600_000_000,
+        3,
+        500,
+        round(math.degrees(math.atan2(-4.0, 3.0)) % 360 * 100),
+    )
     bat = build("BATTERY_STATUS")
     assert bat.battery_remaining == 42 and bat.charge_state == mav.MAV_BATTERY_CHARGE_STATE_OK  # floor 10 %, low < 20 %
     assert bat.energy_consumed == round((0.5 * 50000 - 21150) * 36)  # hJ since the start
@@ -262,8 +314,9 @@ def served(seed):
     tel = FlightTelemetry(seed, info, mission)
     row = simulate_schedule(seed, SCHEDULE, hours=HOURS).data[0]
     tel.on_tick(0.0, np.concatenate([row, np.zeros(len(FDM_CHANNELS) - len(row))]))
-    gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", dialect="common", source_system=255,
-                                     source_component=190)  # fmt: skip
+    gcs = mavutil.mavlink_connection(
+        f"udpout:127.0.0.1:{port}", dialect="common", source_system=255, source_component=190
+    )
     yield SimpleNamespace(vehicle=vehicle, gcs=gcs, source=tel.source, info=info, port=port)
     vehicle.close()
     gcs.close()
@@ -272,17 +325,38 @@ def served(seed):
 def test_scripted_ground_station_gets_every_answer(seed, served):
     v, g, src = served.vehicle, served.gcs, served.source
     mm = g.mav
-    ack, got = ask(v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0,
-                                                      mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0),
-                   "AUTOPILOT_VERSION", src)  # fmt: skip
+    ack, got = ask(
+        v,
+        g,
+        lambda: mm.command_long_send(
+            1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0
+        ),
+        "AUTOPILOT_VERSION",
+        src,
+    )
     acks = [m for m in got if m.get_type() == "COMMAND_ACK"]
     assert ack is not None and acks and acks[0].result == mav.MAV_RESULT_ACCEPTED and acks[0].target_system == 255
-    assert ack.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 and not ack.capabilities & mav.MAV_PROTOCOL_CAPABILITY_FTP
-    home, _ = ask(v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_GET_HOME_POSITION, 0, 0, 0, 0, 0, 0, 0, 0),
-                  "HOME_POSITION", src)  # fmt: skip
+    assert (
+        ack.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        and not ack.capabilities & mav.MAV_PROTOCOL_CAPABILITY_FTP
+    )
+    home, _ = ask(
+        v,
+        g,
+        lambda: mm.command_long_send(1, 1, mav.MAV_CMD_GET_HOME_POSITION, 0, 0, 0, 0, 0, 0, 0, 0),
+        "HOME_POSITION",
+        src,
+    )
     assert home is not None and home.latitude == round(seed.station.latitude_deg * 1e7)
-    att, _ = ask(v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_ATTITUDE,
-                                                    0, 0, 0, 0, 0, 0), "ATTITUDE", src)  # fmt: skip
+    att, _ = ask(
+        v,
+        g,
+        lambda: mm.command_long_send(
+            1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_ATTITUDE, 0, 0, 0, 0, 0, 0
+        ),
+        "ATTITUDE",
+        src,
+    )
     assert att is not None
     # parameters: the whole consistent set, by name, and a PARAM_SET answered with the unchanged value
     _, got = ask(v, g, lambda: mm.param_request_list_send(1, 1), "NONE", src, seconds=1.0)
@@ -294,7 +368,9 @@ def test_scripted_ground_station_gets_every_answer(seed, served):
     assert values["STN_RADIUS_M"].param_value == pytest.approx(seed.station.radius_m)
     one, _ = ask(v, g, lambda: mm.param_request_read_send(1, 1, b"STN_ALT_TGT_M", -1), "PARAM_VALUE", src)
     assert one.param_id == "STN_ALT_TGT_M" and one.param_value == pytest.approx(seed.station.target_altitude_m)
-    same, _ = ask(v, g, lambda: mm.param_set_send(1, 1, b"BATT_CAP_WH", 1.0, mav.MAV_PARAM_TYPE_REAL32), "PARAM_VALUE", src)
+    same, _ = ask(
+        v, g, lambda: mm.param_set_send(1, 1, b"BATT_CAP_WH", 1.0, mav.MAV_PARAM_TYPE_REAL32), "PARAM_VALUE", src
+    )
     assert same.param_id == "BATT_CAP_WH" and same.param_value == pytest.approx(seed.battery.capacity_wh)
     err, _ = ask(v, g, lambda: mm.param_request_read_send(1, 1, b"NO_SUCH_PARAM", -1), "PARAM_ERROR", src)
     assert err is not None and err.error == mav.MAV_PARAM_ERROR_DOES_NOT_EXIST
@@ -303,7 +379,7 @@ def test_scripted_ground_station_gets_every_answer(seed, served):
     assert count.count == len(served.info.missions[mav.MAV_MISSION_TYPE_MISSION]) >= 3
     items = []
     for seq in range(count.count):
-        item, _ = ask(v, g, lambda: mm.mission_request_int_send(1, 1, seq, 0), "MISSION_ITEM_INT", src)
+        item, _ = ask(v, g, lambda seq=seq: mm.mission_request_int_send(1, 1, seq, 0), "MISSION_ITEM_INT", src)
         assert item.seq == seq and item.target_system == 255
         items.append(item)
     mm.mission_ack_send(1, 1, mav.MAV_MISSION_ACCEPTED, 0)
@@ -312,18 +388,26 @@ def test_scripted_ground_station_gets_every_answer(seed, served):
     assert (waypoints[0].x, waypoints[0].y, waypoints[0].z) == (0, 0, seed.station.initial_altitude_m)
     assert waypoints[-1].x < -1e6 and speeds == [27.0, 28.0]  # 0.1 deg south, the two legs' airspeeds
     fence, _ = ask(v, g, lambda: mm.mission_request_list_send(1, 1, mav.MAV_MISSION_TYPE_FENCE), "MISSION_COUNT", src)
-    circle, _ = ask(v, g, lambda: mm.mission_request_int_send(1, 1, 0, mav.MAV_MISSION_TYPE_FENCE), "MISSION_ITEM_INT", src)
+    circle, _ = ask(
+        v, g, lambda: mm.mission_request_int_send(1, 1, 0, mav.MAV_MISSION_TYPE_FENCE), "MISSION_ITEM_INT", src
+    )
     assert fence.count == 1 and circle.command == mav.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION and circle.param1 == 50000.0
     denied, _ = ask(v, g, lambda: mm.mission_count_send(1, 1, 3, 0), "MISSION_ACK", src)
     assert denied.type == mav.MAV_MISSION_DENIED
     # FTP gets a NAK, any other command UNSUPPORTED
     request = bytes([7, 0, 0, 4, 0, 0, 0, 0]) + bytes(4) + b"@PARAM/param.pck"
-    nak, _ = ask(v, g, lambda: mm.file_transfer_protocol_send(0, 1, 1, list(request.ljust(251, b"\0"))),
-                 "FILE_TRANSFER_PROTOCOL", src)  # fmt: skip
+    nak, _ = ask(
+        v,
+        g,
+        lambda: mm.file_transfer_protocol_send(0, 1, 1, list(request.ljust(251, b"\0"))),
+        "FILE_TRANSFER_PROTOCOL",
+        src,
+    )
     payload = bytes(nak.payload)
     assert payload[3] == 129 and payload[5] == 4 and payload[0] == 8 and payload[12] == 10  # NAK OpenFileRO: not found
-    ack, _ = ask(v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0),
-                 "COMMAND_ACK", src)  # fmt: skip
+    ack, _ = ask(
+        v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0), "COMMAND_ACK", src
+    )
     assert ack.command == mav.MAV_CMD_NAV_TAKEOFF and ack.result == mav.MAV_RESULT_UNSUPPORTED
     # and, as a udpin link, telemetry now flows to the ground station that spoke
     beat, _ = ask(v, g, lambda: None, "HEARTBEAT", src, seconds=2.0)
@@ -336,8 +420,14 @@ def test_garbage_and_floods_are_ignored_without_stalling(served):
     good = mav.MAVLink_param_request_read_message(1, 1, b"BATT_CAP_WH", -1).pack(mav.MAVLink(None, 255, 190))
     bad_crc = bytearray(good)
     bad_crc[-1] ^= 0xFF
-    junk = [rng.bytes(n) for n in (1, 7, 60, 280, 1400)] + [b"\xfd", b"\xfd\xff\x00" + bytes(20), good[:9],
-                                                            bytes(bad_crc), b"\xfe\x05" + bytes(3), b"\x00" * 500]  # fmt: skip
+    junk = [rng.bytes(n) for n in (1, 7, 60, 280, 1400)] + [
+        b"\xfd",
+        b"\xfd\xff\x00" + bytes(20),
+        good[:9],
+        bytes(bad_crc),
+        b"\xfe\x05" + bytes(3),
+        b"\x00" * 500,
+    ]
     flood = mav.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(mav.MAVLink(None, 9, 1))
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         for data in junk * 20:
@@ -382,16 +472,24 @@ def test_signed_streams_verify_with_the_right_key_only(seed):
     vehicle = Vehicle(open_links([f"udpin:127.0.0.1:{port}"]), info, key=KEY)
     senders = {}
     for name, key in (("unsigned", None), ("wrong", WRONG_KEY), ("right", KEY)):
-        senders[name] = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", dialect="common", source_system=255,
-                                                   robust_parsing=True)  # fmt: skip
+        senders[name] = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", dialect="common", source_system=255, robust_parsing=True
+        )
         if key is not None:
             senders[name].setup_signing(key, sign_outgoing=True)
     for name in ("unsigned", "wrong"):
-        answer, _ = ask(vehicle, senders[name], lambda: senders[name].mav.param_request_list_send(1, 1), "PARAM_VALUE",
-                        tel.source, seconds=0.5)  # fmt: skip
+        answer, _ = ask(
+            vehicle,
+            senders[name],
+            lambda name=name: senders[name].mav.param_request_list_send(1, 1),
+            "PARAM_VALUE",
+            tel.source,
+            seconds=0.5,
+        )
         assert answer is None, name
-    answer, _ = ask(vehicle, senders["right"], lambda: senders["right"].mav.param_request_list_send(1, 1),
-                    "PARAM_VALUE", tel.source)  # fmt: skip
+    answer, _ = ask(
+        vehicle, senders["right"], lambda: senders["right"].mav.param_request_list_send(1, 1), "PARAM_VALUE", tel.source
+    )
     assert answer is not None and answer._signed
     report = vehicle.report()
     assert report["inbound_rejected"]["unsigned"] == 1 and report["inbound_rejected"]["bad_signature"] == 1
@@ -403,7 +501,10 @@ def test_signed_streams_verify_with_the_right_key_only(seed):
 
 def test_signing_key_file_formats():
     assert signing_key(KEY.hex().encode() + b"\n") == KEY
-    assert signing_key(b"correct horse battery staple\n") == __import__("hashlib").sha256(b"correct horse battery staple").digest()
+    assert (
+        signing_key(b"correct horse battery staple\n")
+        == __import__("hashlib").sha256(b"correct horse battery staple").digest()
+    )
     raw = bytes([0xFF, 0x00] * 16)
     assert signing_key(raw) == raw
     with pytest.raises(ValueError):
@@ -431,12 +532,14 @@ def test_a_lost_aircraft_ends_the_stream_with_an_emergency(tmp_path):
     from aether_fdm.scenario import load_scenario
 
     path = tmp_path / "low.toml"  # the lost aircraft of test_fdm: an empty battery at 14.5 km
-    path.write_text('base = "seed"\nname = "low"\n[battery]\ncapacity = { value = 50.0, unit = "Wh" }\n'
-                    '[station]\naltitude_min = { value = 14.3, unit = "km" }\n'
-                    'initial_altitude = { value = 14.5, unit = "km" }\ntarget_altitude = { value = 14.5, unit = "km" }\n'
-                    '[fdm]\nlost_altitude = { value = 14.2, unit = "km" }\n'
-                    '[wind]\nbase = { value = 0.0, unit = "m/s" }\namplitude = { value = 0.0, unit = "m/s" }\n'
-                    'shear = { value = 0.0, unit = "m/s/km" }\n')  # fmt: skip
+    path.write_text(
+        'base = "seed"\nname = "low"\n[battery]\ncapacity = { value = 50.0, unit = "Wh" }\n'
+        '[station]\naltitude_min = { value = 14.3, unit = "km" }\n'
+        'initial_altitude = { value = 14.5, unit = "km" }\ntarget_altitude = { value = 14.5, unit = "km" }\n'
+        '[fdm]\nlost_altitude = { value = 14.2, unit = "km" }\n'
+        '[wind]\nbase = { value = 0.0, unit = "m/s" }\namplitude = { value = 0.0, unit = "m/s" }\n'
+        'shear = { value = 0.0, unit = "m/s/km" }\n'
+    )
     scenario = load_scenario(path)
     schedule = legs((20.0, 0.0, 0.0), hours=2.0)
     info, mission = setup_flight(scenario, schedule, hours=2.0)
@@ -471,9 +574,27 @@ def write_schedule(tmp_path):
 def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     gcs, port = ground_station()
     out = tmp_path / "fly"
-    proc = subprocess.Popen([sys.executable, "-m", "aether_fdm.fly", "--schedule", write_schedule(tmp_path), "--out", out,
-                             "--no-figures", "--hours", "0.25", "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "300"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "aether_fdm.fly",
+            "--schedule",
+            write_schedule(tmp_path),
+            "--out",
+            out,
+            "--no-figures",
+            "--hours",
+            "0.25",
+            "--mavlink",
+            f"udpout:127.0.0.1:{port}",
+            "--speed",
+            "300",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         kinds, first, asked, answers = Counter(), None, False, {}
         deadline = time.monotonic() + 120
@@ -486,8 +607,9 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
                 first = msg.time_boot_ms
             if not asked and first is not None and msg.get_type() == "HEARTBEAT" and kinds["HEARTBEAT"] >= 2:
                 asked = True  # connect now, a second or more into the flight
-                gcs.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                          0, 0, 0, 0, 0, 0)  # fmt: skip
+                gcs.mav.command_long_send(
+                    1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0
+                )
                 gcs.mav.param_request_list_send(1, 1)
                 gcs.mav.mission_request_list_send(1, 1, 0)
             if asked and msg.get_type() in ("AUTOPILOT_VERSION", "PARAM_VALUE", "MISSION_COUNT", "COMMAND_ACK"):
@@ -502,7 +624,9 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     report = metrics["mavlink"]
     assert report["inbound_accepted"] >= 3 and report["replies_sent"] >= answers["PARAM_VALUE"].param_count + 3
-    assert report["packets_sent"] >= sum(kinds.values()) and metrics["run"]["real_time_factor"] == pytest.approx(300, rel=0.15)
+    assert report["packets_sent"] >= sum(kinds.values()) and metrics["run"]["real_time_factor"] == pytest.approx(
+        300, rel=0.15
+    )
     tlog = read_tlog(out / "flight.tlog")
     assert len(tlog.records) == report["tlog"]["packets"] and not tlog.truncated
     assert "MAVLink" in stdout and "inbound" in stdout
@@ -512,10 +636,28 @@ def test_unreachable_destinations_never_stop_the_flight(tmp_path):
     closed_tcp = free_port(socket.SOCK_STREAM)
     out = tmp_path / "fly"
     start = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.fly", "--schedule", write_schedule(tmp_path), "--out", out,
-                           "--no-figures", "--mavlink", "udpout:192.0.2.1:14550", "--mavlink",
-                           f"tcp:127.0.0.1:{closed_tcp}", "--speed", "max", "--quiet"],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "aether_fdm.fly",
+            "--schedule",
+            write_schedule(tmp_path),
+            "--out",
+            out,
+            "--no-figures",
+            "--mavlink",
+            "udpout:192.0.2.1:14550",
+            "--mavlink",
+            f"tcp:127.0.0.1:{closed_tcp}",
+            "--speed",
+            "max",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     assert time.monotonic() - start < 120
     metrics = json.loads((out / "metrics.json").read_text())
@@ -524,15 +666,18 @@ def test_unreachable_destinations_never_stop_the_flight(tmp_path):
     assert metrics["flown_h"] == pytest.approx(HOURS) and (out / "flight.tlog").stat().st_size > 10000
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--mavlink", "serial:/dev/ttyUSB0"], "expected udpout:HOST:PORT"),
-    (["--mavlink", "udpout:127.0.0.1"], "expected udpout:HOST:PORT"),
-    (["--mavlink", "udpout:127.0.0.1:99999"], "outside 1-65535"),
-    (["--mavlink", "udpout:no-such-host.invalid:14550"], "cannot resolve"),
-    (["--mavlink", "udpout:127.0.0.1:14550", "--signing-key", "missing.key"], "no such file"),
-    (["--speed", "10"], "--speed needs --mavlink"),
-    (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "-1"], "must be > 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--mavlink", "serial:/dev/ttyUSB0"], "expected udpout:HOST:PORT"),
+        (["--mavlink", "udpout:127.0.0.1"], "expected udpout:HOST:PORT"),
+        (["--mavlink", "udpout:127.0.0.1:99999"], "outside 1-65535"),
+        (["--mavlink", "udpout:no-such-host.invalid:14550"], "cannot resolve"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--signing-key", "missing.key"], "no such file"),
+        (["--speed", "10"], "--speed needs --mavlink"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "-1"], "must be > 0"),
+    ],
+)
 def test_fly_bad_telemetry_options_are_one_line_and_exit_2(tmp_path, capsys, args, message):
     out = tmp_path / "o"
     status = run(fly.main, ["--schedule", str(write_schedule(tmp_path)), "--out", str(out), *args])
@@ -546,8 +691,11 @@ def test_replay_sends_the_tlog_and_answers_from_it(tmp_path, seed, streamed):
     path.write_bytes(streamed.tel.tlog.getvalue())
     gcs, port = ground_station()
     status = {}
-    worker = threading.Thread(target=lambda: status.setdefault("rc", run(replay.main, [
-        str(path), "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "1200", "--quiet"])))  # fmt: skip
+    worker = threading.Thread(
+        target=lambda: status.setdefault(
+            "rc", run(replay.main, [str(path), "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "1200", "--quiet"])
+        )
+    )
     worker.start()
     got, asked, deadline = [], False, time.monotonic() + 60
     while worker.is_alive() and time.monotonic() < deadline:
@@ -573,8 +721,9 @@ def test_replay_sends_the_tlog_and_answers_from_it(tmp_path, seed, streamed):
     assert [m for m in got if m.get_type() == "HEARTBEAT"][-1].system_status == mav.MAV_STATE_POWEROFF
 
 
-@pytest.mark.parametrize("content, message", [(None, "no such tlog file"), (b"\x00" * 100, "not a tlog"),
-                                              (b"", "empty tlog")])  # fmt: skip
+@pytest.mark.parametrize(
+    "content, message", [(None, "no such tlog file"), (b"\x00" * 100, "not a tlog"), (b"", "empty tlog")]
+)
 def test_replay_bad_input_is_one_line_and_exit_2(tmp_path, capsys, content, message):
     path = tmp_path / "x.tlog"
     if content is not None:

@@ -90,7 +90,9 @@ def test_indicators_follow_the_metrics(planned, drifting):
     assert np.allclose(indicator(fig, "altitude_ok")[1], green)
     # the same schedule with every constraint met reads OK throughout
     scenario, plan, traj, metrics = planned
-    fig = plots.plot_convergence(scenario, {**metrics, "battery_ok": True, "altitude_ok": True, "station_ok": True}, plan)
+    fig = plots.plot_convergence(
+        scenario, {**metrics, "battery_ok": True, "altitude_ok": True, "station_ok": True}, plan
+    )
     assert [indicator(fig, k)[0] for k in ("battery_ok", "altitude_ok", "station_ok")] == ["OK"] * 3
 
 

@@ -10,7 +10,6 @@ from aether_fdm.metrics import compute_metrics
 from aether_fdm.planner import optimize_schedule, search_box, swarm_cost
 from aether_fdm.pso import PSOOptions, compass_search, compute_position, difference, minimize
 
-
 CENTRE = np.linspace(-2.0, 2.0, 36)
 
 
@@ -44,13 +43,17 @@ def test_circular_dimension_wraps_and_takes_the_short_way():
 def test_pso_optimises_a_circular_minimum_across_the_wrap():
     # minimum at heading 0 rad: a clipping optimiser stalls at the box edge, a wrapping one does not
     cost = lambda x: 1.0 - np.cos(x[:, 0]) + (x[:, 1] - 0.3) ** 2  # noqa: E731
-    res = minimize(cost, [0.0, 0.0], [2 * math.pi, 1.0], PSOOptions(20, 100), np.random.default_rng(2), circular=[True, False])
+    res = minimize(
+        cost, [0.0, 0.0], [2 * math.pi, 1.0], PSOOptions(20, 100), np.random.default_rng(2), circular=[True, False]
+    )
     assert min(res.x[0], 2 * math.pi - res.x[0]) < 1e-3 and res.fun < 1e-6
 
 
 def test_compass_search_polishes_a_quadratic():
     f = lambda x: np.sum((x - 0.123) ** 2, axis=1)  # noqa: E731
-    x, fx, nfev, hist = compass_search(f, np.zeros(6), float(f(np.zeros((1, 6)))[0]), np.full(6, -1.0), np.full(6, 1.0), 0.1, 60)
+    x, fx, nfev, hist = compass_search(
+        f, np.zeros(6), float(f(np.zeros((1, 6)))[0]), np.full(6, -1.0), np.full(6, 1.0), 0.1, 60
+    )
     assert fx < 1e-8 and nfev == 60 * 12 and np.all(np.diff(hist) <= 0)
 
 
@@ -78,7 +81,10 @@ def test_stall_penalty_keeps_the_plan_above_stall(seed):
     from dataclasses import replace
 
     sc = replace(seed, cost=seed.cost._replace(stall_penalty=True)).with_options(particles=24, iterations=60)
-    free = compute_metrics(seed, kin.simulate_schedule(seed, optimize_schedule(seed.with_options(particles=24, iterations=60), seed=1).schedule))
+    free = compute_metrics(
+        seed,
+        kin.simulate_schedule(seed, optimize_schedule(seed.with_options(particles=24, iterations=60), seed=1).schedule),
+    )
     held = compute_metrics(sc, kin.simulate_schedule(sc, optimize_schedule(sc, seed=1).schedule))
     assert free["stall_time_pct"] > 30
     assert held["stall_time_pct"] < 0.2 * free["stall_time_pct"] and held["max_cl"] < 1.1 * seed.airframe.cl_max

@@ -28,7 +28,9 @@ def test_stall_floor_at_18_20_22_km(seed, altitude_km, v_stall):
     h = altitude_km * 1000.0
     assert stall_speed_mps(seed.airframe, density_kgpm3(h)) == pytest.approx(v_stall, abs=0.1)
     # equivalent-airspeed floor = true-airspeed floor at every altitude
-    assert stall_floor_mps(sc.guidance, h) == pytest.approx(1.15 * stall_speed_mps(seed.airframe, density_kgpm3(h)), rel=1e-9)
+    assert stall_floor_mps(sc.guidance, h) == pytest.approx(
+        1.15 * stall_speed_mps(seed.airframe, density_kgpm3(h)), rel=1e-9
+    )
     assert stall_floor_mps(seed.guidance, h) == 0.0  # the seed plans without it
 
 
@@ -74,7 +76,9 @@ def test_multi_day_horizon_keeps_the_ledger_closed(zephyr):
     m = compute_metrics(sc, traj)
     assert m["duration_h"] == pytest.approx(72.0) and traj.time_h[-1] == pytest.approx(72.0)
     assert m["energy_ledger_error_pct"] < 1e-9
-    days = [traj.solar_w[(traj.time_h >= d * 24) & (traj.time_h < d * 24 + 24)].sum() * traj.dt_s / 3600 for d in range(3)]
+    days = [
+        traj.solar_w[(traj.time_h >= d * 24) & (traj.time_h < d * 24 + 24)].sum() * traj.dt_s / 3600 for d in range(3)
+    ]
     assert days[1] == pytest.approx(days[0], rel=0.01) and days[2] < days[0]  # June days shorten after the solstice
 
 
@@ -82,13 +86,22 @@ def test_multi_day_horizon_keeps_the_ledger_closed(zephyr):
     "text, message",
     [
         ('base = "seed"\n[solar]\nmodel = "geometric"\n', "solar.day_of_year: missing"),
-        ('base = "zephyr-class"\n[solar]\nsunrise = { value = 6.0, unit = "h" }\n', "solar.sunrise: not used by the geometric model"),
+        (
+            'base = "zephyr-class"\n[solar]\nsunrise = { value = 6.0, unit = "h" }\n',
+            "solar.sunrise: not used by the geometric model",
+        ),
         ('base = "zephyr-class"\n[solar]\nday_of_year = 400\n', "solar.day_of_year: must be in [1, 366]"),
-        ('base = "zephyr-class"\n[battery]\ncapacity = { value = 10.0, unit = "kWh" }\n', "give either capacity, or cell_mass"),
+        (
+            'base = "zephyr-class"\n[battery]\ncapacity = { value = 10.0, unit = "kWh" }\n',
+            "give either capacity, or cell_mass",
+        ),
         ('base = "zephyr-class"\n[mass]\nother = { value = 9.0, unit = "kg" }\n', "the items add up to 77.5 kg"),
-        ('base = "zephyr-class"\n[solar]\npanel_area = { value = 30.0, unit = "m2" }\n', "does not fit on the 25 m2 wing"),
+        (
+            'base = "zephyr-class"\n[solar]\npanel_area = { value = 30.0, unit = "m2" }\n',
+            "does not fit on the 25 m2 wing",
+        ),
     ],
-)  # fmt: skip
+)
 def test_inconsistent_scenarios_are_errors(tmp_path, text, message):
     path = tmp_path / "s.toml"
     path.write_text(text)
@@ -98,8 +111,10 @@ def test_inconsistent_scenarios_are_errors(tmp_path, text, message):
 
 def test_a_seed_based_scenario_can_switch_to_the_geometric_sun(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('base = "seed"\n[solar]\nmodel = "geometric"\nday_of_year = 80\n'
-                    'irradiance = { value = 1361.0, unit = "W/m2" }\n')  # fmt: skip
+    path.write_text(
+        'base = "seed"\n[solar]\nmodel = "geometric"\nday_of_year = 80\n'
+        'irradiance = { value = 1361.0, unit = "W/m2" }\n'
+    )
     sc = load_scenario(path)
     assert sc.sun.model == GEOMETRIC and sc.sun.day_of_year == 80 and sc.sun.latitude_rad == 0.0
     # the equator at the equinox, top-of-atmosphere closed form S0 E0 24 / pi, less ~1.7 % of air above 20 km
@@ -127,8 +142,12 @@ def test_validate_command_end_to_end(tmp_path, seed):
     path = tmp_path / "seed.json"
     save_schedule(path, upwind_schedule(seed), scenario="seed")
     out = tmp_path / "v"
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.validate", "--schedule", path, "--hours", "1.5",
-                           "--out", out], capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "aether_fdm.validate", "--schedule", path, "--hours", "1.5", "--out", out],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 4, proc.stderr
     report = json.loads((out / "compare.json").read_text())
     assert not report["verdict"]["flyable"] and "survives 6-DoF: NO" in proc.stdout
@@ -138,7 +157,22 @@ def test_validate_command_end_to_end(tmp_path, seed):
     # the same day planned stall-aware survives
     aware = seed.with_options(stall_aware=True)
     save_schedule(path, upwind_schedule(aware), scenario="seed", planning={"stall_aware": True})
-    proc = subprocess.run([sys.executable, "-m", "aether_fdm.validate", "--schedule", path, "--hours", "1.5",
-                           "--out", tmp_path / "w", "--no-figures"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "aether_fdm.validate",
+            "--schedule",
+            path,
+            "--hours",
+            "1.5",
+            "--out",
+            tmp_path / "w",
+            "--no-figures",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "survives 6-DoF: YES" in proc.stdout

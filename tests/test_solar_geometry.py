@@ -115,10 +115,14 @@ def test_day_and_year_wrap():
 
 @pytest.mark.parametrize(
     "latitude_deg, day, expected_deg",
-    [(35.0, 172, 90.0 - abs(35.0 - OBLIQUITY_DEG)),  # 78.44
-     (35.0, 355, 90.0 - abs(35.0 + OBLIQUITY_DEG)),  # 31.56
-     (-35.0, 172, 31.56), (0.0, 172, 66.56), (66.56, 355, 0.0)],
-)  # fmt: skip
+    [
+        (35.0, 172, 90.0 - abs(35.0 - OBLIQUITY_DEG)),  # 78.44
+        (35.0, 355, 90.0 - abs(35.0 + OBLIQUITY_DEG)),  # 31.56
+        (-35.0, 172, 31.56),
+        (0.0, 172, 66.56),
+        (66.56, 355, 0.0),
+    ],
+)
 def test_solar_noon_elevation(latitude_deg, day, expected_deg):
     assert deg(sun_elevation_rad(rad(latitude_deg), day, 12.0)) == pytest.approx(expected_deg, abs=0.05)
 
@@ -220,8 +224,12 @@ def closed_form_daily_toa_wh_per_m2(latitude_rad, day):
     delta = noon_declination_rad(day)
     e0 = earth_sun_distance_factor(day_of_year_at(day, 12.0))
     h0 = math.acos(min(1.0, max(-1.0, -math.tan(latitude_rad) * math.tan(delta))))
-    return 24.0 / math.pi * SOLAR_CONSTANT_WPM2 * e0 * (
-        math.cos(latitude_rad) * math.cos(delta) * math.sin(h0) + h0 * math.sin(latitude_rad) * math.sin(delta)
+    return (
+        24.0
+        / math.pi
+        * SOLAR_CONSTANT_WPM2
+        * e0
+        * (math.cos(latitude_rad) * math.cos(delta) * math.sin(h0) + h0 * math.sin(latitude_rad) * math.sin(delta))
     )
 
 

@@ -10,7 +10,6 @@
 docs/mavlink.md describes what a ground station sees.
 """
 
-
 from ..errors import InputError
 from ..storage import read_input
 from .links import open_links, parse_endpoint
@@ -19,8 +18,18 @@ from .telemetry import FlightTelemetry, parse_speed
 from .tlog import read_tlog
 from .vehicle import Vehicle, VehicleInfo, signing_key, stream_rates
 
-__all__ = ["FlightTelemetry", "Vehicle", "VehicleInfo", "flight_info", "load_signing_key", "open_links",
-           "parse_endpoint", "parse_speed", "read_tlog", "stream_rates"]  # fmt: skip
+__all__ = [
+    "FlightTelemetry",
+    "Vehicle",
+    "VehicleInfo",
+    "flight_info",
+    "load_signing_key",
+    "open_links",
+    "parse_endpoint",
+    "parse_speed",
+    "read_tlog",
+    "stream_rates",
+]
 
 
 def flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz):

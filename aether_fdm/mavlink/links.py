@@ -44,8 +44,10 @@ def parse_endpoint(text):
     """Endpoint of a connection string; InputError naming what is wrong."""
     scheme, sep, rest = str(text).partition(":")
     if not sep or scheme.lower() not in KINDS:
-        raise InputError(f"--mavlink {text!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, udpbcast:ADDR:PORT, "
-                         "tcp:HOST:PORT or tcpin:HOST:PORT (serial ports and files are not supported)")  # fmt: skip
+        raise InputError(
+            f"--mavlink {text!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, udpbcast:ADDR:PORT, "
+            "tcp:HOST:PORT or tcpin:HOST:PORT (serial ports and files are not supported)"
+        )
     kind = KINDS[scheme.lower()]
     host, sep, port_text = rest.rpartition(":")
     if not sep or not host:

@@ -42,34 +42,53 @@ MODES = {  # custom_mode: (name, STATUSTEXT "NAME: text" on a change, <= 50 char
     MODE_STALL_PROTECT: ("STALL_PROTECT", "holding the stall airspeed floor"),
     MODE_BATTERY_EMPTY: ("BATTERY_EMPTY", "motors on spare solar power only"),
 }
-BASE_MODE = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-             | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED)  # fmt: skip
+BASE_MODE = (
+    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+    | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+)
 LOW_SOC_MARGIN = 0.10  # BATTERY_STATUS says LOW within 10 points above the scenario's floor
 # sensors and controllers the simulated aircraft has (SYS_STATUS), all enabled and healthy
 # except the battery below its floor
-SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-           | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
-           | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-           | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
-           | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-           | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)  # fmt: skip
+SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+)
 # AUTOPILOT_VERSION.capabilities; not FTP, which is NAKed (MAVProxy then asks PARAM_REQUEST_LIST)
-CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)  # fmt: skip
+CAPABILITIES = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+)
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
 
 # record columns
 _T_H, _X, _Y, _Z, _DIST = _COL["time_h"], _COL["x_m"], _COL["y_m"], _COL["altitude_m"], _COL["distance_m"]
-_TAS, _EAS, _HDG, _VN, _VE, _VZ = (_COL[c] for c in ("airspeed_mps", "eas_mps", "heading_rad", "ground_north_mps",
-                                                       "ground_east_mps", "climb_mps"))  # fmt: skip
-_WN, _WE, _SOLAR, _OUT, _ENERGY, _SOC = (_COL[c] for c in ("wind_north_mps", "wind_east_mps", "solar_w", "out_w",
-                                                            "energy_wh", "soc"))  # fmt: skip
+_TAS, _EAS, _HDG, _VN, _VE, _VZ = (
+    _COL[c] for c in ("airspeed_mps", "eas_mps", "heading_rad", "ground_north_mps", "ground_east_mps", "climb_mps")
+)
+_WN, _WE, _SOLAR, _OUT, _ENERGY, _SOC = (
+    _COL[c] for c in ("wind_north_mps", "wind_east_mps", "solar_w", "out_w", "energy_wh", "soc")
+)
 _ALPHA, _BETA, _SEG, _ROLL, _PITCH = (_COL[c] for c in ("alpha", "beta", "segment", "roll_rad", "pitch_attitude_rad"))
-_THROTTLE, _STALL_PROT, _AS_CMD, _HDG_CMD = (_COL[c] for c in ("throttle", "stall_protection", "airspeed_cmd_mps",
-                                                                "heading_cmd_rad"))  # fmt: skip
+_THROTTLE, _STALL_PROT, _AS_CMD, _HDG_CMD = (
+    _COL[c] for c in ("throttle", "stall_protection", "airspeed_cmd_mps", "heading_cmd_rad")
+)
 
 
 def _int(value, lo, hi, invalid):
@@ -130,8 +149,9 @@ def vehicle_state(row, battery):
 
 
 def heartbeat(custom_mode, status):
-    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, BASE_MODE,
-                                             custom_mode, status, 3)  # fmt: skip
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, BASE_MODE, custom_mode, status, 3
+    )
 
 
 def statustext(severity, text):
@@ -141,20 +161,24 @@ def statustext(severity, text):
 def version_number(version=__version__):
     """AUTOPILOT_VERSION.flight_sw_version: major, minor, patch, FIRMWARE_VERSION_TYPE bytes."""
     parts = [int(p) if p.isdigit() else 0 for p in version.split(".")[:3]] + [0, 0, 0]
-    return (parts[0] & 255) << 24 | (parts[1] & 255) << 16 | (parts[2] & 255) << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+    return (
+        (parts[0] & 255) << 24 | (parts[1] & 255) << 16 | (parts[2] & 255) << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+    )
 
 
 def autopilot_version():
-    return mavlink.MAVLink_autopilot_version_message(CAPABILITIES, version_number(), 0, 0, 0, [0] * 8, [0] * 8,
-                                                     [0] * 8, 0, 0, 0, [0] * 18)  # fmt: skip
+    return mavlink.MAVLink_autopilot_version_message(
+        CAPABILITIES, version_number(), 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0, [0] * 18
+    )
 
 
 def home_position(station, time_usec=0):
     """HOME_POSITION: the station's ground point, at sea level (the scenario has no terrain), so
     that a ground station's relative altitude is the altitude above mean sea level."""
     lat, lon = _e7(station.latitude_deg), _e7(station.longitude_deg)
-    return mavlink.MAVLink_home_position_message(lat, lon, 0, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
-                                                 time_usec)  # fmt: skip
+    return mavlink.MAVLink_home_position_message(
+        lat, lon, 0, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, time_usec
+    )
 
 
 def _e7(deg):
@@ -168,45 +192,84 @@ def scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz):
     """The read-only PARAM set: (name <= 16 characters, value) of the scenario as flown,
     units in the names (percentages as %). Served as MAV_PARAM_TYPE_REAL32 in this order
     (the index)."""
-    a, b, s, st, bd, g, f = (scenario.airframe, scenario.battery, scenario.sun, scenario.station, scenario.bounds,
-                             scenario.guidance, scenario.fdm)  # fmt: skip
+    a, b, s, st, bd, g, f = (
+        scenario.airframe,
+        scenario.battery,
+        scenario.sun,
+        scenario.station,
+        scenario.bounds,
+        scenario.guidance,
+        scenario.fdm,
+    )
     deg = math.degrees
     params = [
-        ("AIR_MASS_KG", a.mass_kg), ("AIR_WING_M2", a.wing_area_m2), ("AIR_ASPECT", a.aspect_ratio),
-        ("AIR_OSWALD", a.oswald_efficiency), ("AIR_CD0", a.cd0), ("AIR_CL_MAX", a.cl_max),
-        ("AIR_PROP_EFF_PCT", 100 * a.prop_efficiency), ("AIR_AVIONICS_W", a.avionics_power_w),
-        ("BATT_CAP_WH", b.capacity_wh), ("BATT_SOC0_PCT", 100 * b.initial_soc), ("BATT_FLOOR_PCT", 100 * b.min_soc),
-        ("BATT_CHG_EFF_PCT", 100 * b.charge_efficiency), ("BATT_DIS_EFF_PCT", 100 * b.discharge_efficiency),
-        ("SUN_PANEL_M2", s.panel_area_m2), ("SUN_EFF_PCT", 100 * s.panel_efficiency),
-        ("SUN_IRRAD_WPM2", s.irradiance_wpm2), ("SUN_RISE_H", getattr(s, "sunrise_h", None)),
-        ("SUN_SET_H", getattr(s, "sunset_h", None)), ("SUN_DAY_OF_YEAR", getattr(s, "day_of_year", None)),
-        ("STN_LAT_DEG", st.latitude_deg), ("STN_LON_DEG", st.longitude_deg), ("STN_RADIUS_M", st.radius_m),
-        ("STN_ALT_MIN_M", st.altitude_min_m), ("STN_ALT_MAX_M", st.altitude_max_m),
-        ("STN_ALT_INIT_M", st.initial_altitude_m), ("STN_ALT_TGT_M", st.target_altitude_m),
-        ("LIM_AS_MIN_MPS", bd.airspeed_min_mps), ("LIM_AS_MAX_MPS", bd.airspeed_max_mps),
-        ("LIM_PIT_MIN_DEG", deg(bd.pitch_min_rad)), ("LIM_PIT_MAX_DEG", deg(bd.pitch_max_rad)),
-        ("GUID_ENABLED", 1.0 if closed_loop else 0.0), ("GUID_A_START_M", g.alpha_start_m),
-        ("GUID_A_FULL_M", g.alpha_full_m), ("GUID_KP_RAD_M", g.kp_rad_per_m), ("GUID_B_START_M", g.beta_start_m),
+        ("AIR_MASS_KG", a.mass_kg),
+        ("AIR_WING_M2", a.wing_area_m2),
+        ("AIR_ASPECT", a.aspect_ratio),
+        ("AIR_OSWALD", a.oswald_efficiency),
+        ("AIR_CD0", a.cd0),
+        ("AIR_CL_MAX", a.cl_max),
+        ("AIR_PROP_EFF_PCT", 100 * a.prop_efficiency),
+        ("AIR_AVIONICS_W", a.avionics_power_w),
+        ("BATT_CAP_WH", b.capacity_wh),
+        ("BATT_SOC0_PCT", 100 * b.initial_soc),
+        ("BATT_FLOOR_PCT", 100 * b.min_soc),
+        ("BATT_CHG_EFF_PCT", 100 * b.charge_efficiency),
+        ("BATT_DIS_EFF_PCT", 100 * b.discharge_efficiency),
+        ("SUN_PANEL_M2", s.panel_area_m2),
+        ("SUN_EFF_PCT", 100 * s.panel_efficiency),
+        ("SUN_IRRAD_WPM2", s.irradiance_wpm2),
+        ("SUN_RISE_H", getattr(s, "sunrise_h", None)),
+        ("SUN_SET_H", getattr(s, "sunset_h", None)),
+        ("SUN_DAY_OF_YEAR", getattr(s, "day_of_year", None)),
+        ("STN_LAT_DEG", st.latitude_deg),
+        ("STN_LON_DEG", st.longitude_deg),
+        ("STN_RADIUS_M", st.radius_m),
+        ("STN_ALT_MIN_M", st.altitude_min_m),
+        ("STN_ALT_MAX_M", st.altitude_max_m),
+        ("STN_ALT_INIT_M", st.initial_altitude_m),
+        ("STN_ALT_TGT_M", st.target_altitude_m),
+        ("LIM_AS_MIN_MPS", bd.airspeed_min_mps),
+        ("LIM_AS_MAX_MPS", bd.airspeed_max_mps),
+        ("LIM_PIT_MIN_DEG", deg(bd.pitch_min_rad)),
+        ("LIM_PIT_MAX_DEG", deg(bd.pitch_max_rad)),
+        ("GUID_ENABLED", 1.0 if closed_loop else 0.0),
+        ("GUID_A_START_M", g.alpha_start_m),
+        ("GUID_A_FULL_M", g.alpha_full_m),
+        ("GUID_KP_RAD_M", g.kp_rad_per_m),
+        ("GUID_B_START_M", g.beta_start_m),
         ("GUID_B_FULL_M", g.beta_full_m),
-        ("FDM_RATE_HZ", rate_hz), ("FDM_GUID_RATE_HZ", f.guidance_rate_hz), ("FDM_STALL_MARGIN", f.stall_margin),
-        ("FDM_BANK_LIM_DEG", deg(f.bank_limit_rad)), ("FDM_MOT_EFF_PCT", 100 * f.motor_efficiency),
+        ("FDM_RATE_HZ", rate_hz),
+        ("FDM_GUID_RATE_HZ", f.guidance_rate_hz),
+        ("FDM_STALL_MARGIN", f.stall_margin),
+        ("FDM_BANK_LIM_DEG", deg(f.bank_limit_rad)),
+        ("FDM_MOT_EFF_PCT", 100 * f.motor_efficiency),
         ("FDM_LOST_ALT_M", f.lost_altitude_m),
-        ("SCHED_SEGMENTS", schedule.n_segments), ("SCHED_SEG_H", schedule.segment_h),
-        ("SCHED_START_H", scenario.mission.start_time_h), ("FLIGHT_H", hours),
-    ]  # fmt: skip
+        ("SCHED_SEGMENTS", schedule.n_segments),
+        ("SCHED_SEG_H", schedule.segment_h),
+        ("SCHED_START_H", scenario.mission.start_time_h),
+        ("FLIGHT_H", hours),
+    ]
     w = scenario.wind
     if hasattr(w, "base_mps"):  # the linear-shear field (the only one today)
-        params += [("WIND_BASE_MPS", w.base_mps), ("WIND_AMP_MPS", w.amplitude_mps), ("WIND_PHASE_H", w.phase_h),
-                   ("WIND_PERIOD_H", w.period_h), ("WIND_SHR_MPS_KM", 1e3 * w.shear_per_s),
-                   ("WIND_REF_ALT_M", w.reference_altitude_m), ("WIND_DIR_DEG", deg(w.direction_rad))]  # fmt: skip
+        params += [
+            ("WIND_BASE_MPS", w.base_mps),
+            ("WIND_AMP_MPS", w.amplitude_mps),
+            ("WIND_PHASE_H", w.phase_h),
+            ("WIND_PERIOD_H", w.period_h),
+            ("WIND_SHR_MPS_KM", 1e3 * w.shear_per_s),
+            ("WIND_REF_ALT_M", w.reference_altitude_m),
+            ("WIND_DIR_DEG", deg(w.direction_rad)),
+        ]
     # what a model does not use (a half-sine day has no day of year) is left out
     return tuple((name, float(v)) for name, v in params if v is not None and math.isfinite(float(v)))
 
 
 def param_value(params, index):
     name, value = params[index]
-    return mavlink.MAVLink_param_value_message(name.encode("ascii"), value, mavlink.MAV_PARAM_TYPE_REAL32,
-                                               len(params), index)  # fmt: skip
+    return mavlink.MAVLink_param_value_message(
+        name.encode("ascii"), value, mavlink.MAV_PARAM_TYPE_REAL32, len(params), index
+    )
 
 
 # ---------------------------------------------------------------- mission
@@ -228,23 +291,60 @@ class MissionItem(NamedTuple):
     autocontinue: int = 1
 
     def message(self, seq, mission_type, target_system=0, target_component=0):
-        return mavlink.MAVLink_mission_item_int_message(target_system, target_component, seq, self.frame, self.command,
-                                                        self.current, self.autocontinue, self.param1, self.param2,
-                                                        self.param3, self.param4, self.x, self.y, self.z,
-                                                        mission_type)  # fmt: skip
+        return mavlink.MAVLink_mission_item_int_message(
+            target_system,
+            target_component,
+            seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            self.x,
+            self.y,
+            self.z,
+            mission_type,
+        )
 
     def float_message(self, seq, mission_type, target_system=0, target_component=0):
         """The deprecated MISSION_ITEM (degrees as floats), for ground stations that ask for it."""
         scale = 1e-7 if self.frame == mavlink.MAV_FRAME_GLOBAL else 1.0
-        return mavlink.MAVLink_mission_item_message(target_system, target_component, seq, self.frame, self.command,
-                                                    self.current, self.autocontinue, self.param1, self.param2,
-                                                    self.param3, self.param4, self.x * scale, self.y * scale, self.z,
-                                                    mission_type)  # fmt: skip
+        return mavlink.MAVLink_mission_item_message(
+            target_system,
+            target_component,
+            seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            self.x * scale,
+            self.y * scale,
+            self.z,
+            mission_type,
+        )
 
     @classmethod
     def from_message(cls, msg):
-        return cls(msg.frame, msg.command, msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
-                   msg.current, msg.autocontinue)  # fmt: skip
+        return cls(
+            msg.frame,
+            msg.command,
+            msg.param1,
+            msg.param2,
+            msg.param3,
+            msg.param4,
+            msg.x,
+            msg.y,
+            msg.z,
+            msg.current,
+            msg.autocontinue,
+        )
 
 
 @dataclass(frozen=True)
@@ -301,8 +401,17 @@ def mission_plan(scenario, schedule, planned, hours):
     def waypoint(t_s):
         k = min(planned.n_steps, max(0, int(round(t_s / planned.dt_s))))
         lat, lon = geodetic_from_local(planned.x_m[k], planned.y_m[k], st.latitude_deg, st.longitude_deg)
-        return MissionItem(mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.0, math.nan,
-                           _e7(lat), _e7(lon), float(planned.altitude_m[k]))  # fmt: skip
+        return MissionItem(
+            mavlink.MAV_FRAME_GLOBAL,
+            mavlink.MAV_CMD_NAV_WAYPOINT,
+            0.0,
+            0.0,
+            0.0,
+            math.nan,
+            _e7(lat),
+            _e7(lon),
+            float(planned.altitude_m[k]),
+        )
 
     items, wp_times, wp_seqs = [waypoint(0.0)._replace(current=1)], [0.0], [0]
     speed_segment = -1
@@ -310,13 +419,35 @@ def mission_plan(scenario, schedule, planned, hours):
         seg = min(int(times[j - 1] / segment_s + 1e-9), schedule.n_segments - 1)
         if seg != speed_segment:  # a new segment starts before this waypoint: its airspeed first
             speed_segment = seg
-            items.append(MissionItem(mavlink.MAV_FRAME_MISSION, mavlink.MAV_CMD_DO_CHANGE_SPEED, 0.0,
-                                     float(schedule.airspeed_mps[seg]), -1.0, 0.0, 0, 0, 0.0))  # fmt: skip
+            items.append(
+                MissionItem(
+                    mavlink.MAV_FRAME_MISSION,
+                    mavlink.MAV_CMD_DO_CHANGE_SPEED,
+                    0.0,
+                    float(schedule.airspeed_mps[seg]),
+                    -1.0,
+                    0.0,
+                    0,
+                    0,
+                    0.0,
+                )
+            )
         wp_seqs.append(len(items))
         wp_times.append(times[j])
         items.append(waypoint(times[j]))
-    fence = (MissionItem(mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, float(st.radius_m),
-                         0.0, 0.0, 0.0, _e7(st.latitude_deg), _e7(st.longitude_deg), 0.0),)  # fmt: skip
+    fence = (
+        MissionItem(
+            mavlink.MAV_FRAME_GLOBAL,
+            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+            float(st.radius_m),
+            0.0,
+            0.0,
+            0.0,
+            _e7(st.latitude_deg),
+            _e7(st.longitude_deg),
+            0.0,
+        ),
+    )
     return MissionPlan(tuple(items), tuple(wp_times), tuple(wp_seqs), fence)
 
 
@@ -331,9 +462,21 @@ class MessageBuilder:
     guidance tick: the record holds no body rates). Missing ``prev`` gives zero rates.
     """
 
-    NAMES = ("HEARTBEAT", "SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD",
-             "BATTERY_STATUS", "HOME_POSITION", "EXTENDED_SYS_STATE", "WIND_COV", "MISSION_CURRENT",
-             "HIGH_LATENCY2")  # fmt: skip
+    NAMES = (
+        "HEARTBEAT",
+        "SYS_STATUS",
+        "SYSTEM_TIME",
+        "GPS_RAW_INT",
+        "ATTITUDE",
+        "GLOBAL_POSITION_INT",
+        "VFR_HUD",
+        "BATTERY_STATUS",
+        "HOME_POSITION",
+        "EXTENDED_SYS_STATE",
+        "WIND_COV",
+        "MISSION_CURRENT",
+        "HIGH_LATENCY2",
+    )
 
     def __init__(self, scenario, epoch_us, mission=None):
         self.scenario = scenario
@@ -375,8 +518,9 @@ class MessageBuilder:
     def _sys_status(self, t_s, row, prev):
         health = SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_BATTERY if row[_SOC] < self.battery.min_soc else SENSORS
         # no voltage or current model: UINT16_MAX and -1 say "not sent"
-        return mavlink.MAVLink_sys_status_message(SENSORS, SENSORS, health, 0, UINT16_MAX, -1,
-                                                  _int(100 * row[_SOC], 0, 100, -1), 0, 0, 0, 0, 0, 0)  # fmt: skip
+        return mavlink.MAVLink_sys_status_message(
+            SENSORS, SENSORS, health, 0, UINT16_MAX, -1, _int(100 * row[_SOC], 0, 100, -1), 0, 0, 0, 0, 0, 0
+        )
 
     def _system_time(self, t_s, row, prev):
         return mavlink.MAVLink_system_time_message(self._time_usec(t_s), self._boot_ms(t_s))
@@ -386,9 +530,17 @@ class MessageBuilder:
         vn, ve = row[_VN], row[_VE]
         # the simulated truth: a 3D fix of unknown accuracy and satellite count
         return mavlink.MAVLink_gps_raw_int_message(
-            self._time_usec(t_s), mavlink.GPS_FIX_TYPE_3D_FIX, lat, lon, _int(row[_Z] * 1e3, -(2**31), 2**31 - 1, 0),
-            UINT16_MAX, UINT16_MAX, _int(100 * math.hypot(vn, ve), 0, UINT16_MAX - 1, UINT16_MAX),
-            _cdeg(math.atan2(ve, vn)), 255)  # fmt: skip
+            self._time_usec(t_s),
+            mavlink.GPS_FIX_TYPE_3D_FIX,
+            lat,
+            lon,
+            _int(row[_Z] * 1e3, -(2**31), 2**31 - 1, 0),
+            UINT16_MAX,
+            UINT16_MAX,
+            _int(100 * math.hypot(vn, ve), 0, UINT16_MAX - 1, UINT16_MAX),
+            _cdeg(math.atan2(ve, vn)),
+            255,
+        )
 
     def _attitude(self, t_s, row, prev):
         roll, pitch, heading = row[_ROLL], row[_PITCH], row[_HDG]
@@ -396,8 +548,11 @@ class MessageBuilder:
         if prev is not None:
             dt_s = (row[_T_H] - prev[_T_H]) * 3600.0
             if dt_s > 0:
-                rates = ((roll - prev[_ROLL]) / dt_s, (pitch - prev[_PITCH]) / dt_s,
-                         _wrap_pi(heading - prev[_HDG]) / dt_s)  # fmt: skip
+                rates = (
+                    (roll - prev[_ROLL]) / dt_s,
+                    (pitch - prev[_PITCH]) / dt_s,
+                    _wrap_pi(heading - prev[_HDG]) / dt_s,
+                )
         return mavlink.MAVLink_attitude_message(self._boot_ms(t_s), roll, pitch, _wrap_pi(heading), *rates)
 
     def _global_position_int(self, t_s, row, prev):
@@ -406,14 +561,19 @@ class MessageBuilder:
         cms = lambda v: _int(100 * v, -INT16_MAX, INT16_MAX, 0)  # noqa: E731
         # home is at sea level: relative altitude = altitude above mean sea level
         return mavlink.MAVLink_global_position_int_message(
-            self._boot_ms(t_s), lat, lon, alt_mm, alt_mm, cms(row[_VN]), cms(row[_VE]), cms(-row[_VZ]),
-            _cdeg(row[_HDG]))  # fmt: skip
+            self._boot_ms(t_s), lat, lon, alt_mm, alt_mm, cms(row[_VN]), cms(row[_VE]), cms(-row[_VZ]), _cdeg(row[_HDG])
+        )
 
     def _vfr_hud(self, t_s, row, prev):
         # airspeed: equivalent airspeed (~ calibrated at HAPS Mach numbers), what MAVLink asks for
-        return mavlink.MAVLink_vfr_hud_message(row[_EAS], math.hypot(row[_VN], row[_VE]),
-                                               _int(_deg360(row[_HDG]), 0, 360, 0) % 360,
-                                               _int(100 * row[_THROTTLE], 0, 100, 0), row[_Z], row[_VZ])  # fmt: skip
+        return mavlink.MAVLink_vfr_hud_message(
+            row[_EAS],
+            math.hypot(row[_VN], row[_VE]),
+            _int(_deg360(row[_HDG]), 0, 360, 0) % 360,
+            _int(100 * row[_THROTTLE], 0, 100, 0),
+            row[_Z],
+            row[_VZ],
+        )
 
     def _battery_status(self, t_s, row, prev):
         b = self.battery
@@ -422,26 +582,42 @@ class MessageBuilder:
         remaining_s = _int(energy_wh * b.discharge_efficiency * 3600.0 / net_w, 0, 2**31 - 1, 0) if net_w > 0 else 0
         consumed_hj = _int((b.initial_soc * b.capacity_wh - energy_wh) * 36.0, -(2**31), 2**31 - 1, -1)  # 1 Wh = 36 hJ
         return mavlink.MAVLink_battery_status_message(
-            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_UNKNOWN, INT16_MAX, [UINT16_MAX] * 10, -1,
-            -1, consumed_hj, _int(100 * row[_SOC], 0, 100, -1), remaining_s, charge_state(row, b), [0] * 4,
-            mavlink.MAV_BATTERY_MODE_UNKNOWN, 0)  # fmt: skip
+            0,
+            mavlink.MAV_BATTERY_FUNCTION_ALL,
+            mavlink.MAV_BATTERY_TYPE_UNKNOWN,
+            INT16_MAX,
+            [UINT16_MAX] * 10,
+            -1,
+            -1,
+            consumed_hj,
+            _int(100 * row[_SOC], 0, 100, -1),
+            remaining_s,
+            charge_state(row, b),
+            [0] * 4,
+            mavlink.MAV_BATTERY_MODE_UNKNOWN,
+            0,
+        )
 
     def _home_position(self, t_s, row, prev):
         return home_position(self.station, self._time_usec(t_s))
 
     def _extended_sys_state(self, t_s, row, prev):
-        return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR)
+        return mavlink.MAVLink_extended_sys_state_message(
+            mavlink.MAV_VTOL_STATE_UNDEFINED, mavlink.MAV_LANDED_STATE_IN_AIR
+        )
 
     def _wind_cov(self, t_s, row, prev):
         # the wind the model blows (toward north/east); no variability or accuracy estimate
-        return mavlink.MAVLink_wind_cov_message(self._time_usec(t_s), row[_WN], row[_WE], 0.0, math.nan, math.nan,
-                                                row[_Z], 0.0, 0.0)  # fmt: skip
+        return mavlink.MAVLink_wind_cov_message(
+            self._time_usec(t_s), row[_WN], row[_WE], 0.0, math.nan, math.nan, row[_Z], 0.0, 0.0
+        )
 
     def _mission_current(self, t_s, row, prev):
         if self.mission is None or not self.mission.items:
             return None
-        return mavlink.MAVLink_mission_current_message(self.mission.current_seq(t_s), len(self.mission.items),
-                                                       mavlink.MISSION_STATE_ACTIVE, 1)  # fmt: skip
+        return mavlink.MAVLink_mission_current_message(
+            self.mission.current_seq(t_s), len(self.mission.items), mavlink.MISSION_STATE_ACTIVE, 1
+        )
 
     def _high_latency2(self, t_s, row, prev):
         lat, lon = self._lat_lon_e7(row)
@@ -455,11 +631,31 @@ class MessageBuilder:
         failures = mavlink.HL_FAILURE_FLAG_BATTERY if row[_SOC] < self.battery.min_soc else 0
         int8 = lambda v: (v + 128) % 256 - 128  # noqa: E731  custom fields are int8: wrap
         return mavlink.MAVLink_high_latency2_message(
-            self._boot_ms(t_s), mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, mode, lat, lon,
-            _int(row[_Z], -INT16_MAX, INT16_MAX, 0), _int(self.station.target_altitude_m, -INT16_MAX, INT16_MAX, 0),
-            half_deg(row[_HDG]), half_deg(row[_HDG_CMD]), _int(row[_DIST] / 10.0, 0, UINT16_MAX, UINT16_MAX),
-            _int(100 * row[_THROTTLE], 0, 100, 0), x5(eas), x5(row[_AS_CMD] * ratio), x5(math.hypot(row[_VN], row[_VE])),
-            x5(math.hypot(wn, we)), half_deg(math.atan2(-we, -wn)), 0, 0, _int(temp_k - 273.15, -128, 127, 0),
-            _int(10 * row[_VZ], -128, 127, 0), _int(100 * row[_SOC], 0, 100, -1),
-            self.mission.current_seq(t_s) if self.mission is not None else 0, failures,
-            _int(100 * row[_ALPHA], 0, 100, 0), _int(100 * row[_BETA], 0, 100, 0), int8(_int(row[_SEG], 0, 2**16, 0)))  # fmt: skip
+            self._boot_ms(t_s),
+            mavlink.MAV_TYPE_FIXED_WING,
+            mavlink.MAV_AUTOPILOT_GENERIC,
+            mode,
+            lat,
+            lon,
+            _int(row[_Z], -INT16_MAX, INT16_MAX, 0),
+            _int(self.station.target_altitude_m, -INT16_MAX, INT16_MAX, 0),
+            half_deg(row[_HDG]),
+            half_deg(row[_HDG_CMD]),
+            _int(row[_DIST] / 10.0, 0, UINT16_MAX, UINT16_MAX),
+            _int(100 * row[_THROTTLE], 0, 100, 0),
+            x5(eas),
+            x5(row[_AS_CMD] * ratio),
+            x5(math.hypot(row[_VN], row[_VE])),
+            x5(math.hypot(wn, we)),
+            half_deg(math.atan2(-we, -wn)),
+            0,
+            0,
+            _int(temp_k - 273.15, -128, 127, 0),
+            _int(10 * row[_VZ], -128, 127, 0),
+            _int(100 * row[_SOC], 0, 100, -1),
+            self.mission.current_seq(t_s) if self.mission is not None else 0,
+            failures,
+            _int(100 * row[_ALPHA], 0, 100, 0),
+            _int(100 * row[_BETA], 0, 100, 0),
+            int8(_int(row[_SEG], 0, 2**16, 0)),
+        )

@@ -15,15 +15,34 @@ STATUSTEXT and the last HEARTBEAT (POWEROFF, or EMERGENCY when the aircraft was 
 import math
 import time
 
-from .messages import (MODE_BATTERY_EMPTY, MODE_STALL_PROTECT, MODES, MessageBuilder, autopilot_version, heartbeat,
-                       home_position, mavlink, param_value, statustext, vehicle_state)  # fmt: skip
+from .messages import (
+    MODE_BATTERY_EMPTY,
+    MODE_STALL_PROTECT,
+    MODES,
+    MessageBuilder,
+    autopilot_version,
+    heartbeat,
+    home_position,
+    mavlink,
+    param_value,
+    statustext,
+    vehicle_state,
+)
 from .tlog import TlogWriter
 
 TLOG_FAST_S = 5.0
 TLOG_SLOW_S = 30.0
 FAST = ("HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD")
-SLOW = ("SYS_STATUS", "GPS_RAW_INT", "BATTERY_STATUS", "EXTENDED_SYS_STATE", "WIND_COV", "SYSTEM_TIME",
-        "HOME_POSITION", "MISSION_CURRENT")  # fmt: skip
+SLOW = (
+    "SYS_STATUS",
+    "GPS_RAW_INT",
+    "BATTERY_STATUS",
+    "EXTENDED_SYS_STATE",
+    "WIND_COV",
+    "SYSTEM_TIME",
+    "HOME_POSITION",
+    "MISSION_CURRENT",
+)
 MAX_LAG_S = 1.0  # paced flights more than this behind the wall clock resume from now, not in a rush
 
 
@@ -62,8 +81,18 @@ class FlightTelemetry:
     ``vehicle``: a Vehicle or None (tlog only); ``speed``: x real time, None = unpaced.
     """
 
-    def __init__(self, scenario, info, mission=None, vehicle=None, speed=None, high_latency=False,
-                 epoch_us=None, clock=time.monotonic, sleep=time.sleep):  # fmt: skip
+    def __init__(
+        self,
+        scenario,
+        info,
+        mission=None,
+        vehicle=None,
+        speed=None,
+        high_latency=False,
+        epoch_us=None,
+        clock=time.monotonic,
+        sleep=time.sleep,
+    ):
         self.scenario = scenario
         self.battery = scenario.battery
         self.info = info
@@ -139,9 +168,11 @@ class FlightTelemetry:
             texts.append((mavlink.MAV_SEVERITY_WARNING if warn else mavlink.MAV_SEVERITY_INFO, f"{name}: {text}"))
         if old is not None and old[1] != new[1]:
             floor = 100 * self.battery.min_soc
-            texts.append((mavlink.MAV_SEVERITY_CRITICAL, f"battery below the {floor:g} % floor")
-                         if new[1] == mavlink.MAV_STATE_CRITICAL else
-                         (mavlink.MAV_SEVERITY_INFO, f"battery back above the {floor:g} % floor"))  # fmt: skip
+            texts.append(
+                (mavlink.MAV_SEVERITY_CRITICAL, f"battery below the {floor:g} % floor")
+                if new[1] == mavlink.MAV_STATE_CRITICAL
+                else (mavlink.MAV_SEVERITY_INFO, f"battery back above the {floor:g} % floor")
+            )
         for severity, text in texts:
             msg = statustext(severity, text)
             self.tlog.record(t_s, msg)

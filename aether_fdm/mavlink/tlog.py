@@ -43,8 +43,12 @@ class TlogWriter:
         return bytes(self.buf)
 
     def report(self):
-        return {"packets": sum(self.counts.values()), "bytes": len(self.buf), "messages": dict(sorted(self.counts.items())),
-                "encode_errors": self.encode_errors}  # fmt: skip
+        return {
+            "packets": sum(self.counts.values()),
+            "bytes": len(self.buf),
+            "messages": dict(sorted(self.counts.items())),
+            "encode_errors": self.encode_errors,
+        }
 
 
 def _packet_size(data, i):
@@ -54,7 +58,11 @@ def _packet_size(data, i):
     if magic == mavlink.PROTOCOL_MARKER_V2:
         if i + 3 > len(data):
             return -1
-        return 12 + data[i + 1] + (mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if data[i + 2] & mavlink.MAVLINK_IFLAG_SIGNED else 0)
+        return (
+            12
+            + data[i + 1]
+            + (mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if data[i + 2] & mavlink.MAVLINK_IFLAG_SIGNED else 0)
+        )
     if magic == mavlink.PROTOCOL_MARKER_V1:
         if i + 2 > len(data):
             return -1

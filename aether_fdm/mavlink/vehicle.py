@@ -26,9 +26,18 @@ from dataclasses import dataclass, field
 from .messages import COMPONENT_ID, SYSTEM_ID, MissionItem, autopilot_version, mavlink, param_value
 
 LIVE_RATES_HZ = {
-    "HEARTBEAT": 1.0, "ATTITUDE": 15.0, "GLOBAL_POSITION_INT": 5.0, "VFR_HUD": 4.0, "SYS_STATUS": 1.0,
-    "GPS_RAW_INT": 1.0, "EXTENDED_SYS_STATE": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
-    "BATTERY_STATUS": 0.5, "HOME_POSITION": 0.5, "WIND_COV": 0.5,
+    "HEARTBEAT": 1.0,
+    "ATTITUDE": 15.0,
+    "GLOBAL_POSITION_INT": 5.0,
+    "VFR_HUD": 4.0,
+    "SYS_STATUS": 1.0,
+    "GPS_RAW_INT": 1.0,
+    "EXTENDED_SYS_STATE": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "MISSION_CURRENT": 1.0,
+    "BATTERY_STATUS": 0.5,
+    "HOME_POSITION": 0.5,
+    "WIND_COV": 0.5,
 }  # fmt: skip  PX4's "normal" link rates
 HIGH_LATENCY_RATES_HZ = {"HIGH_LATENCY2": 0.2}  # every 5 s, as ArduPilot on a satellite link
 POLL_INTERVAL_S = 0.01
@@ -43,9 +52,19 @@ SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us from 20
 FTP_HEADER = struct.Struct("<HBBBBBBI")
 FTP_NAK = 129
 FTP_FILE_NOT_FOUND, FTP_INVALID_SESSION, FTP_UNKNOWN_COMMAND = 10, 4, 7
-_FTP_ERRORS = {3: FTP_FILE_NOT_FOUND, 4: FTP_FILE_NOT_FOUND, 8: FTP_FILE_NOT_FOUND, 10: FTP_FILE_NOT_FOUND,
-               12: FTP_FILE_NOT_FOUND, 13: FTP_FILE_NOT_FOUND, 14: FTP_FILE_NOT_FOUND,
-               1: FTP_INVALID_SESSION, 5: FTP_INVALID_SESSION, 7: FTP_INVALID_SESSION, 15: FTP_INVALID_SESSION}  # fmt: skip
+_FTP_ERRORS = {
+    3: FTP_FILE_NOT_FOUND,
+    4: FTP_FILE_NOT_FOUND,
+    8: FTP_FILE_NOT_FOUND,
+    10: FTP_FILE_NOT_FOUND,
+    12: FTP_FILE_NOT_FOUND,
+    13: FTP_FILE_NOT_FOUND,
+    14: FTP_FILE_NOT_FOUND,
+    1: FTP_INVALID_SESSION,
+    5: FTP_INVALID_SESSION,
+    7: FTP_INVALID_SESSION,
+    15: FTP_INVALID_SESSION,
+}
 
 
 def stream_rates(high_latency=None):
@@ -308,8 +327,10 @@ class Vehicle:
                 build = item.message if kind == "MISSION_REQUEST_INT" else item.float_message
                 self._reply(ch, build(msg.seq, msg.mission_type, *src))
             else:
-                self._reply(ch, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_INVALID_SEQUENCE,
-                                                                    msg.mission_type))  # fmt: skip
+                self._reply(
+                    ch,
+                    mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type),
+                )
         elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
             # the mission is the schedule's: read-only
             self._reply(ch, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED, msg.mission_type))
@@ -358,9 +379,15 @@ class Vehicle:
         if 0 <= index < len(params):
             self._reply(ch, param_value(params, index))  # PARAM_SET too: the unchanged value
         elif hasattr(mavlink, "MAVLink_param_error_message"):  # a pymavlink without it: no answer, as before it
-            self._reply(ch, mavlink.MAVLink_param_error_message(*src, name.encode("ascii", "replace")[:16],
-                                                                msg.param_index if kind == "PARAM_REQUEST_READ" else -1,
-                                                                mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST))  # fmt: skip
+            self._reply(
+                ch,
+                mavlink.MAVLink_param_error_message(
+                    *src,
+                    name.encode("ascii", "replace")[:16],
+                    msg.param_index if kind == "PARAM_REQUEST_READ" else -1,
+                    mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
+                ),
+            )
 
     def _ftp_nak(self, ch, msg, src):
         payload = bytes(msg.payload)
@@ -383,20 +410,37 @@ class Vehicle:
         outputs = []
         for ch in self.channels:
             c = ch.link.counters
-            outputs.append({"url": ch.link.endpoint.text, "packets_sent": c.packets_sent, "bytes_sent": c.bytes_sent,
-                            "send_errors": c.send_errors, "send_dropped": c.send_dropped, "last_error": c.last_error,
-                            **ch.link.describe()})  # fmt: skip
+            outputs.append(
+                {
+                    "url": ch.link.endpoint.text,
+                    "packets_sent": c.packets_sent,
+                    "bytes_sent": c.bytes_sent,
+                    "send_errors": c.send_errors,
+                    "send_dropped": c.send_dropped,
+                    "last_error": c.last_error,
+                    **ch.link.describe(),
+                }
+            )
         total = lambda key: sum(o[key] for o in outputs)  # noqa: E731
         return {
-            "outputs": outputs, "signing": self.signing, "streams_hz": dict(self.rates),
-            "packets_sent": total("packets_sent"), "bytes_sent": total("bytes_sent"),
-            "send_errors": total("send_errors"), "send_dropped": total("send_dropped"),
-            "encode_errors": self.encode_errors, "last_encode_error": self.last_encode_error,
+            "outputs": outputs,
+            "signing": self.signing,
+            "streams_hz": dict(self.rates),
+            "packets_sent": total("packets_sent"),
+            "bytes_sent": total("bytes_sent"),
+            "send_errors": total("send_errors"),
+            "send_dropped": total("send_dropped"),
+            "encode_errors": self.encode_errors,
+            "last_encode_error": self.last_encode_error,
             "inbound_accepted": self.accepted,
-            "inbound_rejected": {"unsigned": self.unsigned, "bad_signature": self.bad_signature,
-                                 "malformed": self.malformed},
-            "replies_sent": self.answered, "replies_dropped": self.replies_dropped,
-        }  # fmt: skip
+            "inbound_rejected": {
+                "unsigned": self.unsigned,
+                "bad_signature": self.bad_signature,
+                "malformed": self.malformed,
+            },
+            "replies_sent": self.answered,
+            "replies_dropped": self.replies_dropped,
+        }
 
 
 def mission_items(messages):
