@@ -1,0 +1,1 @@
+"""Wind fields: what the planner knows (forecasts) and what the aircraft flies in (truth)."""
