@@ -675,7 +675,11 @@ def test_unreachable_destinations_never_stop_the_flight(tmp_path):
         (["--mavlink", "udpout:no-such-host.invalid:14550"], "cannot resolve"),
         (["--mavlink", "udpout:127.0.0.1:14550", "--signing-key", "missing.key"], "no such file"),
         (["--speed", "10"], "--speed needs --mavlink"),
-        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "-1"], "must be > 0"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "-1"], "must be 0.01-100000 (x real time) or 'max'"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "1e-300"], "must be 0.01-100000"),  # would never advance
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "1e6"], "must be 0.01-100000"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "nan"], "must be 0.01-100000"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "fast"], "expected a number (0.01-100000) or 'max'"),
     ],
 )
 def test_fly_bad_telemetry_options_are_one_line_and_exit_2(tmp_path, capsys, args, message):
@@ -684,6 +688,12 @@ def test_fly_bad_telemetry_options_are_one_line_and_exit_2(tmp_path, capsys, arg
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and message in err, err
     assert not out.exists()
+
+
+def test_speed_range_is_inclusive_and_max_is_unlimited():
+    from aether_fdm.mavlink import parse_speed
+
+    assert (parse_speed("0.01"), parse_speed("100000"), parse_speed("MAX")) == (0.01, 100000.0, math.inf)
 
 
 def test_replay_sends_the_tlog_and_answers_from_it(tmp_path, seed, streamed):

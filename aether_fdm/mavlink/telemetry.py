@@ -44,20 +44,22 @@ SLOW = (
     "MISSION_CURRENT",
 )
 MAX_LAG_S = 1.0  # paced flights more than this behind the wall clock resume from now, not in a rush
+SPEED_RANGE = (0.01, 100_000.0)  # --speed [x real time]: a 24 h flight in 100 days to 0.9 s; beyond: max
 
 
 def parse_speed(text):
-    """--speed: a number > 0 (x real time) or "max" (inf: as fast as it can)."""
+    """--speed: a number in SPEED_RANGE (x real time) or "max" (inf: as fast as it can)."""
     import argparse
 
     if str(text).lower() in ("max", "inf", "unlimited"):
         return math.inf
+    low, high = SPEED_RANGE
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
-    if math.isnan(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 or 'max', got {text}")
+        raise argparse.ArgumentTypeError(f"expected a number ({low:g}-{high:g}) or 'max', got {text!r}") from None
+    if not low <= value <= high:  # NaN too
+        raise argparse.ArgumentTypeError(f"must be {low:g}-{high:g} (x real time) or 'max', got {text}")
     return value
 
 
