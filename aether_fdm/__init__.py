@@ -29,16 +29,18 @@ if not _numba.config.CACHE_DIR:
     )
 
 from .errors import InputError
-from .kinematics import CHANNELS, Trajectory, fly_swarm, simulate_schedule
+from .kinematics import fly_swarm, simulate_schedule
 from .metrics import compute_metrics
 from .planner import PlanResult, optimize_schedule, upwind_schedule
 from .plots import figures, plot_convergence, plot_distributions, plot_energy, plot_trajectory
 from .scenario import Scenario, load_scenario, shipped_scenarios
 from .schedule import Schedule, load_schedule
 from .storage import save_schedule
+from .trajectory import CHANNELS, FlightState, Trajectory
 
 __all__ = [
     "CHANNELS",
+    "FlightState",
     "InputError",
     "PlanResult",
     "Scenario",

@@ -14,49 +14,34 @@ Terms and units (all dimensionless numbers once multiplied by their weights):
                the SoC it started with, back over the station, so the day can repeat
 """
 
-from typing import NamedTuple
-
 import numpy as np
 
-from . import kinematics as kin
-
-
-class CostWeights(NamedTuple):
-    lambda_soc: float  # per (percentage point)^2 below the SoC floor
-    lambda_dist: float  # per km^2 of maximum distance beyond the station radius
-    lambda_avg: float  # per km^2 of average distance beyond avg_limit_m
-    avg_limit_m: float  # average distance above which lambda_avg applies [m]
-    lambda_alt: float  # per (km h)^2 of integrated altitude-band violation
-    lambda_count: float  # per minute spent outside the altitude band
-    stall_penalty: bool  # add J_stall
-    lambda_stall: float  # per h^2 of integrated relative CL excess
-    periodic: bool = False  # add J_periodic
-    lambda_periodic: float = 0.0  # per (percentage point)^2 of SoC lost and per km^2 of final distance
+from . import trajectory as tr
 
 
 def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
     """Cost terms for one summary (S,) or a swarm of summaries (P, S); see the module doc.
     ``initial_soc`` [fraction] is needed when ``weights.periodic``."""
     s = np.asarray(summary, dtype=float)
-    duration_s = s[..., kin.S_DURATION]
-    tracking = s[..., kin.S_DISTANCE_INTEGRAL] / 1000.0 / 3600.0
-    soc_short_pp = np.maximum(0.0, 100.0 * (min_soc - s[..., kin.S_SOC_MIN]))
+    duration_s = s[..., tr.S_DURATION]
+    tracking = s[..., tr.S_DISTANCE_INTEGRAL] / 1000.0 / 3600.0
+    soc_short_pp = np.maximum(0.0, 100.0 * (min_soc - s[..., tr.S_SOC_MIN]))
     battery = weights.lambda_soc * soc_short_pp**2
-    over_max_km = np.maximum(0.0, (s[..., kin.S_DISTANCE_MAX] - radius_m) / 1000.0)
-    avg_m = s[..., kin.S_DISTANCE_INTEGRAL] / duration_s
+    over_max_km = np.maximum(0.0, (s[..., tr.S_DISTANCE_MAX] - radius_m) / 1000.0)
+    avg_m = s[..., tr.S_DISTANCE_INTEGRAL] / duration_s
     over_avg_km = np.maximum(0.0, (avg_m - weights.avg_limit_m) / 1000.0)
     distance = weights.lambda_dist * over_max_km**2 + weights.lambda_avg * over_avg_km**2
-    violation_km_h = s[..., kin.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
+    violation_km_h = s[..., tr.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
     altitude = (
-        weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., kin.S_ALTITUDE_VIOLATION_TIME] / 60.0
+        weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., tr.S_ALTITUDE_VIOLATION_TIME] / 60.0
     )
     stall = np.zeros_like(tracking)
     if weights.stall_penalty:
-        stall = weights.lambda_stall * (s[..., kin.S_STALL_INTEGRAL] / 3600.0) ** 2
+        stall = weights.lambda_stall * (s[..., tr.S_STALL_INTEGRAL] / 3600.0) ** 2
     periodic = np.zeros_like(tracking)
     if weights.periodic:
-        soc_lost_pp = np.maximum(0.0, 100.0 * (initial_soc - s[..., kin.S_SOC_FINAL]))
-        periodic = weights.lambda_periodic * (soc_lost_pp**2 + (s[..., kin.S_DISTANCE_FINAL] / 1000.0) ** 2)
+        soc_lost_pp = np.maximum(0.0, 100.0 * (initial_soc - s[..., tr.S_SOC_FINAL]))
+        periodic = weights.lambda_periodic * (soc_lost_pp**2 + (s[..., tr.S_DISTANCE_FINAL] / 1000.0) ** 2)
     total = tracking + battery + distance + altitude + stall + periodic
     return {
         "tracking": tracking,

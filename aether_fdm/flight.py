@@ -33,17 +33,9 @@ from .atmosphere import density_scalar
 from .battery import battery_step
 from .geodesy import local_from_geodetic
 from .guidance import guidance
-from .kinematics import CHANNELS, Trajectory, summarize
 from .solar import solar_power_w
-from .wind import wind_velocity
-
-FDM_EXTRA = (
-    "airspeed_cmd_mps", "heading_cmd_rad", "pitch_cmd_rad", "roll_rad", "pitch_attitude_rad",
-    "angle_of_attack_rad", "eas_mps", "throttle", "motor_w", "shaft_w", "stall_speed_mps",
-    "stall_protection", "bank_limited", "power_limited", "throttle_saturated", "power_available",
-)  # fmt: skip
-FDM_CHANNELS = CHANNELS + FDM_EXTRA
-_COL = {name: i for i, name in enumerate(FDM_CHANNELS)}
+from .trajectory import FDM_CHANNELS, FDM_INDEX, Trajectory, summarize
+from .winds.fields import wind_velocity
 
 DEPARTURE_ROLL_RAD = math.radians(60.0)
 DEPARTURE_PITCH_RAD = math.radians(45.0)
@@ -88,15 +80,26 @@ def _first_command(scenario, schedule, closed_loop):
 
 
 def fly_schedule(
-    scenario, schedule, hours=None, rate_hz=None, closed_loop=None, seed=0, turbulence=0, progress=None, on_tick=None
+    scenario,
+    schedule,
+    hours=None,
+    rate_hz=None,
+    closed_loop=None,
+    seed=0,
+    turbulence=0,
+    progress=None,
+    on_tick=None,
+    wind=None,
 ):
     """Fly ``schedule`` in JSBSim for ``hours`` (default: the schedule's horizon).
 
     ``progress(sim_s, wall_s)`` is called every simulated minute; ``on_tick(sim_s, row)``
     after every guidance tick with the record row just written (``FDM_CHANNELS`` order;
     telemetry hooks in there). Raises InputError (TrimError) when the start cannot be
-    trimmed; everything after the trim is a result.
+    trimmed; everything after the trim is a result. ``wind`` is the field the aircraft
+    flies in (default: the scenario's forecast).
     """
+    wind = scenario.wind if wind is None else wind
     f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
     closed_loop = scenario.mission.closed_loop if closed_loop is None else bool(closed_loop)
     rate_hz = f.rate_hz if rate_hz is None else float(rate_hz)
@@ -138,7 +141,7 @@ def fly_schedule(
             v_c, psi_c, th_c, alpha, beta = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z)
         else:
             alpha = beta = 0.0
-        w_n, w_e = wind_velocity(scenario.wind.kind, scenario.wind.params, x, y, z, t_h)
+        w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x, y, z, t_h)
         rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
         cl = r[R["cl"]]
         cd = drag_coefficient(air, cl)
@@ -196,7 +199,7 @@ def fly_schedule(
         )
 
         # events: results, not crashes
-        if not np.all(np.isfinite(record[k, : _COL["segment"]])):
+        if not np.all(np.isfinite(record[k, : FDM_INDEX["segment"]])):
             events.append(Event(t_h, "lost", "non-finite state", True))
             lost = True
         aoa, roll, pitch = r[R["aoa_rad"]], r[R["roll_rad"]], r[R["pitch_rad"]]
@@ -266,7 +269,13 @@ def fly_schedule(
             progress((k + 1) * tick_s, time.perf_counter() - start)
     wall = time.perf_counter() - start
     data = record[: k + 1]
-    traj = Trajectory(data, summarize(scenario, data, tick_s, FDM_CHANNELS), tick_s, closed_loop, FDM_CHANNELS)
+    traj = Trajectory(
+        data,
+        summarize(data, tick_s, scenario.station, scenario.airframe.cl_max, FDM_CHANNELS),
+        tick_s,
+        closed_loop,
+        FDM_CHANNELS,
+    )
     return FlightResult(
         traj, tuple(events), lost, planned_h, (data.shape[0] - 1) * tick_s / 3600.0, wall, rate_hz, 1.0 / tick_s, v_trim
     )

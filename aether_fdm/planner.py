@@ -13,7 +13,6 @@ Costs come from ``cost.cost_terms`` over the swarm simulated by ``kinematics.fly
 import math
 import time
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -25,23 +24,6 @@ from .pso import PSOOptions, compass_search, minimize
 from .schedule import Schedule
 
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range
-
-
-class OptimizerSettings(NamedTuple):
-    n_particles: int
-    n_iterations: int
-    inertia: float
-    cognitive: float
-    social: float
-    velocity_clamp: float  # fraction of each variable's range
-    guided_fraction: float  # fraction of particles started near the upwind schedule
-    guided_spread: float  # their standard deviation, fraction of each range
-    refine_rounds: int
-
-    def pso_options(self):
-        return PSOOptions(
-            self.n_particles, self.n_iterations, self.inertia, self.cognitive, self.social, self.velocity_clamp
-        )
 
 
 def search_box(scenario, n_segments):
@@ -143,7 +125,16 @@ def optimize_schedule(scenario, seed=0, callback=None):
     lower, upper, circular = search_box(scenario, n_seg)
     cost = swarm_cost(scenario, seg_h)
     init = initial_swarm(scenario, n_seg, rng)
-    pso = minimize(cost, lower, upper, s.pso_options(), rng, circular=circular, init=init, callback=callback)
+    pso = minimize(
+        cost,
+        lower,
+        upper,
+        PSOOptions(s.n_particles, s.n_iterations, s.inertia, s.cognitive, s.social, s.velocity_clamp),
+        rng,
+        circular=circular,
+        init=init,
+        callback=callback,
+    )
 
     refine_callback = None if callback is None else (lambda r, best: callback(s.n_iterations + r, best))
     x, f, nfev_refine, refine_history = compass_search(

@@ -17,13 +17,11 @@ from typing import NamedTuple
 from .aerodynamics import Airframe, stall_speed_mps
 from .atmosphere import pressure_pa
 from .battery import Battery
-from .cost import CostWeights
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
-from .planner import OptimizerSettings
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
 from .storage import read_input
-from .wind import LinearShearWind, WindField
+from .winds.fields import LinearShearWind, WindField
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
 UNITS = {
@@ -127,6 +125,31 @@ SCHEMA = {
         "refine_rounds": (INTEGER, None),
     },
 }  # fmt: skip
+
+
+class CostWeights(NamedTuple):
+    lambda_soc: float  # per (percentage point)^2 below the SoC floor
+    lambda_dist: float  # per km^2 of maximum distance beyond the station radius
+    lambda_avg: float  # per km^2 of average distance beyond avg_limit_m
+    avg_limit_m: float  # average distance above which lambda_avg applies [m]
+    lambda_alt: float  # per (km h)^2 of integrated altitude-band violation
+    lambda_count: float  # per minute spent outside the altitude band
+    stall_penalty: bool  # add J_stall
+    lambda_stall: float  # per h^2 of integrated relative CL excess
+    periodic: bool = False  # add J_periodic
+    lambda_periodic: float = 0.0  # per (percentage point)^2 of SoC lost and per km^2 of final distance
+
+
+class OptimizerSettings(NamedTuple):
+    n_particles: int
+    n_iterations: int
+    inertia: float
+    cognitive: float
+    social: float
+    velocity_clamp: float  # fraction of each variable's range
+    guided_fraction: float  # fraction of particles started near the upwind schedule
+    guided_spread: float  # their standard deviation, fraction of each range
+    refine_rounds: int
 
 
 class Station(NamedTuple):

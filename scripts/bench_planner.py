@@ -24,6 +24,7 @@ import numba
 import numpy as np
 
 from aether_fdm import kinematics as kin
+from aether_fdm import trajectory as tr
 from aether_fdm.aerodynamics import flight_power
 from aether_fdm.atmosphere import density_scalar
 from aether_fdm.battery import battery_step
@@ -33,7 +34,7 @@ from aether_fdm.planner import initial_swarm, optimize_schedule, search_box, swa
 from aether_fdm.pso import PSOOptions, minimize, project
 from aether_fdm.scenario import load_scenario
 from aether_fdm.solar import solar_power_w
-from aether_fdm.wind import wind_velocity
+from aether_fdm.winds.fields import wind_velocity
 
 
 @numba.njit(cache=True, parallel=True)
@@ -85,7 +86,8 @@ def python_loop(scenario, controls, segment_h):
             t_h = m.start_time_h + k * dt_s / 3600.0
             seg = min(int(k * dt_s / (segment_h * 3600.0)), len(c) - 1)
             v, psi, theta, _, _ = guide(scenario.guidance, c[seg, 0], c[seg, 1], c[seg, 2], x, y, z)
-            w_n, w_e = wind(scenario.wind.kind, scenario.wind.params, x, y, z, t_h)
+            w = scenario.wind
+            w_n, w_e = wind(w.kind, w.params, w.axes, w.grid, x, y, z, t_h)
             out_w = power(scenario.airframe, dens(z), v, theta)[4]
             e = bat(b, e, sun(scenario.sun, t_h), out_w, dt_s / 3600.0)[0]
             dist_int += math.hypot(x, y) * dt_s
@@ -135,7 +137,7 @@ def bench_simulator(scenario, repeats):
     # the plain loop is the same model: check it lands where the compiled one does
     _, traj = kin.fly_swarm(scenario, controls[:n_py], 2.0, record=True)
     for p, (x, _, _, e, _) in enumerate(python_loop(scenario, controls[:n_py], 2.0)):
-        assert abs(x - traj[p, -1, kin.C_X]) < 1e-6 and abs(e - traj[p, -1, kin.C_ENERGY]) < 1e-6
+        assert abs(x - traj[p, -1, tr.C_X]) < 1e-6 and abs(e - traj[p, -1, tr.C_ENERGY]) < 1e-6
     rate_py = n_py * steps / 64 / t_py
     print(
         f"(b) per-particle Python loop (same physics, interpreted), first {n_py} particles of the "

@@ -18,7 +18,7 @@ from aether_fdm.kinematics import simulate_schedule
 from aether_fdm.metrics import compute_metrics
 from aether_fdm.schedule import Schedule
 from aether_fdm.storage import save_schedule
-from aether_fdm.wind import LinearShearWind
+from aether_fdm.winds.fields import LinearShearWind
 
 
 def steady_wind(scenario, north_mps):

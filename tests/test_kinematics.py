@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 
 from aether_fdm import kinematics as kin
+from aether_fdm import trajectory as tr
 from aether_fdm.aerodynamics import flight_power
 from aether_fdm.atmosphere import density_kgpm3
 from aether_fdm.metrics import compute_metrics, energy_ledger
 from aether_fdm.planner import upwind_schedule
 from aether_fdm.schedule import Schedule
-from aether_fdm.wind import LinearShearWind
+from aether_fdm.winds.fields import LinearShearWind
 
 
 def still_air(scenario):
@@ -73,10 +74,10 @@ def test_summary_and_metrics_agree(seed):
     traj = kin.simulate_schedule(seed, upwind_schedule(seed))
     m = compute_metrics(seed, traj)
     s = traj.summary
-    assert m["avg_distance_km"] == pytest.approx(s[kin.S_DISTANCE_INTEGRAL] / s[kin.S_DURATION] / 1000.0, rel=1e-12)
-    assert m["max_distance_km"] == pytest.approx(s[kin.S_DISTANCE_MAX] / 1000.0)
-    assert m["min_soc_pct"] == pytest.approx(100 * s[kin.S_SOC_MIN])
-    assert m["stall_time_pct"] == pytest.approx(100 * s[kin.S_STALL_TIME] / s[kin.S_DURATION])
+    assert m["avg_distance_km"] == pytest.approx(s[tr.S_DISTANCE_INTEGRAL] / s[tr.S_DURATION] / 1000.0, rel=1e-12)
+    assert m["max_distance_km"] == pytest.approx(s[tr.S_DISTANCE_MAX] / 1000.0)
+    assert m["min_soc_pct"] == pytest.approx(100 * s[tr.S_SOC_MIN])
+    assert m["stall_time_pct"] == pytest.approx(100 * s[tr.S_STALL_TIME] / s[tr.S_DURATION])
     assert m["cost_tracking_km_h"] == pytest.approx(m["avg_distance_km"] * 24.0)
 
 
@@ -121,6 +122,6 @@ def test_summary_of_a_recorded_trajectory_matches_the_simulators(seed):
     controls = upwind_schedule(seed).controls() + rng.normal(0.0, 1.0, (12, 3)) * [3.0, 0.5, 0.0]
     controls[:6, 2] = math.radians(2.0)  # open loop this climbs out of the band
     traj = kin.simulate_schedule(seed, Schedule.from_controls(controls, 2.0), closed_loop=False)
-    again = kin.summarize(seed, traj.data, traj.dt_s)
-    assert traj.summary[kin.S_ALTITUDE_VIOLATION_TIME] > 0 and traj.summary[kin.S_STALL_TIME] > 0
+    again = tr.summarize(traj.data, traj.dt_s, seed.station, seed.airframe.cl_max)
+    assert traj.summary[tr.S_ALTITUDE_VIOLATION_TIME] > 0 and traj.summary[tr.S_STALL_TIME] > 0
     np.testing.assert_allclose(again, traj.summary, rtol=1e-9, atol=1e-9)

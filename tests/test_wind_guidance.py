@@ -7,7 +7,7 @@ import pytest
 
 from aether_fdm.guidance import blend_heading, guidance, wrap_pi
 from aether_fdm.metrics import circular_mean_rad
-from aether_fdm.wind import LinearShearWind, wind_velocity
+from aether_fdm.winds.fields import LinearShearWind, wind_velocity
 
 WIND_FIELDS = [
     LinearShearWind(20.0, 5.0, 6.0, 24.0, 5e-3, 20000.0),
@@ -24,7 +24,7 @@ def test_wind_field_contract_swarm_call_matches_compiled_scalar(wind):
     north, east = wind.velocity_mps(x, y, z, t)
     assert north.shape == east.shape == (8, 5)
     for idx in np.ndindex(8, 5):
-        n1, e1 = wind_velocity(wind.kind, wind.params, x[idx], y[idx], z[idx], t[idx])
+        n1, e1 = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x[idx], y[idx], z[idx], t[idx])
         assert (north[idx], east[idx]) == (n1, e1)
     n0, e0 = wind.velocity_mps(0.0, 0.0, 20000.0, 1.0)
     assert isinstance(n0, float) and isinstance(e0, float)

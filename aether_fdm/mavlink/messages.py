@@ -1,6 +1,6 @@
 """MAVLink messages from the 6-DoF record: every unit conversion and scaling, in one place.
 
-Pure: a record row (``flight.FDM_CHANNELS`` order, SI units, radians) and the scenario in,
+Pure: a record row (``trajectory.FDM_CHANNELS`` order, SI units, radians) and the scenario in,
 pymavlink message objects out. No sockets, no clocks: times are the flight's simulated
 seconds ``t_s`` plus a fixed Unix epoch chosen by the caller.
 
@@ -28,8 +28,8 @@ from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLI
 
 from .. import __version__
 from ..atmosphere import temperature_pressure_scalar
-from ..flight import _COL
 from ..geodesy import geodetic_from_local
+from ..trajectory import FDM_INDEX as _COL
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1

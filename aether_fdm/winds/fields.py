@@ -1,0 +1,233 @@
+"""Wind fields and their compiled evaluation.
+
+A wind field gives the velocity of the air mass (the direction it blows *toward*) as
+(north, east) components [m/s] at a position x north / y east [m], geometric altitude [m]
+and time [h on the model's clock: hours after local solar midnight of day 0]. Every field
+has a compiled evaluation, ``wind_velocity(kind, params, axes, grid, x, y, z, t)``, that the
+swarm simulator calls per trajectory and step and the 6-DoF wrapper at its guidance rate,
+and a vectorised ``velocity_mps`` for whole swarms or time series. There are two kinds:
+
+- ``LINEAR_SHEAR``: the seed document's analytic field, from ``params``;
+- ``GRID``: a table on a uniform 4-D grid (time, altitude, north, east), interpolated
+  multilinearly, held constant beyond its ends. Every tabulated source (an operator's
+  profile, ERA5, the generative model, any field with a forecast error added) becomes one
+  such table, so the kernel reads one array per field and calls back into Python never.
+
+``axes`` packs the grid's axes as [t0_h, dt_h, nt, z0_m, dz_m, nz, x0_m, dx_m, nx, y0_m,
+dy_m, ny] and ``grid`` holds (nt, nz, nx, ny, 2) float32 values, (north, east) last. An
+ensemble of fields on one grid is a ``WindSet``: the same kind, params and axes, and the
+grids stacked on a leading member axis (M, nt, nz, nx, ny, 2).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+LINEAR_SHEAR, GRID = 0, 1  # kind codes
+KIND_NAMES = {LINEAR_SHEAR: "linear-shear", GRID: "grid"}
+NO_AXES = np.zeros(12)
+NO_GRID = np.zeros((1, 1, 1, 1, 2), dtype=np.float32)
+
+
+@njit(cache=True)
+def _cell(value, origin, step, n):
+    """(lower index, upper index, fraction) of ``value`` on a uniform axis; held at the ends."""
+    if n < 2:
+        return 0, 0, 0.0
+    u = (value - origin) / step
+    if u <= 0.0:
+        return 0, 1, 0.0
+    if u >= n - 1:
+        return n - 2, n - 1, 1.0
+    i = int(u)
+    return i, i + 1, u - i
+
+
+@njit(cache=True)
+def grid_velocity(axes, grid, x_m, y_m, altitude_m, time_h):
+    """(north, east) [m/s] of a uniform 4-D table, multilinear in time, altitude, north, east."""
+    t0, t1, ft = _cell(time_h, axes[0], axes[1], int(axes[2]))
+    z0, z1, fz = _cell(altitude_m, axes[3], axes[4], int(axes[5]))
+    x0, x1, fx = _cell(x_m, axes[6], axes[7], int(axes[8]))
+    y0, y1, fy = _cell(y_m, axes[9], axes[10], int(axes[11]))
+    north = east = 0.0
+    for a in range(2):
+        it, wt = (t0, 1.0 - ft) if a == 0 else (t1, ft)
+        for b in range(2):
+            iz, wz = (z0, 1.0 - fz) if b == 0 else (z1, fz)
+            for c in range(2):
+                ix, wx = (x0, 1.0 - fx) if c == 0 else (x1, fx)
+                w = wt * wz * wx
+                row = grid[it, iz, ix]
+                north += w * ((1.0 - fy) * row[y0, 0] + fy * row[y1, 0])
+                east += w * ((1.0 - fy) * row[y0, 1] + fy * row[y1, 1])
+    return north, east
+
+
+@njit(cache=True)
+def wind_velocity(kind, params, axes, grid, x_m, y_m, altitude_m, time_h):
+    """(north, east) wind [m/s] of the field ``kind`` with packed ``params``, ``axes``, ``grid``."""
+    if kind == LINEAR_SHEAR:
+        # W(z, t) = W_base + W_amp sin(2 pi (t - t_phase) / T) + k_shear (z - z_ref)
+        speed = (
+            params[0]
+            + params[1] * math.sin(2.0 * math.pi * (time_h - params[2]) / params[3])
+            + params[4] * (altitude_m - params[5])
+        )
+        return speed * params[6], speed * params[7]
+    if kind == GRID:
+        return grid_velocity(axes, grid, x_m, y_m, altitude_m, time_h)
+    return math.nan, math.nan
+
+
+@njit(cache=True)
+def _velocity_array(kind, params, axes, grid, x_m, y_m, altitude_m, time_h):
+    north = np.empty(x_m.size)
+    east = np.empty(x_m.size)
+    for i in range(x_m.size):
+        north[i], east[i] = wind_velocity(kind, params, axes, grid, x_m[i], y_m[i], altitude_m[i], time_h[i])
+    return north, east
+
+
+class WindField:
+    """Base of all wind fields: subclasses set ``kind``, ``params``, ``axes`` and ``grid``."""
+
+    kind: int
+    params: np.ndarray
+    axes: np.ndarray
+    grid: np.ndarray
+
+    def velocity_mps(self, x_m, y_m, altitude_m, time_h):
+        """(north, east) wind [m/s]; the arguments broadcast against each other."""
+        x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x_m, y_m, altitude_m, time_h)))
+        north, east = _velocity_array(
+            self.kind, self.params, self.axes, self.grid, x.ravel(), y.ravel(), z.ravel(), t.ravel()
+        )
+        if x.ndim == 0:
+            return float(north[0]), float(east[0])
+        return north.reshape(x.shape), east.reshape(x.shape)
+
+    def as_set(self):
+        """This field as an ensemble of one."""
+        return WindSet(self.kind, self.params, self.axes, self.grid[None])
+
+
+@dataclass(frozen=True)
+class LinearShearWind(WindField):
+    """The seed document's wind: uniform in x/y, diurnal in time, linear in altitude.
+
+    W(z, t) = base + amplitude sin(2 pi (t - phase) / period) + shear (z - reference)
+    blowing toward ``direction_rad`` (compass, 0 = toward north as in the seed).
+    """
+
+    base_mps: float
+    amplitude_mps: float
+    phase_h: float
+    period_h: float
+    shear_per_s: float  # dW/dz [(m/s) / m]
+    reference_altitude_m: float
+    direction_rad: float = 0.0
+    kind: int = field(default=LINEAR_SHEAR, init=False)
+    params: np.ndarray = field(init=False, repr=False, compare=False)
+    axes: np.ndarray = field(default_factory=lambda: NO_AXES, init=False, repr=False, compare=False)
+    grid: np.ndarray = field(default_factory=lambda: NO_GRID, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        packed = [
+            self.base_mps,
+            self.amplitude_mps,
+            self.phase_h,
+            self.period_h,
+            self.shear_per_s,
+            self.reference_altitude_m,
+            math.cos(self.direction_rad),
+            math.sin(self.direction_rad),
+        ]
+        object.__setattr__(self, "params", np.array(packed, dtype=float))
+
+
+@dataclass(frozen=True)
+class GridAxes:
+    """A uniform 4-D grid: origin, step and count per axis (time [h], altitude, north, east [m])."""
+
+    time_h: tuple  # (origin, step, count)
+    altitude_m: tuple
+    north_m: tuple
+    east_m: tuple
+
+    def packed(self):
+        return np.array([*self.time_h, *self.altitude_m, *self.north_m, *self.east_m], dtype=float)
+
+    @property
+    def shape(self):
+        return tuple(int(a[2]) for a in (self.time_h, self.altitude_m, self.north_m, self.east_m))
+
+    def nodes(self):
+        """The node coordinates of each axis (time, altitude, north, east)."""
+        return tuple(o + s * np.arange(int(n)) for o, s, n in (self.time_h, self.altitude_m, self.north_m, self.east_m))
+
+    @staticmethod
+    def spanning(time_h, altitude_m, north_m, east_m):
+        """Axes with the given (start, stop, step) each; a step that does not divide the span
+        is shortened so that both ends are nodes."""
+        out = []
+        for start, stop, step in (time_h, altitude_m, north_m, east_m):
+            n = max(1, int(math.ceil((stop - start) / step - 1e-9))) + 1 if stop > start else 1
+            out.append((float(start), float((stop - start) / (n - 1)) if n > 1 else float(step), n))
+        return GridAxes(*out)
+
+
+@dataclass(frozen=True, eq=False)
+class GridWind(WindField):
+    """A wind table on a uniform grid: ``values`` (nt, nz, nx, ny, 2) of (north, east) [m/s]."""
+
+    grid_axes: GridAxes
+    values: np.ndarray
+    name: str = "grid"
+    kind: int = field(default=GRID, init=False)
+    params: np.ndarray = field(default_factory=lambda: np.zeros(1), init=False, repr=False)
+    axes: np.ndarray = field(init=False, repr=False)
+    grid: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        values = np.ascontiguousarray(self.values, dtype=np.float32)
+        if values.shape != (*self.grid_axes.shape, 2):
+            raise ValueError(f"values have shape {values.shape}, the axes need {(*self.grid_axes.shape, 2)}")
+        object.__setattr__(self, "grid", values)
+        object.__setattr__(self, "axes", self.grid_axes.packed())
+
+    @staticmethod
+    def sample(source, grid_axes, name=None):
+        """``source`` (any field with ``velocity_mps``) tabulated at the nodes of ``grid_axes``."""
+        t, z, x, y = np.meshgrid(*grid_axes.nodes(), indexing="ij")
+        north, east = source.velocity_mps(x, y, z, t)
+        return GridWind(grid_axes, np.stack([north, east], axis=-1), name or getattr(source, "name", "grid"))
+
+
+@dataclass(frozen=True, eq=False)
+class WindSet:
+    """M wind fields of one kind on one grid, for the swarm kernel (trajectories P x M)."""
+
+    kind: int
+    params: np.ndarray
+    axes: np.ndarray
+    grids: np.ndarray  # (M, nt, nz, nx, ny, 2) float32
+
+    @property
+    def size(self):
+        return self.grids.shape[0]
+
+    @staticmethod
+    def stack(fields):
+        """One set of ``fields`` that share their kind, parameters and axes."""
+        first = fields[0]
+        for f in fields[1:]:
+            if (
+                f.kind != first.kind
+                or not np.array_equal(f.params, first.params)
+                or not np.array_equal(f.axes, first.axes)
+            ):
+                raise ValueError("fields of a set must share their kind, parameters and grid axes")
+        return WindSet(first.kind, first.params, first.axes, np.ascontiguousarray(np.stack([f.grid for f in fields])))
