@@ -21,6 +21,10 @@ from .errors import InputError  # noqa: E402
 FT_M = 0.3048  # [m/ft]
 SLUGFT3_KGM3 = 515.3788184  # [kg/m^3 per slug/ft^3]
 STALL_AOA_RAD = math.radians(10.0)  # angle of attack at CL_max in aether_haps.xml's lift table
+# JSBSim 1.3 draws its turbulence from std::default_random_engine (minstd_rand0 in libstdc++:
+# x <- 16807 x mod (2^31 - 1)), which takes seed 0 as seed 1. A seed s is written as s + 1,
+# so that every seed from 0 to MAX_SEED starts its own sequence.
+MAX_SEED = 2**31 - 3
 
 # Properties the wrapper writes (all declared by the model or by JSBSim itself).
 WRITE = {
@@ -124,6 +128,8 @@ class HapsFDM:
         root = aircraft_root()
         if not (root / "aircraft" / name / f"{name}.xml").is_file():
             raise InputError(f"{scenario.source}: fdm.aircraft: no JSBSim model {name!r} in {root / 'aircraft'}")
+        if not 0 <= seed <= MAX_SEED:
+            raise InputError(f"--seed: must be in [0, {MAX_SEED}] (JSBSim's random generator), got {seed}")
         self.fdm = jsbsim.FGFDMExec(str(root))
         self.fdm.set_debug_level(0)
         self.dt_s = 1.0 / rate_hz
@@ -146,7 +152,7 @@ class HapsFDM:
             ("stall_margin", f.stall_margin),
             ("bank_limit_rad", f.bank_limit_rad),
             ("motor_efficiency", f.motor_efficiency),
-            ("random_seed", seed),
+            ("random_seed", seed + 1),  # see MAX_SEED
         ]:
             self.write(key, value)
         if turbulence_severity > 0:

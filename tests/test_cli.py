@@ -210,3 +210,23 @@ def test_bad_scenario_file_through_the_command(tmp_path):
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert f"{bad}: aircraft.mass: missing unit" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_fly_seed_reaches_jsbsims_turbulence(tmp_path, capsys):
+    """--seed picks the turbulence: seeds 0 and 1 fly different paths, and a seed repeats
+    bit for bit (JSBSim's generator takes seed 0 as 1, so the seed is written shifted)."""
+    import aether_fdm.fly as fly
+
+    schedule = tmp_path / "plan.json"
+    schedule.write_text(json.dumps({"format": "aether-schedule/1", "segment_hours": 1.0, "segments": [GOOD_SEGMENT]}))
+    flown = {}
+    for run_name, seed in (("a", 0), ("b", 1), ("c", 0)):
+        args = ["--schedule", schedule, "--hours", "0.05", "--turbulence", "6", "--seed", seed, "--csv-interval", "1"]
+        status, _, err = cli(fly, [*args, "--no-figures", "--quiet", "--out", tmp_path / run_name], capsys)
+        assert status == 0, err
+        flown[run_name] = (tmp_path / run_name / "trajectory.csv").read_bytes()
+    assert flown["a"] != flown["b"] and flown["a"] == flown["c"]
+    status, _, err = cli(
+        fly, ["--schedule", schedule, "--hours", "0.05", "--seed", 2**31, "--quiet", "--out", tmp_path / "d"], capsys
+    )
+    assert status == 2 and "--seed: must be in [0, 2147483645]" in err
