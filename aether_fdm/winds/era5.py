@@ -21,7 +21,9 @@ The cut is returned in the planner's frame: x north, y east [m] from the station
 axis ascending (time, altitude, north, east), winds as the velocity the air moves toward,
 (north, east) = (v, u) [m/s]. A pressure level is not at one altitude: its geometric
 altitude is given per hour and cell, so that vertical interpolation is along
-``altitude_m[t, :, i, j]``.
+``altitude_m[t, :, i, j]``. On a regular latitude/longitude grid ``north_m`` and
+``east_m`` are uniformly spaced. Everything is float64: a 24 h cut at 0.25 deg is a few
+MB, and the compiled wind kernels take float64.
 """
 
 import math
