@@ -52,7 +52,8 @@ def decoder():
     try:
         return vae.load_decoder()
     except InputError as exc:
-        pytest.fail(f"{exc} (the decoder tests need the weights: run `{FETCH}` before pytest)")
+        missing = str(exc)
+    pytest.fail(f"{missing} (these tests need the weights; CI fetches them before pytest)", pytrace=False)
 
 
 @pytest.fixture(scope="module")
@@ -117,11 +118,10 @@ def test_decode_ne_is_decode_with_axis_0_north_and_u_east(decoder):
         assert east[t, p, i, j] == field[i, j, p, t, 0]  # u: toward east
 
 
-def test_the_loaded_decoder_is_cached_per_process():
-    first = vae.load_decoder()
+def test_the_loaded_decoder_is_cached_per_process(decoder):
     start = time.perf_counter()
     again = vae.load_decoder()
-    assert again is first
+    assert again is decoder
     assert time.perf_counter() - start < 0.05  # [s]; the first load reads 26 MB from the zip
 
 
@@ -197,7 +197,9 @@ def test_statistics_of_another_seed_agree_with_the_notes_within_sampling_error(d
 def test_sample_latent_is_standard_normal():
     z = np.stack([vae.sample_latent(np.random.default_rng(s)) for s in range(400)])
     assert z.shape == (400, 64)
-    assert abs(z.mean()) < 0.02 and abs(z.std() - 1.0) < 0.02  # 25,600 draws: SE 0.006, 0.004
+    # 25,600 draws; tolerances about 3 standard errors (0.006, 0.004, 0.0013)
+    assert abs(z.mean()) < 0.02 and abs(z.std() - 1.0) < 0.015
+    assert np.mean(np.abs(z) > 2.0) == pytest.approx(0.0455, abs=0.004)  # normal tails, not uniform
     np.testing.assert_array_equal(
         vae.sample_latent(np.random.default_rng(3)), vae.sample_latent(np.random.default_rng(3))
     )

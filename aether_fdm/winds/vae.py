@@ -175,7 +175,7 @@ def _read_flax_msgpack(blob):
     return msgpack.unpackb(blob, ext_hook=ext_hook, raw=False)
 
 
-@functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=2)
 def _load_cached(wheel, stamp):
     with zipfile.ZipFile(wheel) as archive:
         blob = archive.read(DECODER_MEMBER)
