@@ -315,16 +315,27 @@ def test_a_pip_failure_is_one_line(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_missing_weights_name_the_fetch_command(tmp_path):
+def test_missing_weights_name_the_fetch_command(tmp_path, monkeypatch):
+    monkeypatch.setenv("AETHER_FDM_CACHE_DIR", str(tmp_path))
+    with pytest.raises(InputError) as info:
+        vae.load_decoder()
+    assert str(info.value).endswith(f"run `{FETCH}`")
+    with pytest.raises(InputError) as info:
+        vae.load_decoder(tmp_path / "other")  # not the default cache: the command says where
+    assert str(info.value).endswith(f"run `{FETCH} --cache-dir {tmp_path / 'other'}`")
+
+
+@pytest.mark.parametrize("damage", ["not a zip", "truncated", "flipped bytes"])
+def test_unreadable_weights_name_the_fetch_command(tmp_path, real_wheel, damage):
+    data = bytearray(real_wheel.read_bytes()) if damage != "not a zip" else bytearray(b"not a zip")
+    if damage == "truncated":
+        data = data[: len(data) // 2]
+    if damage == "flipped bytes":
+        data[10_000_000:10_000_100] = bytes(255 - b for b in data[10_000_000:10_000_100])  # inside the msgpack
+    (tmp_path / vae.WHEEL_NAME).write_bytes(bytes(data))
     with pytest.raises(InputError) as info:
         vae.load_decoder(tmp_path)
-    assert FETCH in str(info.value) and "\n" not in str(info.value)
-
-
-def test_unreadable_weights_name_the_fetch_command(tmp_path):
-    (tmp_path / vae.WHEEL_NAME).write_bytes(b"not a zip")
-    with pytest.raises(InputError, match=f"{FETCH} --force"):
-        vae.load_decoder(tmp_path)
+    assert f"{FETCH} --cache-dir {tmp_path} --force" in str(info.value) and "\n" not in str(info.value)
 
 
 def test_cache_dir_follows_the_environment(tmp_path, monkeypatch):

@@ -23,9 +23,11 @@ import subprocess
 import sys
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
+import msgpack
 import numpy as np
 
 from aether_fdm.errors import InputError
@@ -164,7 +166,6 @@ def _read_flax_msgpack(blob):
     flax.serialization writes numpy arrays as msgpack ext type 1 holding
     ``(shape, dtype name, raw bytes)``; nothing else in this file needs flax.
     """
-    import msgpack
 
     def ext_hook(code, data):
         if code != 1:
@@ -205,16 +206,17 @@ def load_decoder(cache=None):
         The wheel is missing or unreadable; the message names the fetch command.
     """
     wheel = wheel_path(cache).resolve()
+    fetch = FETCH_COMMAND
+    if cache is not None and wheel.parent != cache_dir().resolve():
+        fetch += f" --cache-dir {wheel.parent}"
     if not wheel.is_file():
-        raise InputError(f"the wind VAE weights are missing ({wheel}): run `{FETCH_COMMAND}`")
+        raise InputError(f"the wind VAE weights are missing ({wheel}): run `{fetch}`")
     stat = wheel.stat()
     try:
         # The digest is checked by fetch; (size, mtime) notices a file replaced since then.
         return _load_cached(wheel, (stat.st_size, stat.st_mtime_ns))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
-        raise InputError(
-            f"cannot read the wind VAE weights from {wheel} ({exc}): run `{FETCH_COMMAND} --force`"
-        ) from None
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
+        raise InputError(f"cannot read the wind VAE weights from {wheel} ({exc}): run `{fetch} --force`") from None
 
 
 def sample_latent(rng):
