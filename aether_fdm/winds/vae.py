@@ -330,7 +330,7 @@ class Decoder:
         -------
         numpy.ndarray
             Shape ([B,] 7, 7, 90), BLE's layout: axes 0 and 1 as in :meth:`decode`,
-            channel ``pressure_index * 9 + time_index`` [m/s x resized grid spacing].
+            channel ``pressure_index * 9 + time_index`` [m/s x grid cell of 50 km].
         """
         z = np.asarray(latent, dtype=float)
         if z.shape[-1:] != (NUM_LATENTS,) or z.ndim > 2:
@@ -398,8 +398,9 @@ class Decoder:
         BLE's simulator disagrees on the horizontal axes: ``GridBasedWindField`` passes
         ``point[:, 0] = x_km`` (east) to ``scipy.interpolate.interpn`` for axis 0. In that
         reading the same numbers become a field whose divergence is 3.7 times its
-        vorticity (rms), with zonal wind varying along east-west; BLE's balloons fly the
-        transpose (about the north-east diagonal) of the winds returned here.
+        vorticity (rms), with zonal wind varying along east-west: BLE's balloons fly the
+        winds returned here with positions mirrored about the north-east diagonal (the
+        wind at 100 km north, 0 east is what BLE uses at 100 km east, 0 north).
 
         Parameters
         ----------
