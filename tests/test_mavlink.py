@@ -22,7 +22,7 @@ from pymavlink.dialects.v20 import common as mav
 import aether_fdm.fly as fly
 import aether_fdm.replay as replay
 from aether_fdm.cli import run
-from aether_fdm.flight import _COL, FDM_CHANNELS, fly_schedule
+from aether_fdm.flight import fly_schedule
 from aether_fdm.geodesy import geodetic_from_local
 from aether_fdm.kinematics import simulate_schedule
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links, read_tlog, stream_rates
@@ -38,6 +38,8 @@ from aether_fdm.mavlink.messages import (
 from aether_fdm.mavlink.vehicle import MAX_PACKETS_PER_POLL, POLL_INTERVAL_S, REPLY_RATE_HZ, signing_key
 from aether_fdm.schedule import Schedule
 from aether_fdm.storage import save_schedule
+from aether_fdm.trajectory import FDM_CHANNELS
+from aether_fdm.trajectory import FDM_INDEX as _COL
 
 KEY = bytes(range(32))
 WRONG_KEY = bytes(range(1, 33))
