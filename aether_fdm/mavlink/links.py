@@ -107,7 +107,8 @@ class _UdpLink:
         with _closed_on_failure(self.sock, endpoint):
             address = _resolve(endpoint, socket.SOCK_DGRAM)
             if endpoint.kind == "udpin":
-                self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                # no SO_REUSEADDR: on UDP it would let a second listener (ours or a ground station's)
+                # bind the same port and take part of its datagrams; UDP has no TIME_WAIT to wait out
                 self.sock.bind(address)
             else:
                 if endpoint.kind == "udpbcast":
