@@ -1,15 +1,120 @@
-"""MAVLink under hostile input, over real loopback sockets: each test is a defect a probe found
-(a port bound twice, ...) and fails on the code that had it."""
+"""MAVLink under hostile input and unusual addresses, over real loopback sockets: each test is a
+defect a probe found (a port bound twice, IPv6 refused, ...) and fails on the code that had it."""
 
+import os
 import socket
+import time
 
+os.environ["MAVLINK20"] = "1"
+
+import numpy as np
 import pytest
-from test_mavlink import free_port, write_schedule
+from pymavlink.dialects.v20 import common as mav
+from test_mavlink import SCHEDULE, free_port, setup_flight, write_schedule
 
 import aether_fdm.fly as fly
 from aether_fdm.cli import run
 from aether_fdm.errors import InputError
-from aether_fdm.mavlink import open_links
+from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.mavlink import FlightTelemetry, Vehicle, open_links, parse_endpoint
+from aether_fdm.trajectory import FDM_CHANNELS
+
+GCS_HEARTBEAT = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+
+
+def ipv6_loopback():
+    try:
+        with socket.socket(socket.AF_INET6, socket.SOCK_DGRAM) as s:
+            s.bind(("::1", 0))
+    except OSError:
+        return False
+    return True
+
+
+needs_ipv6 = pytest.mark.skipif(not ipv6_loopback(), reason="no IPv6 loopback on this machine")
+
+
+@pytest.fixture(scope="module")
+def flight_source(seed):
+    """(VehicleInfo, source) of a flight's first tick: what a vehicle serves."""
+    info, mission = setup_flight(seed)
+    tel = FlightTelemetry(seed, info, mission)
+    row = simulate_schedule(seed, SCHEDULE, hours=0.01).data[0]
+    tel.on_tick(0.0, np.concatenate([row, np.zeros(len(FDM_CHANNELS) - len(row))]))
+    return info, tel.source
+
+
+class Peer:
+    """A raw MAVLink peer on its own loopback socket (UDP, or a connected TCP socket): it packs with
+    its own encoder (signed with ``key``) and parses what reaches it."""
+
+    def __init__(self, sock, key=None, system=255, component=190, link_id=0):
+        self.sock = sock
+        self.sock.setblocking(False)
+        self.encoder = mav.MAVLink(None, system, component)
+        if key is not None:
+            s = self.encoder.signing
+            s.secret_key, s.sign_outgoing, s.link_id = key, True, link_id
+            s.timestamp = int((time.time() - 1420070400) * 1e5)
+        self.parser = mav.MAVLink(None, 0, 0)
+        self.parser.robust_parsing = True
+        self.bytes_received = 0
+
+    @classmethod
+    def udp(cls, family=socket.AF_INET, **kw):
+        sock = socket.socket(family, socket.SOCK_DGRAM)
+        sock.bind(("::1" if family == socket.AF_INET6 else "127.0.0.1", 0))
+        return cls(sock, **kw)
+
+    @property
+    def port(self):
+        return self.sock.getsockname()[1]
+
+    def packet(self, msg):
+        data = msg.pack(self.encoder)
+        self.encoder.seq = (self.encoder.seq + 1) % 256
+        return data
+
+    def send(self, data, to=None):
+        data = data if isinstance(data, bytes | bytearray) else self.packet(data)
+        if to is None:
+            self.sock.send(data)
+        else:
+            self.sock.sendto(data, to)
+
+    def receive(self):
+        out = []
+        while True:
+            try:
+                data = self.sock.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            if not data:
+                return out
+            self.bytes_received += len(data)
+            out += [m for m in self.parser.parse_buffer(data) or () if m.get_type() != "BAD_DATA"]
+
+    def close(self):
+        self.sock.close()
+
+
+def serve(vehicle, source, peers, seconds, until=None):
+    """Serve ``vehicle`` for up to ``seconds``, collecting what each of ``peers`` receives; stop
+    early once the first peer has received every message type in ``until``."""
+    got = [[] for _ in peers]
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        vehicle.service(source)
+        for mine, peer in zip(got, peers):
+            mine += peer.receive()
+        if until and set(until) <= kinds(got[0]):
+            break
+        time.sleep(0.002)
+    return got
+
+
+def kinds(msgs):
+    return {m.get_type() for m in msgs}
 
 
 def test_a_udpin_port_already_bound_is_refused(tmp_path, capsys):
@@ -28,3 +133,55 @@ def test_a_udpin_port_already_bound_is_refused(tmp_path, capsys):
             open_links([f"udpin:127.0.0.1:{port}"])
     tcp = open_links([f"tcpin:127.0.0.1:{port}"])  # the same number on TCP is another port
     tcp[0].close()
+
+
+def test_ipv6_addresses_go_in_brackets():
+    e = parse_endpoint("udpout:[::1]:14550")
+    assert (e.kind, e.host, e.port) == ("udpout", "::1", 14550)
+    assert parse_endpoint("tcpin:[::]:5760").host == "::"
+    for text, message in [
+        ("udpout:::1:14550", "an IPv6 address goes in brackets: udpout:[::1]:14550"),
+        ("tcp:[::1]", "expected tcp:[IPv6 address]:PORT"),
+        ("udpin:[::1:14550", "expected udpin:[IPv6 address]:PORT"),
+        ("udpbcast:[ff02::1]:14550", "udpbcast needs an IPv4 broadcast address"),
+    ]:
+        with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+            parse_endpoint(text)
+
+
+@needs_ipv6
+def test_every_link_kind_but_broadcast_works_over_ipv6(flight_source):
+    info, source = flight_source
+    # udpout to a ground station listening on [::1]
+    gcs = Peer.udp(socket.AF_INET6)
+    vehicle = Vehicle(open_links([f"udpout:[::1]:{gcs.port}"]), info)
+    (got,) = serve(vehicle, source, [gcs], 2.0, ["HEARTBEAT"])
+    vehicle.close()
+    assert any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 for m in got)
+    # udpin on [::1]: a ground station's heartbeat and request get the telemetry and the answer
+    vehicle = Vehicle(open_links(["udpin:[::1]:0"]), info)
+    address = vehicle.channels[0].link.local_address
+    gcs.send(GCS_HEARTBEAT, address)
+    gcs.send(mav.MAVLink_param_request_read_message(1, 1, b"BATT_CAP_WH", -1), address)
+    (got,) = serve(vehicle, source, [gcs], 2.0, ["PARAM_VALUE", "HEARTBEAT"])
+    vehicle.close()
+    gcs.close()
+    assert "PARAM_VALUE" in kinds(got) and "HEARTBEAT" in kinds(got)
+    # tcpin on [::1], and tcp to a ground station's server on [::1]
+    vehicle = Vehicle(open_links(["tcpin:[::1]:0"]), info)
+    client = socket.create_connection(("::1", vehicle.channels[0].link.local_address[1]), timeout=2)
+    (got,) = serve(vehicle, source, [Peer(client)], 2.0, ["HEARTBEAT"])
+    vehicle.close()
+    client.close()
+    assert "HEARTBEAT" in kinds(got)
+    with socket.socket(socket.AF_INET6, socket.SOCK_STREAM) as server:
+        server.bind(("::1", 0))
+        server.listen(1)
+        vehicle = Vehicle(open_links([f"tcp:[::1]:{server.getsockname()[1]}"]), info)
+        server.settimeout(2.0)
+        vehicle.service(source)
+        connection, _ = server.accept()
+        (got,) = serve(vehicle, source, [Peer(connection)], 2.0, ["HEARTBEAT"])
+        vehicle.close()
+        connection.close()
+    assert "HEARTBEAT" in kinds(got)

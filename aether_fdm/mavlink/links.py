@@ -9,6 +9,9 @@
                         every TCP_RETRY_S
     tcpin:HOST:PORT     accept up to MAX_PEERS TCP clients
 
+HOST is a name, an IPv4 address or an IPv6 address in brackets (``udpout:[::1]:14550``; not
+for udpbcast: IPv6 has no broadcast). A name is used by its IPv4 address when it has one.
+
 Sockets are non-blocking: a send that would block is dropped and counted, an OSError is
 counted and swallowed, so no listener, a refused or unreachable destination or a slow TCP
 reader never stalls the flight. Serial ports and files are not links here (a blocking
@@ -49,9 +52,19 @@ def parse_endpoint(text):
             "tcp:HOST:PORT or tcpin:HOST:PORT (serial ports and files are not supported)"
         )
     kind = KINDS[scheme.lower()]
-    host, sep, port_text = rest.rpartition(":")
-    if not sep or not host:
-        raise InputError(f"--mavlink {text!r}: expected {scheme}:HOST:PORT")
+    if rest.startswith("["):  # [IPv6]:PORT
+        host, sep, port_text = rest[1:].partition("]")
+        if not sep or not host or not port_text.startswith(":"):
+            raise InputError(f"--mavlink {text!r}: expected {scheme}:[IPv6 address]:PORT")
+        port_text = port_text[1:]
+        if kind == "udpbcast":
+            raise InputError(f"--mavlink {text!r}: udpbcast needs an IPv4 broadcast address (IPv6 has no broadcast)")
+    else:
+        host, sep, port_text = rest.rpartition(":")
+        if not sep or not host:
+            raise InputError(f"--mavlink {text!r}: expected {scheme}:HOST:PORT")
+        if ":" in host:
+            raise InputError(f"--mavlink {text!r}: an IPv6 address goes in brackets: {scheme}:[{host}]:{port_text}")
     try:
         port = int(port_text)
     except ValueError:
@@ -63,11 +76,22 @@ def parse_endpoint(text):
 
 
 def _resolve(endpoint, sock_type):
+    """(address family, socket address) of an endpoint: an IPv6 literal as itself, a name or IPv4
+    address by its first IPv4 address, else its first IPv6 one (ground stations listen on IPv4)."""
+    family = socket.AF_INET6 if ":" in endpoint.host else socket.AF_UNSPEC
     try:
-        infos = socket.getaddrinfo(endpoint.host, endpoint.port, socket.AF_INET, sock_type)
+        infos = socket.getaddrinfo(endpoint.host, endpoint.port, family, sock_type)
     except (socket.gaierror, UnicodeError) as exc:
         raise InputError(f"--mavlink {endpoint.text!r}: cannot resolve {endpoint.host!r}: {exc}") from None
-    return infos[0][4]
+    info = next((i for i in infos if i[0] == socket.AF_INET), infos[0])
+    return info[0], info[4]
+
+
+def _socket(endpoint, family, sock_type):
+    try:
+        return socket.socket(family, sock_type)
+    except OSError as exc:  # e.g. IPv6 disabled on this machine
+        raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
 
 
 class Counters:
@@ -88,9 +112,6 @@ def _closed_on_failure(sock, endpoint):
     except OSError as exc:
         sock.close()
         raise InputError(f"--mavlink {endpoint.text!r}: {exc.strerror or exc}") from None
-    except InputError:
-        sock.close()
-        raise
 
 
 class _UdpLink:
@@ -100,12 +121,12 @@ class _UdpLink:
 
     def __init__(self, endpoint, clock=time.monotonic):
         self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setblocking(False)
+        family, address = _resolve(endpoint, socket.SOCK_DGRAM)
+        self.sock = _socket(endpoint, family, socket.SOCK_DGRAM)
         self.peers = OrderedDict()  # udpin: address -> last time heard [clock s]
         self.destination = None
         with _closed_on_failure(self.sock, endpoint):
-            address = _resolve(endpoint, socket.SOCK_DGRAM)
+            self.sock.setblocking(False)
             if endpoint.kind == "udpin":
                 # no SO_REUSEADDR: on UDP it would let a second listener (ours or a ground station's)
                 # bind the same port and take part of its datagrams; UDP has no TIME_WAIT to wait out
@@ -113,7 +134,7 @@ class _UdpLink:
             else:
                 if endpoint.kind == "udpbcast":
                     self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
-                self.sock.bind(("0.0.0.0", 0))
+                self.sock.bind(("::" if family == socket.AF_INET6 else "0.0.0.0", 0))
                 self.destination = address
 
     @property
@@ -173,6 +194,12 @@ class _UdpLink:
         return {"peers": len(self._targets())}
 
 
+def _stream_socket(sock):
+    sock.setblocking(False)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return sock
+
+
 class _TcpStream:
     """One connected TCP socket with a bounded output buffer."""
 
@@ -222,9 +249,9 @@ class _TcpStream:
 class _TcpClient:
     def __init__(self, endpoint, clock=time.monotonic):
         self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
-        self.address = _resolve(endpoint, socket.SOCK_STREAM)
+        self.family, self.address = _resolve(endpoint, socket.SOCK_STREAM)
         self.stream = None
-        self.connecting = None  # socket of a connect in progress
+        self.connecting = _stream_socket(_socket(endpoint, self.family, socket.SOCK_STREAM))  # a connect in progress
         self.retry_at = 0.0
         self._advance()
 
@@ -238,10 +265,12 @@ class _TcpClient:
         if self.connecting is None:
             if self.clock() < self.retry_at:
                 return
-            sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            sock.setblocking(False)
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self.connecting = sock
+            try:
+                self.connecting = _stream_socket(socket.socket(self.family, socket.SOCK_STREAM))
+            except OSError as exc:  # e.g. out of file descriptors: count it, retry later
+                self.counters.error(exc)
+                self.retry_at = self.clock() + TCP_RETRY_S
+                return
         code = self.connecting.connect_ex(self.address)
         if code in (0, errno.EISCONN):
             self.stream, self.connecting = _TcpStream(self.connecting), None
@@ -281,9 +310,9 @@ class _TcpClient:
 class _TcpServer:
     def __init__(self, endpoint, clock=time.monotonic):
         self.endpoint, self.clock, self.counters = endpoint, clock, Counters()
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        family, address = _resolve(endpoint, socket.SOCK_STREAM)
+        self.sock = _socket(endpoint, family, socket.SOCK_STREAM)
         with _closed_on_failure(self.sock, endpoint):
-            address = _resolve(endpoint, socket.SOCK_STREAM)
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             self.sock.bind(address)
             self.sock.listen(MAX_PEERS)
@@ -302,9 +331,7 @@ class _TcpServer:
                 return
             except OSError:
                 return
-            sock.setblocking(False)
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self.clients.append(_TcpStream(sock))
+            self.clients.append(_TcpStream(_stream_socket(sock)))
             while len(self.clients) > MAX_PEERS:
                 self.clients.popleft().close()
 
