@@ -20,7 +20,7 @@ from .battery import Battery
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
-from .storage import read_input
+from .storage import parse_error, read_input, shown
 from .winds.fields import LinearShearWind, WindField
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
@@ -377,8 +377,8 @@ def _read_toml(name_or_path):
         )
     try:
         return label, tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{label}: invalid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # tomllib.TOMLDecodeError is a ValueError
+        raise parse_error(label, "TOML", exc) from None
 
 
 def _convert(label, key, kind, unit, raw):
@@ -422,7 +422,8 @@ def _raw_tables(label, doc, depth=0):
     for section, body in tables.items():
         for key in body:
             if key not in SCHEMA.get(section, {}):
-                where = f"{section}.{key}" if section else key
+                name = key if key.isprintable() and 0 < len(key) <= 60 else shown(key)  # one line, however named
+                where = f"{section}.{name}" if section else name
                 raise InputError(f"{label}: {where}: unknown {'key' if section or key in SCHEMA else 'section or key'}")
     base = tables[""].get("base")
     if base is None:

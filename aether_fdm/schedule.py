@@ -7,14 +7,13 @@ plus optional top-level keys (``scenario``, ``metrics``, ``seed`` ...) that read
 Inside, angles are radians; degrees exist only in the file.
 """
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import InputError
-from .storage import read_input
+from .storage import parse_json, read_input, shown
 
 FORMAT = "aether-schedule/1"
 SEGMENT_FIELDS = ("airspeed_mps", "heading_deg", "pitch_deg")
@@ -59,7 +58,7 @@ class Schedule:
 
 def _number(label, where, value):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{label}: {where}: expected a number, got {json.dumps(value)}")
+        raise InputError(f"{label}: {where}: expected a number, got {shown(value)}")
     if not math.isfinite(value):
         raise InputError(f"{label}: {where}: must be finite")
     return float(value)
@@ -73,7 +72,7 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
         if key not in doc:
             raise InputError(f"{label}: {key}: missing")
     if doc["format"] != FORMAT:
-        raise InputError(f'{label}: format: expected "{FORMAT}", got {json.dumps(doc["format"])}')
+        raise InputError(f'{label}: format: expected "{FORMAT}", got {shown(doc["format"])}')
     segment_h = _number(label, "segment_hours", doc["segment_hours"])
     if segment_h <= 0:
         raise InputError(f"{label}: segment_hours: must be > 0 (got {segment_h:g})")
@@ -89,7 +88,8 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
             raise InputError(f"{label}: {where}: expected an object with {', '.join(SEGMENT_FIELDS)}")
         for key in seg:
             if key not in SEGMENT_FIELDS:
-                raise InputError(f"{label}: {where}.{key}: unknown field (expected {', '.join(SEGMENT_FIELDS)})")
+                name = key if key.isprintable() and len(key) <= 60 else shown(key)
+                raise InputError(f"{label}: {where}.{name}: unknown field (expected {', '.join(SEGMENT_FIELDS)})")
         for j, key in enumerate(SEGMENT_FIELDS):
             if key not in seg:
                 raise InputError(f"{label}: {where}.{key}: missing")
@@ -120,13 +120,9 @@ def check_bounds(schedule, scenario, label="schedule"):
 
 
 def read_schedule_document(path):
-    """Parse a schedule file's JSON (InputError when missing, unreadable or malformed)."""
-    label = str(path)
-    text = read_input(path, "schedule", text=True)
-    try:
-        return json.loads(text, parse_constant=lambda c: float(c))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{label}: invalid JSON: {exc}") from None
+    """Parse a schedule file's JSON (InputError when missing, unreadable, too large, malformed
+    or giving a key twice)."""
+    return parse_json(read_input(path, "schedule", text=True), str(path))
 
 
 def load_schedule(path, scenario=None):

@@ -10,6 +10,7 @@ import json
 import math
 import os
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
@@ -88,18 +89,119 @@ def _umask():
     return mask
 
 
+KIB, MIB = 1024, 1024**2
+# Largest file read, per kind of file [bytes]: a schedule is a few kB (1000 segments ~ 100 kB),
+# a scenario ~ 5 kB, a key file 64 hex digits or a passphrase, and the tlog of a 744 h
+# flight ~ 120 MB. Anything else a user names gets DEFAULT_INPUT_LIMIT.
+INPUT_LIMITS = {"schedule": 8 * MIB, "scenario": 1 * MIB, "signing key": 4 * KIB, "tlog": 256 * MIB}
+DEFAULT_INPUT_LIMIT = 1 * MIB
+_FILE_TYPES = (
+    (stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
+)  # fmt: skip
+
+
+def _size_text(n_bytes):
+    for unit, size in (("MiB", MIB), ("KiB", KIB)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.1f} {unit}"
+    return f"{n_bytes} B"
+
+
+def _limit_text(n_bytes):
+    for unit, size in (("MiB", MIB), ("KiB", KIB)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:g} {unit}"
+    return f"{n_bytes} B"
+
+
 def read_input(path, what="", label=None, hint="", text=False):
     """Contents of a file the user named (bytes, or UTF-8 text); InputError, labelled with the
-    option or the path, when it is missing or unreadable."""
+    option or the path, when it is missing, unreadable, not a regular file (a FIFO would
+    block, /dev/zero never ends) or larger than INPUT_LIMITS[what]."""
     label = str(path) if label is None else label
     kind = f" {what}" if what else ""
+    limit = INPUT_LIMITS.get(what, DEFAULT_INPUT_LIMIT)
+
+    def check(st):
+        for is_type, name in _FILE_TYPES:
+            if is_type(st.st_mode):
+                raise InputError(f"{label}: is {name}, not a{kind} file")
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{label}: not a regular file")
+        if st.st_size > limit:
+            raise InputError(
+                f"{label}: {_size_text(st.st_size)} is over the {_limit_text(limit)} limit for a{kind} file"
+            )
+
     try:
-        data = Path(path).read_bytes()
-        return data.decode("utf-8") if text else data
+        check(os.stat(path))  # before opening: opening a FIFO or a device can block or act
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        with os.fdopen(fd, "rb") as f:
+            check(os.fstat(f.fileno()))  # the file opened is the one checked
+            data = f.read(limit + 1)  # files under /proc say they hold 0 bytes
     except FileNotFoundError:
         raise InputError(f"{label}: no such{kind} file{hint}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{label}: cannot read{kind}: {getattr(exc, 'strerror', None) or exc}") from None
+    except OSError as exc:
+        raise InputError(f"{label}: cannot read{kind}: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise InputError(f"{label}: over the {_limit_text(limit)} limit for a{kind} file")
+    if not text:
+        return data
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{label}: not UTF-8 text (byte {exc.start})") from None
+
+
+def shown(value, width=60):
+    """``value`` as one short line of JSON for an error message (a user's key or value may
+    hold newlines or megabytes)."""
+    try:
+        text = json.dumps(value, allow_nan=True, default=str)
+    except (ValueError, RecursionError):
+        text = "..."
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def parse_error(label, language, exc):
+    """InputError of a parser's failure: a syntax error, nesting deeper than Python's stack,
+    or a whole number longer than Python reads (ValueError; its advice on
+    sys.set_int_max_str_digits dropped)."""
+    message = str(exc)
+    if isinstance(exc, RecursionError):
+        message = "nested too deeply"
+    elif "set_int_max_str_digits" in message:
+        message = message.split(";")[0]
+    return InputError(f"{label}: invalid {language}: {message}")
+
+
+class _DuplicateKey(ValueError):
+    def __init__(self, key):
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs):
+    doc = {}
+    for key, value in pairs:
+        if key in doc:
+            raise _DuplicateKey(key)
+        doc[key] = value
+    return doc
+
+
+def parse_json(text, label):
+    """A user's JSON document; InputError when it is malformed, nested too deeply, has a
+    number Python cannot read, or gives a key twice in one object (JSON leaves that open,
+    Python's json keeps the last: a schedule with segment_hours 2.0 then 3.0 would fly 3.0)."""
+    try:
+        return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=float)
+    except _DuplicateKey as exc:
+        key = exc.key if exc.key.isprintable() and 0 < len(exc.key) <= 60 else shown(exc.key)
+        raise InputError(f"{label}: {key}: duplicate key (given twice in one object)") from None
+    except (ValueError, RecursionError) as exc:  # json.JSONDecodeError is a ValueError
+        raise parse_error(label, "JSON", exc) from None
 
 
 def write_atomic(path, data):

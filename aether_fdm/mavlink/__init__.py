@@ -47,7 +47,7 @@ def flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz):
 
 def load_signing_key(path):
     """The signing key in a key file (see vehicle.signing_key); InputError when unusable."""
-    data = read_input(path, label=f"--signing-key {path}")
+    data = read_input(path, "signing key", label=f"--signing-key {path}")
     try:
         return signing_key(data)
     except ValueError as exc:

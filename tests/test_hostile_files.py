@@ -1,0 +1,224 @@
+"""Hostile files and folders: every bad input is one line on stderr, exit status 2, no
+traceback, and nothing written; no reader waits forever or reads until memory runs out."""
+
+import json
+import os
+import resource
+import subprocess
+import sys
+
+import pytest
+
+import aether_fdm.optimize as optimize
+import aether_fdm.simulate as simulate
+from aether_fdm import storage
+from aether_fdm.cli import run
+from aether_fdm.errors import InputError
+from aether_fdm.mavlink import load_signing_key
+
+SEGMENT = {"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}
+SCHEDULE = {"format": "aether-schedule/1", "segment_hours": 2.0, "segments": [SEGMENT] * 12}
+MEMORY_LIMIT = 2 * 1024**3  # a reader that reads /dev/zero to the end fails fast instead of filling the machine
+
+
+def cli(module, args, capsys):
+    status = run(module.main, [str(a) for a in args])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def command(*args, cwd=None):
+    """A command in its own process, with its address space capped (see MEMORY_LIMIT)."""
+
+    def cap_memory():
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+    return subprocess.run(
+        [sys.executable, "-m", *[str(a) for a in args]],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+        preexec_fn=cap_memory,
+    )
+
+
+def assert_one_line_error(status, err, *needles):
+    assert status == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    for needle in needles:
+        assert needle in err, err
+
+
+@pytest.fixture
+def schedule_file(tmp_path):
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(SCHEDULE))
+    return path
+
+
+# --- what a reader reads: regular files only, each kind up to its limit -------------------
+
+
+def special_file(tmp_path, kind):
+    if kind == "fifo":
+        path = tmp_path / "pipe"
+        os.mkfifo(path)  # nobody writes to it: a reader that opens it waits forever
+        return path
+    return f"/dev/{kind}"
+
+
+def argv_reading(kind_of_file, path, tmp_path, schedule):
+    """The command line that makes a command read ``path`` as ``kind_of_file``."""
+    out = ["--out", tmp_path / "out", "--quiet"]
+    if kind_of_file == "schedule":
+        return ["aether_fdm.simulate", "--schedule", path, *out]
+    if kind_of_file == "scenario":
+        return ["aether_fdm.optimize", "--scenario", path, *out]
+    if kind_of_file == "base":
+        mine = tmp_path / "mine.toml"
+        mine.write_text(f'base = "{path}"\nname = "mine"\n')
+        return ["aether_fdm.optimize", "--scenario", mine, *out]
+    if kind_of_file == "signing key":
+        return [
+            "aether_fdm.fly",
+            "--schedule",
+            schedule,
+            "--mavlink",
+            "udpout:127.0.0.1:9",
+            "--signing-key",
+            path,
+            *out,
+        ]
+    return ["aether_fdm.replay", path, "--mavlink", "udpout:127.0.0.1:9", "--quiet"]
+
+
+@pytest.mark.parametrize(
+    "kind_of_file, special",
+    [
+        ("schedule", "zero"),
+        ("schedule", "urandom"),
+        ("schedule", "fifo"),
+        ("scenario", "zero"),
+        ("scenario", "fifo"),
+        ("base", "zero"),
+        ("base", "fifo"),
+        ("signing key", "urandom"),
+        ("signing key", "fifo"),
+        ("tlog", "zero"),
+        ("tlog", "fifo"),
+    ],
+)
+def test_devices_and_fifos_are_refused_without_reading_them(tmp_path, schedule_file, kind_of_file, special):
+    path = special_file(tmp_path, special)
+    proc = command(*argv_reading(kind_of_file, path, tmp_path, schedule_file), cwd=tmp_path)
+    what = "a FIFO" if special == "fifo" else "a character device"
+    assert_one_line_error(proc.returncode, proc.stderr, f"{path}: is {what}, not a")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_is_not_a_schedule(tmp_path, capsys):
+    status, _, err = cli(simulate, ["--schedule", tmp_path, "--out", tmp_path / "out"], capsys)
+    assert_one_line_error(status, err, f"{tmp_path}: is a folder, not a schedule file")
+
+
+@pytest.mark.parametrize(
+    "kind_of_file, limit",
+    [("schedule", "8 MiB"), ("scenario", "1 MiB"), ("base", "1 MiB"), ("signing key", "4 KiB"), ("tlog", "256 MiB")],
+)
+def test_files_over_their_kinds_limit_are_refused_by_size(tmp_path, schedule_file, kind_of_file, limit):
+    """Sparse files: the size is refused before a byte is read (the limit is in the error)."""
+    path = tmp_path / "huge"
+    with open(path, "wb") as f:
+        f.truncate(storage.INPUT_LIMITS["scenario" if kind_of_file == "base" else kind_of_file] + 1)
+    proc = command(*argv_reading(kind_of_file, path, tmp_path, schedule_file), cwd=tmp_path)
+    assert_one_line_error(proc.returncode, proc.stderr, f"{path}: ", f"is over the {limit} limit for a")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_file_that_says_it_is_empty_is_still_read_only_up_to_the_limit(monkeypatch):
+    """Files under /proc report size 0: the limit holds on what is read, not on st_size."""
+    monkeypatch.setitem(storage.INPUT_LIMITS, "signing key", 64)
+    assert os.stat("/proc/self/status").st_size == 0
+    with pytest.raises(InputError, match=r"^--signing-key /proc/self/status: over the 64 B limit"):
+        load_signing_key("/proc/self/status")
+
+
+def test_binary_that_is_not_utf8_is_named(tmp_path, capsys):
+    path = tmp_path / "plan.json"
+    path.write_bytes(b'{"format": "\xff"}')
+    status, _, err = cli(simulate, ["--schedule", path, "--out", tmp_path / "out"], capsys)
+    assert_one_line_error(status, err, f"{path}: not UTF-8 text (byte 12)")
+
+
+# --- what the parsers make of it: every failure is the one-line error ---------------------
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[" * 100000 + "]" * 100000, "invalid JSON: nested too deeply"),
+        ('{"a": ' * 100000 + "1" + "}" * 100000, "invalid JSON: nested too deeply"),
+        ('{"format": "aether-schedule/1", "segment_hours": ' + "9" * 5000 + "}", "invalid JSON: Exceeds the limit"),
+        ("{not json", "invalid JSON: Expecting property name"),
+    ],
+)
+def test_json_parser_failures_are_one_line(tmp_path, capsys, text, message):
+    path = tmp_path / "plan.json"
+    path.write_text(text)
+    status, _, err = cli(simulate, ["--schedule", path, "--out", tmp_path / "out"], capsys)
+    assert_one_line_error(status, err, f"{path}: {message}")
+    assert "set_int_max_str_digits" not in err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("a = " + "[" * 100000 + "]" * 100000, "invalid TOML: nested too deeply"),
+        ('base = "seed"\n[optimizer]\nparticles = ' + "9" * 5000 + "\n", "invalid TOML: Exceeds the limit"),
+        ('base = "seed"\n"two\\nlines" = 1\n', '"two\\nlines": unknown section or key'),
+    ],
+)
+def test_toml_parser_failures_are_one_line(tmp_path, capsys, text, message):
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    status, _, err = cli(optimize, ["--scenario", path, "--out", tmp_path / "out", "--quiet"], capsys)
+    assert_one_line_error(status, err, f"{path}: {message}")
+
+
+def test_huge_values_are_shortened_in_errors(tmp_path, capsys):
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps({**SCHEDULE, "segment_hours": ["x\ny"] * 100000}))
+    status, _, err = cli(simulate, ["--schedule", path, "--out", tmp_path / "out"], capsys)
+    assert_one_line_error(status, err, f'{path}: segment_hours: expected a number, got ["x\\ny", "x\\ny",')
+    assert len(err) < 200
+
+
+# --- duplicate keys ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        (
+            '{"format": "aether-schedule/1", "segment_hours": 2.0, "segment_hours": 3.0, "segments": ['
+            + json.dumps(SEGMENT)
+            + "]}",
+            "segment_hours",
+        ),
+        (
+            '{"format": "aether-schedule/1", "segment_hours": 2.0, "segments": '
+            '[{"airspeed_mps": 25, "heading_deg": 0, "heading_deg": 90, "pitch_deg": 0}]}',
+            "heading_deg",
+        ),
+        ('{"format": "aether-schedule/1", "metrics": {"cost": 1, "cost": 2}}', "cost"),
+    ],
+)
+def test_a_key_given_twice_is_refused_by_name(tmp_path, capsys, text, key):
+    """JSON leaves duplicate keys open and Python keeps the last: a schedule with
+    segment_hours 2.0 then 3.0 would fly 36 h in silence."""
+    path = tmp_path / "plan.json"
+    path.write_text(text)
+    status, _, err = cli(simulate, ["--schedule", path, "--out", tmp_path / "out"], capsys)
+    assert_one_line_error(status, err, f"{path}: {key}: duplicate key")
+    assert not (tmp_path / "out").exists()
