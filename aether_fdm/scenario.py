@@ -9,6 +9,7 @@ scenario and overrides what the file gives.
 """
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -191,6 +192,18 @@ class Mission(NamedTuple):
     closed_loop: bool  # guidance layer on
 
 
+# with_options' overrides: the scenario keys each sets, and the command-line option that gives it
+# (segments before hours: with both given, a bad segment count is --segments')
+OVERRIDES = {
+    "particles": (("optimizer.particles",), "--particles"),
+    "iterations": (("optimizer.iterations",), "--iterations"),
+    "segments": (("mission.segments",), "--segments"),
+    "hours": (("mission.duration", "mission.segments"), "--hours"),
+    "day_of_year": (("solar.day_of_year",), "--day-of-year"),
+    "latitude_deg": (("station.latitude",), "--latitude"),
+}
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A complete planning problem. Construct it with ``load_scenario``; ``replace`` to vary it."""
@@ -227,7 +240,8 @@ class Scenario:
         day_of_year=None,
         latitude_deg=None,
     ):
-        """A copy with the optimiser/mission overrides that the CLIs offer (None keeps).
+        """A copy with the optimiser/mission overrides that the CLIs offer (None keeps); an
+        override out of range is an InputError naming its option (OVERRIDES).
 
         ``hours`` changes the horizon and, unless ``segments`` is given too, keeps the
         segment length (24 h in 12 segments -> 72 h in 36)."""
@@ -259,11 +273,26 @@ class Scenario:
             mis = mis._replace(n_segments=int(segments))
         if closed_loop is not None:
             mis = mis._replace(closed_loop=bool(closed_loop))
-        out = replace(
-            self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide, sun=sun, station=station
-        )
-        out.validate()
-        return out
+        try:
+            return replace(  # __post_init__ validates
+                self, optimizer=opt, mission=mis, bounds=bounds, cost=cost, guidance=guide, sun=sun, station=station
+            )
+        except InputError as exc:
+            given = {"particles": particles, "iterations": iterations, "segments": segments, "hours": hours}
+            given.update(day_of_year=day_of_year, latitude_deg=latitude_deg)
+            raise self._override_error(exc, given) from None
+
+    def _override_error(self, exc, given):
+        """``exc`` from validating overridden values, naming the option that set the key at
+        fault (``--particles 1: optimizer.particles must be in [2, 100000]``), not the file."""
+        prefix = f"{self.source or self.name}: "
+        for name, (keys, flag) in OVERRIDES.items():
+            for key in keys:
+                if given[name] is not None and str(exc).startswith(f"{prefix}{key}: "):
+                    why = str(exc)[len(f"{prefix}{key}: ") :]
+                    value = given[name] if isinstance(given[name], int) else f"{given[name]:g}"
+                    return InputError(f"{flag} {value}: {key} {why}")
+        return exc
 
     def __post_init__(self):
         self.validate()
@@ -366,15 +395,29 @@ def shipped_scenarios():
     return sorted(p.name[:-5] for p in resources.files("aether_fdm.scenarios").iterdir() if p.name.endswith(".toml"))
 
 
-def _read_toml(name_or_path):
-    if str(name_or_path) in shipped_scenarios():
+def _shipped_label(name):
+    return f"{name}.toml (shipped)"
+
+
+def _read_toml(name_or_path, referrer=None):
+    """(label, document) of a shipped scenario by name or of a TOML file by path. ``referrer``
+    is the label of the scenario whose ``base`` names this one: a relative path is then
+    relative to that file's folder, and errors name that file's base key."""
+    shipped = shipped_scenarios()
+    if str(name_or_path) in shipped:
         res = resources.files("aether_fdm.scenarios") / f"{name_or_path}.toml"
-        label, text = f"{name_or_path}.toml (shipped)", res.read_text(encoding="utf-8")
-    else:
+        label, text = _shipped_label(name_or_path), res.read_text(encoding="utf-8")
+    elif referrer is None:
         label = str(name_or_path)
-        text = read_input(
-            name_or_path, "scenario", hint=f" (shipped scenarios: {', '.join(shipped_scenarios())})", text=True
-        )
+        text = read_input(name_or_path, "scenario", hint=f" (shipped scenarios: {', '.join(shipped)})", text=True)
+    else:
+        where = f"{referrer}: base"
+        from_shipped = referrer in {_shipped_label(n) for n in shipped}  # a shipped base is shipped too
+        path = os.path.join(os.path.dirname(referrer), name_or_path)
+        if from_shipped or not os.path.lexists(path):
+            raise InputError(f'{where}: no such scenario "{name_or_path}" (shipped: {", ".join(shipped)})')
+        label = path
+        text = read_input(path, "scenario", label=f"{where}: {path}", text=True)
     try:
         return label, tomllib.loads(text)
     except (ValueError, RecursionError) as exc:  # tomllib.TOMLDecodeError is a ValueError
@@ -430,7 +473,7 @@ def _raw_tables(label, doc, depth=0):
         return tables
     if depth > 4 or not isinstance(base, str):
         raise InputError(f"{label}: base: must name a scenario (chains of at most 5)")
-    base_label, base_doc = _read_toml(base)
+    base_label, base_doc = _read_toml(base, referrer=label)
     merged = _raw_tables(base_label, base_doc, depth + 1)
     for section, body in tables.items():
         merged.setdefault(section, {}).update(body)

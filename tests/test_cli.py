@@ -186,8 +186,10 @@ def test_bad_schedule_input(tmp_path, capsys, content, message):
         (["--scenario", "nope.toml"], "nope.toml: no such scenario file"),
         (["--particles", "0"], "--particles: must be >= 1"),
         (["--iterations", "many"], "--iterations: expected a whole number"),
-        (["--particles", "1"], "optimizer.particles: must be in [2, 100000]"),
-        (["--segments", "5000"], "mission.segments: must be in [1, 1000]"),
+        (["--particles", "1"], "--particles 1: optimizer.particles must be in [2, 100000]"),
+        (["--segments", "5000"], "--segments 5000: mission.segments must be in [1, 1000]"),
+        (["--hours", "2400"], "--hours 2400: mission.duration must be in (0, 744] h"),
+        (["--hours", "700", "--segments", "2000"], "--segments 2000: mission.segments must be in [1, 1000]"),
         (["--bogus"], "unrecognized arguments"),
     ],
 )
@@ -195,6 +197,7 @@ def test_bad_optimize_options(tmp_path, capsys, args, message):
     out = tmp_path / "out"
     status, _, err = cli(optimize, [*args, "--out", out, "--quiet"], capsys)
     assert status == 2 and message in err and err.count("\n") == 1
+    assert "(shipped)" not in err  # an option's fault is not the shipped scenario's
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 

@@ -15,6 +15,7 @@ from aether_fdm import storage
 from aether_fdm.cli import run
 from aether_fdm.errors import InputError
 from aether_fdm.mavlink import load_signing_key
+from aether_fdm.scenario import load_scenario, shipped_scenarios
 
 SEGMENT = {"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}
 SCHEDULE = {"format": "aether-schedule/1", "segment_hours": 2.0, "segments": [SEGMENT] * 12}
@@ -114,6 +115,8 @@ def test_devices_and_fifos_are_refused_without_reading_them(tmp_path, schedule_f
     proc = command(*argv_reading(kind_of_file, path, tmp_path, schedule_file), cwd=tmp_path)
     what = "a FIFO" if special == "fifo" else "a character device"
     assert_one_line_error(proc.returncode, proc.stderr, f"{path}: is {what}, not a")
+    if kind_of_file == "base":
+        assert f"mine.toml: base: {path}" in proc.stderr
     assert not (tmp_path / "out").exists()
 
 
@@ -222,3 +225,28 @@ def test_a_key_given_twice_is_refused_by_name(tmp_path, capsys, text, key):
     status, _, err = cli(simulate, ["--schedule", path, "--out", tmp_path / "out"], capsys)
     assert_one_line_error(status, err, f"{path}: {key}: duplicate key")
     assert not (tmp_path / "out").exists()
+
+
+# --- base = ... ------------------------------------------------------------------------------
+
+
+def test_a_relative_base_is_found_beside_the_file_that_names_it(tmp_path, monkeypatch):
+    conf, elsewhere = tmp_path / "conf", tmp_path / "elsewhere"
+    conf.mkdir()
+    elsewhere.mkdir()
+    base = 'base = "seed"\nname = "{}"\n[battery]\ncapacity = {{ value = {}, unit = "kWh" }}\n'
+    (conf / "common.toml").write_text(base.format("common", 60))
+    (elsewhere / "common.toml").write_text(base.format("decoy", 70))  # in the current folder: not the one meant
+    (conf / "mine.toml").write_text('base = "common.toml"\nname = "mine"\n')
+    monkeypatch.chdir(elsewhere)
+    assert load_scenario(conf / "mine.toml").battery.capacity_wh == 60000.0
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("conf/mine.toml").battery.capacity_wh == 60000.0
+
+
+def test_a_missing_base_names_the_file_and_the_key(tmp_path, capsys):
+    mine = tmp_path / "mine.toml"
+    mine.write_text('base = "x"\nname = "mine"\n')
+    status, _, err = cli(optimize, ["--scenario", mine, "--out", tmp_path / "out", "--quiet"], capsys)
+    shipped = ", ".join(shipped_scenarios())
+    assert_one_line_error(status, err, f'error: {mine}: base: no such scenario "x" (shipped: {shipped})')
