@@ -675,7 +675,7 @@ def test_unreachable_destinations_never_stop_the_flight(tmp_path):
         (["--mavlink", "udpout:127.0.0.1"], "expected udpout:HOST:PORT"),
         (["--mavlink", "udpout:127.0.0.1:99999"], "outside 1-65535"),
         (["--mavlink", "udpout:no-such-host.invalid:14550"], "cannot resolve"),
-        (["--mavlink", "udpout:127.0.0.1:14550", "--signing-key", "missing.key"], "no such file"),
+        (["--mavlink", "udpout:127.0.0.1:14550", "--signing-key", "missing.key"], "no such signing key file"),
         (["--speed", "10"], "--speed needs --mavlink"),
         (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "-1"], "must be 0.01-100000 (x real time) or 'max'"),
         (["--mavlink", "udpout:127.0.0.1:14550", "--speed", "1e-300"], "must be 0.01-100000"),  # would never advance
