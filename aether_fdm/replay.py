@@ -72,6 +72,7 @@ def main(argv=None):
     from .fly import mavlink_settings
     from .mavlink import Vehicle, open_links, read_tlog, stream_rates
     from .mavlink.telemetry import wait_until
+    from .mavlink.tlog import MAX_STEP_S
 
     if not args.mavlink:
         raise InputError("--mavlink: give at least one ground station to replay to (e.g. udpout:127.0.0.1:14550)")
@@ -83,25 +84,30 @@ def main(argv=None):
     if args.high_latency and not any(True for _ in tlog.decode({mavlink.MAVLINK_MSG_ID_HIGH_LATENCY2})):
         raise InputError(f"{args.tlog}: holds no HIGH_LATENCY2; fly with --high-latency to record them")
     info = vehicle_info(tlog)
+    times, jumps = tlog.timeline()
+    if jumps:
+        print(
+            f"warning: {args.tlog}: the log's clock steps back or more than {MAX_STEP_S / 3600:g} h ahead at "
+            f"{len(jumps)} record(s) (the first: record {jumps[0] + 1}); replayed without waiting for those steps",
+            file=sys.stderr,
+        )
     vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=rates)
     latest = {}
     source = latest.get
-    first_us = tlog.records[0][0]
     t0 = time.monotonic()
     replayed = skipped = 0
     status = 0
     system = None  # the vehicle's system id: the first autopilot heartbeat's
+    last_us = 0  # on the replay clock (timeline): us after the first record
     try:
-        last_us = first_us
-        for us, msg in tlog.decode():
+        for last_us, msg in tlog.decode(times=times):
             if system is None and msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS:
                 system = msg.get_srcSystem()
             if system is not None and msg.get_srcSystem() != system:
                 skipped += 1  # a ground station's packets in the log
                 continue
-            last_us = max(last_us, us)  # a foreign tlog's clock may step back: never wait for it
             if speed is not None:
-                wait_until(t0 + (last_us - first_us) / 1e6 / speed, vehicle, source)
+                wait_until(t0 + last_us / 1e6 / speed, vehicle, source)
             kind = msg.get_type()
             if kind == "STATUSTEXT":
                 vehicle.statustext(msg)
@@ -117,7 +123,7 @@ def main(argv=None):
     finally:
         vehicle.close()
     if not args.quiet:
-        span_h = (last_us - first_us) / 3.6e9
+        span_h = last_us / 3.6e9
         wall = time.monotonic() - t0
         pace = "as fast as it can" if speed is None else f"{speed:g}x real time"
         print(

@@ -3,6 +3,9 @@ defect a probe found (a port bound twice, IPv6 refused, ...) and fails on the co
 
 import os
 import socket
+import struct
+import subprocess
+import sys
 import time
 
 os.environ["MAVLINK20"] = "1"
@@ -16,7 +19,7 @@ import aether_fdm.fly as fly
 from aether_fdm.cli import run
 from aether_fdm.errors import InputError
 from aether_fdm.kinematics import simulate_schedule
-from aether_fdm.mavlink import FlightTelemetry, Vehicle, open_links, parse_endpoint
+from aether_fdm.mavlink import FlightTelemetry, Vehicle, open_links, parse_endpoint, read_tlog
 from aether_fdm.trajectory import FDM_CHANNELS
 
 GCS_HEARTBEAT = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
@@ -185,3 +188,49 @@ def test_every_link_kind_but_broadcast_works_over_ipv6(flight_source):
         vehicle.close()
         connection.close()
     assert "HEARTBEAT" in kinds(got)
+
+
+def tlog_bytes(stamps_us):
+    """A tlog of autopilot HEARTBEATs at the given timestamps, as they are (no clamping)."""
+    encoder = mav.MAVLink(None, 1, 1)
+    beat = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_FIXED_WING, mav.MAV_AUTOPILOT_GENERIC, 0, 100, 4, 3)
+    out = bytearray()
+    for us in stamps_us:
+        out += struct.pack(">Q", us) + beat.pack(encoder)
+        encoder.seq = (encoder.seq + 1) % 256
+    return bytes(out)
+
+
+def test_replay_clock_ignores_jumps_of_the_log_clock(tmp_path):
+    t, s, far = 1_700_000_000_000_000, 1_000_000, 2**63 - 1
+    cases = [
+        ([t, t + s, far, t + 2 * s, t + 3 * s], [0, s, s, s, 2 * s], [2, 3]),  # one absurd timestamp
+        ([t, t + s, t - 3600 * s, t - 3599 * s], [0, s, s, 2 * s], [2]),  # the clock set back an hour
+        ([t, t + s, t + 7200 * s, t + 7201 * s], [0, s, s, 2 * s], [2]),  # ... or two hours ahead
+        ([t, t + 1800 * s, t + 1801 * s], [0, 1800 * s, 1801 * s], []),  # a half-hour gap is kept
+    ]
+    for stamps, times, jumps in cases:
+        path = tmp_path / "x.tlog"
+        path.write_bytes(tlog_bytes(stamps))
+        assert read_tlog(path).timeline() == (times, jumps), stamps
+
+
+def test_replay_of_a_far_future_timestamp_finishes_with_a_warning(tmp_path):
+    t, s = 1_700_000_000_000_000, 1_000_000
+    path = tmp_path / "hostile.tlog"
+    path.write_bytes(tlog_bytes([t, t + s, 2**63 - 1, t + 2 * s, t + 3 * s]))
+    gcs = Peer.udp()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "aether_fdm.replay", path, "--mavlink", f"udpout:127.0.0.1:{gcs.port}"]
+            + ["--speed", "10", "--quiet"],
+            capture_output=True,
+            text=True,
+            timeout=60,  # it waited for ever
+        )
+        got = gcs.receive()
+    finally:
+        gcs.close()
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("warning: ") and "2 record(s)" in proc.stderr
+    assert "record 3" in proc.stderr and "HEARTBEAT" in kinds(got)

@@ -2,7 +2,8 @@
 
 ``TlogWriter`` records in simulated time (no socket, no clock): the timestamp of a packet
 is the flight's epoch plus its simulated time, so a 24 h flight computed in a minute
-replays as 24 h. ``read_tlog`` frames a tlog (ours or another tool's) for the replay.
+replays as 24 h. ``read_tlog`` frames a tlog (ours or another tool's) for the replay, and
+``Tlog.timeline`` gives the clock it is replayed by.
 """
 
 import struct
@@ -13,6 +14,7 @@ from ..storage import read_input
 from .messages import COMPONENT_ID, SYSTEM_ID, mavlink
 
 _TIME = struct.Struct(">Q")
+MAX_STEP_S = 3600.0  # a tlog's clock jumping further ahead between two records is not waited for
 
 
 class TlogWriter:
@@ -84,17 +86,37 @@ class Tlog:
         self.records = records
         self.truncated = truncated
 
-    def decode(self, ids=None):
+    def decode(self, ids=None, times=None):
         """(time_us, message) of every record (with ``ids``, of those message ids only)
-        that decodes; undecodable ones are skipped."""
+        that decodes; undecodable ones are skipped. ``times``: the records' times to give
+        instead of their own (``timeline()``'s)."""
         parser = mavlink.MAVLink(None, 0, 0)
-        for us, packet in self.records:
+        for i, (us, packet) in enumerate(self.records):
             if ids is not None and packet_msgid(packet) not in ids:
                 continue
             try:
-                yield us, parser.decode(bytearray(packet))
+                yield (us if times is None else times[i]), parser.decode(bytearray(packet))
             except Exception:
                 continue
+
+    def timeline(self, max_step_s=MAX_STEP_S):
+        """(times, jumps): the replay clock of every record [us after the first record], and the
+        indices of the records where the tlog's clock stepped back or jumped more than
+        ``max_step_s`` ahead (a clock being set, or a corrupt or hostile timestamp such as
+        2**63 - 1). Such a step takes no time on the replay clock, which then follows the
+        record's clock: a wrong timestamp costs no wait, a clock that was set costs no rush."""
+        max_step_us = int(max_step_s * 1e6)
+        times, jumps = [], []
+        t_us, previous = 0, self.records[0][0]
+        for i, (us, _) in enumerate(self.records):
+            step = us - previous
+            if 0 <= step <= max_step_us:
+                t_us += step
+            else:
+                jumps.append(i)
+            times.append(t_us)
+            previous = us
+        return times, jumps
 
 
 def read_tlog(path):
