@@ -87,7 +87,121 @@ def scenario_for_schedule(scenario_option, doc):
             day_of_year=day if isinstance(day, (int, float)) and 1 <= day < 367 else None,
             latitude_deg=lat if isinstance(lat, (int, float)) and -90 < lat < 90 else None,
         )
+    wind = planning.get("wind") if isinstance(planning, dict) else None
+    if isinstance(wind, dict):
+        scenario = _planned_wind(scenario, wind)
     return scenario
+
+
+def _planned_wind(scenario, wind):
+    """``scenario`` with the wind a schedule was planned in (its ``planning.wind``), where the
+    schedule names a kind or file that can be used here; else the scenario's own."""
+    from .winds import ERA5, ERROR_MODELS, GENERATIVE, PROFILE
+
+    kind, seed, path = wind.get("kind"), wind.get("wind_seed"), wind.get("path")
+    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else None
+    error_model = wind.get("error_model") if wind.get("error_model") in ERROR_MODELS else None
+    if kind == GENERATIVE:
+        return scenario.with_wind(GENERATIVE, seed, error_model)
+    if kind in (PROFILE, ERA5) and isinstance(path, str) and Path(path).exists():
+        return scenario.with_wind(path, seed, error_model)
+    if kind == scenario.wind.kind and error_model not in (None, scenario.forecast_error_model):
+        return scenario.with_wind(None, None, error_model)
+    return scenario
+
+
+def add_weather_options(parser, planning=False, truth=False):
+    """The wind options: --wind, --wind-seed; a planner's --members, --risk, --eval-truths;
+    a flight's --truth-seed."""
+    g = parser.add_argument_group("weather: the forecast the planner sees and the truth the aircraft flies in")
+    g.add_argument(
+        "--wind",
+        metavar="KIND|PATH",
+        help="wind field: linear-shear, generative, or a wind file (.csv/.toml profile, .nc ERA5) "
+        "(default: the scenario's [wind])",
+    )
+    g.add_argument(
+        "--wind-seed",
+        type=nonnegative_int,
+        metavar="N",
+        help="weather situation of a generative wind (default: the scenario's)",
+    )
+    if planning:
+        g.add_argument(
+            "--members",
+            type=positive_int,
+            default=1,
+            metavar="M",
+            help="optimise against M forecast members at once (default: 1, the central forecast)",
+        )
+        g.add_argument(
+            "--risk",
+            default="cvar:0.9",
+            metavar="mean|cvar:A|worst",
+            help="risk measure over the members (default: cvar:0.9, the mean of the worst 10 %%)",
+        )
+    g.add_argument(
+        "--eval-truths",
+        type=nonnegative_int,
+        default=20,
+        metavar="K",
+        help="judge the plan on K truths it never saw (default: 20; 0: none)",
+    )
+    if truth:
+        g.add_argument(
+            "--truth-seed",
+            type=nonnegative_int,
+            default=0,
+            metavar="N",
+            help="the truth the aircraft flies in (default: 0; the forecast itself without a forecast-error model)",
+        )
+
+
+def apply_weather_options(scenario, args):
+    """``scenario`` with --wind and --wind-seed applied and its wind read (InputError now,
+    before anything runs or is written)."""
+    wind, seed = getattr(args, "wind", None), getattr(args, "wind_seed", None)
+    if wind is not None or seed is not None:
+        from .winds import GENERATIVE
+
+        if wind is None and seed is not None and scenario.wind.kind != GENERATIVE:
+            raise InputError(
+                f"--wind-seed: the {scenario.wind.kind} wind has no weather situations (use --wind generative)"
+            )
+        scenario = scenario.with_wind(wind, seed)
+    _ = scenario.weather.forecast  # read the wind file / decode the situation now
+    members = getattr(args, "members", 1)
+    if members > 1000:
+        raise InputError(f"--members: {members} is more than 1000")
+    if getattr(args, "eval_truths", 0) > 1000:
+        raise InputError(f"--eval-truths: {args.eval_truths} is more than 1000")
+    return scenario
+
+
+def wind_record(scenario):
+    """The schedule file's ``planning.wind``: what a replay needs to fly the planned wind."""
+    w = scenario.wind
+    out = {"kind": w.kind, "error_model": scenario.forecast_error_model}
+    if w.kind == "generative":
+        out["wind_seed"] = w.wind_seed
+    if w.path:
+        out["path"] = str(Path(w.path).resolve())
+    return out
+
+
+def distribution_line(label, summary):
+    """One line of a truths/members distribution (median / p10 / worst)."""
+    d = summary
+
+    def triple(key, fmt):
+        v = d[key]
+        return f"{v['median']:{fmt}} / {v['p10']:{fmt}} / {v['worst']:{fmt}}"
+
+    return (
+        f"  {label:<16s} {d['count']} flights, median / p10 / worst: TWR50 {triple('time_in_station_pct', '.1f')} %, "
+        f"avg distance {triple('avg_distance_km', '.2f')} km, min SoC {triple('min_soc_pct', '.1f')} %, "
+        f"survived {d['survived_pct']:.0f} %"
+    )
 
 
 def schedule_inputs(args):

@@ -99,7 +99,7 @@ def fly_schedule(
     trimmed; everything after the trim is a result. ``wind`` is the field the aircraft
     flies in (default: the scenario's forecast).
     """
-    wind = scenario.wind if wind is None else wind
+    wind = scenario.weather.forecast if wind is None else wind
     f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
     closed_loop = scenario.mission.closed_loop if closed_loop is None else bool(closed_loop)
     rate_hz = f.rate_hz if rate_hz is None else float(rate_hz)

@@ -173,7 +173,7 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hou
     n_p, n_seg = controls.shape[:2]
     if closed_loop is None:
         closed_loop = scenario.mission.closed_loop
-    wind = scenario.wind if wind is None else wind
+    wind = scenario.weather.forecast if wind is None else wind
     wind_set = wind if isinstance(wind, WindSet) else wind.as_set()
     start = initial_state(scenario) if start is None else start
     horizon_h = n_seg * segment_h if hours is None else float(hours)

@@ -6,15 +6,20 @@ import sys
 from . import __version__
 from .cli import (
     add_common,
+    add_weather_options,
+    apply_weather_options,
     default_out,
+    distribution_line,
     make_parser,
     nonnegative_int,
     positive_float,
     positive_int,
     run,
     summary_table,
+    wind_record,
     write_outputs,
 )
+from .evaluation import evaluate_on_members, evaluate_on_truths
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
@@ -30,6 +35,8 @@ examples:
   python -m aether_fdm.optimize --scenario my_haps.toml  # a scenario file (see README)
   python -m aether_fdm.optimize --stall-aware            # no planned airspeed below the stall margin
   python -m aether_fdm.optimize --hours 72 --periodic    # three days, ending as it started
+  python -m aether_fdm.optimize --scenario zephyr-class --wind generative --wind-seed 3
+  python -m aether_fdm.optimize --scenario zephyr-class --wind generative --members 16 --risk cvar:0.9
   python -m aether_fdm.optimize --scenario zephyr-class --day-of-year 355   # the December solstice
 
 writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
@@ -66,6 +73,7 @@ def parser():
         help="date of t = 0, 1-366 (geometric sun only; default: the scenario's)",
     )
     p.add_argument("--latitude", type=latitude, metavar="DEG", help="station latitude [deg] (geometric sun only)")
+    add_weather_options(p, planning=True)
     return p
 
 
@@ -98,6 +106,10 @@ def main(argv=None):
         day_of_year=args.day_of_year,
         latitude_deg=args.latitude,
     )
+    scenario = apply_weather_options(scenario, args)
+    from .planner import parse_risk
+
+    risk = parse_risk(args.risk)
     out_dir = args.out or default_out(scenario.name, "plan")
     check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
     bar = None
@@ -113,12 +125,15 @@ def main(argv=None):
             bar.set_postfix_str(f"cost {best:.4g}")
 
     try:
-        plan = optimize_schedule(scenario, seed=args.seed, callback=progress)
+        plan = optimize_schedule(scenario, seed=args.seed, callback=progress, members=args.members, risk=risk)
     finally:
         if bar is not None:
             bar.close()
     traj = simulate_schedule(scenario, plan.schedule)
     metrics = compute_metrics(scenario, traj)
+    weather = {"wind": wind_record(scenario), "members": plan.members, "risk": plan.risk}
+    members = evaluate_on_members(scenario, plan.schedule, args.members) if plan.members > 1 else None
+    truths = evaluate_on_truths(scenario, plan.schedule, args.eval_truths) if args.eval_truths else None
     report = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
@@ -126,6 +141,9 @@ def main(argv=None):
         "evaluations": plan.nfev,
         "pso_cost": plan.pso_fun,
         **metrics,
+        "weather": weather,
+        **({"members": members.summary()} if members else {}),
+        **({"truths": truths.summary()} if truths else {}),
     }
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
     best = plan.schedule.to_dict(
@@ -140,17 +158,43 @@ def main(argv=None):
                 if scenario.sun.model == GEOMETRIC
                 else {}
             ),
+            # the seed document's wind, known exactly, adds nothing (its files stay as they were)
+            **({} if weather["wind"] == {"kind": "linear-shear", "error_model": "none"} else {"wind": weather["wind"]}),
+            **({"members": plan.members, "risk": plan.risk} if plan.members > 1 else {}),
         },
         metrics={k: metrics[k] for k in keep},
     )
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}
-    out = write_outputs(out_dir, args.force, files, scenario, traj, report, plan=plan, figures=not args.no_figures)
+
+    def truth_figure():
+        from .plots import plot_truths
+
+        return {"fig6_truths.png": plot_truths(scenario, truths, traj)} if truths and scenario.weather.has_error else {}
+
+    out = write_outputs(
+        out_dir,
+        args.force,
+        files,
+        scenario,
+        traj,
+        report,
+        plan=plan,
+        figures=not args.no_figures,
+        extra_figures=truth_figure,
+    )
     if not args.quiet:
+        against = f", against {plan.members} members ({plan.risk})" if plan.members > 1 else ""
         print(
             f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
-            f"seed {plan.seed}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
+            f"seed {plan.seed}{against}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
         )
         print(summary_table(scenario, metrics))
+        if members:
+            print(distribution_line("Members", members.summary()))
+        if truths and not scenario.weather.has_error:
+            print("  Held-out truths        none differ: this scenario has no forecast-error model (truth = forecast)")
+        elif truths:
+            print(distribution_line("Held-out truths", truths.summary()))
         print(f"wrote {out}/")
     return 0
 

@@ -8,11 +8,18 @@ bounded by the scenario; heading is circular. The search:
 2. the PSO of ``pso.minimize`` (the document's update rule, w = 0.5, c1 = c2 = 1.5);
 3. a batched compass search on the best particle (``refine_rounds`` rounds).
 Costs come from ``cost.cost_terms`` over the swarm simulated by ``kinematics.fly_swarm``.
+
+Robust planning: the swarm flies every particle in each of M forecast members at once
+(P x M trajectories in one kernel call) and a particle's cost is a risk measure over its M
+member costs: ``mean``, ``cvar:a`` (the mean of the worst 1 - a of the members, fractional
+members weighted, Rockafellar & Uryasev 2002) or ``worst``. One member is the nominal
+planner, on the central forecast.
 """
 
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,7 +58,7 @@ def upwind_schedule(scenario, n_segments=None, samples_per_segment=16):
         scenario.mission.start_time_h
         + (np.arange(n)[:, None] + (np.arange(samples_per_segment) + 0.5) / samples_per_segment) * seg_h
     )
-    north, east = scenario.wind.velocity_mps(0.0, 0.0, scenario.station.initial_altitude_m, t)
+    north, east = scenario.weather.forecast.velocity_mps(0.0, 0.0, scenario.station.initial_altitude_m, t)
     wn, we = north.mean(axis=1), east.mean(axis=1)
     b = scenario.bounds
     v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, scenario.station.initial_altitude_m))
@@ -60,16 +67,67 @@ def upwind_schedule(scenario, n_segments=None, samples_per_segment=16):
     return Schedule(seg_h, airspeed, heading, np.zeros(n))
 
 
-def swarm_cost(scenario, segment_h, closed_loop=None):
-    """The objective ``cost(positions (P, 3 N)) -> (P,)`` for this scenario."""
+class Risk(NamedTuple):
+    """A risk measure over the members of an ensemble."""
+
+    kind: str  # "mean", "cvar" or "worst"
+    alpha: float = 0.0  # cvar: the confidence level a in (0, 1)
+
+    @property
+    def text(self):
+        return f"cvar:{self.alpha:g}" if self.kind == "cvar" else self.kind
+
+
+def parse_risk(text, label="--risk"):
+    """A Risk from ``mean``, ``worst`` or ``cvar:A`` with 0 < A < 1; InputError otherwise."""
+    if isinstance(text, Risk):
+        return text
+    t = str(text).strip().lower()
+    if t in ("mean", "worst"):
+        return Risk(t)
+    if t.startswith("cvar:"):
+        try:
+            alpha = float(t[5:])
+        except ValueError:
+            alpha = math.nan
+        if 0.0 < alpha < 1.0:
+            return Risk("cvar", alpha)
+    raise InputError(f"{label}: {text!r}: expected mean, worst or cvar:A with 0 < A < 1 (e.g. cvar:0.9)")
+
+
+def risk_measure(costs, risk):
+    """(P,) risk over the member axis of ``costs`` (P, M). CVaR_a weighs the worst members
+    by 1 / ((1 - a) M) each until the tail's mass of 1 is used (the last one fractionally)."""
+    c = np.asarray(costs, dtype=float)
+    if c.shape[1] == 1 or risk.kind == "mean":
+        return c.mean(axis=1)
+    if risk.kind == "worst":
+        return c.max(axis=1)
+    m = c.shape[1]
+    worst_first = -np.sort(-c, axis=1)
+    share = 1.0 / ((1.0 - risk.alpha) * m)  # tail mass of one member
+    mass = np.clip(1.0 - share * np.arange(m), 0.0, share)  # what each ranked member still gets
+    return worst_first @ mass
+
+
+def swarm_cost(scenario, segment_h, closed_loop=None, wind=None, risk=None, start=None, hours=None):
+    """The objective ``cost(positions (P, 3 N)) -> (P,)``: each schedule flown from ``start``
+    in ``wind`` (a field, or a WindSet whose member costs ``risk`` combines)."""
+    b, st = scenario.battery, scenario.station
+    risk = Risk("mean") if risk is None else risk
 
     def cost(positions):
         controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
-        summary, _ = kin.fly_swarm(scenario, controls, segment_h, closed_loop)
-        b, st = scenario.battery, scenario.station
-        return cost_terms(summary, scenario.cost, b.min_soc, st.radius_m, b.initial_soc)["total"]
+        summary, _ = kin.fly_swarm(scenario, controls, segment_h, closed_loop, wind=wind, start=start, hours=hours)
+        total = cost_terms(summary, scenario.cost, b.min_soc, st.radius_m, b.initial_soc)["total"]
+        return total if total.ndim == 1 else risk_measure(total, risk)
 
     return cost
+
+
+def planning_winds(scenario, members=1):
+    """The wind the planner sees: the central forecast for one member, else the ensemble."""
+    return scenario.weather.forecast if members <= 1 else scenario.weather.ensemble(members)
 
 
 @dataclass(frozen=True)
@@ -96,6 +154,8 @@ class PlanResult:
     seed: int
     wall_s: float
     scenario: object
+    members: int = 1  # forecast members the plan was optimised against
+    risk: str = "mean"  # the risk measure over them
 
 
 def initial_swarm(scenario, n_segments, rng):
@@ -111,19 +171,23 @@ def initial_swarm(scenario, n_segments, rng):
     return guided
 
 
-def optimize_schedule(scenario, seed=0, callback=None):
+def optimize_schedule(scenario, seed=0, callback=None, members=1, risk="mean", wind=None):
     """Optimise a schedule for ``scenario``; ``seed`` makes the run reproducible bit for bit.
 
-    ``callback(iteration, best_cost)`` is called after each PSO iteration and refinement
-    round (iterations counted on from the PSO's).
+    ``members`` > 1 optimises against that many forecast members at once under ``risk``
+    (``mean``, ``cvar:0.9``, ``worst``); ``wind`` plans on a given field or WindSet
+    instead. ``callback(iteration, best_cost)`` is called after each PSO iteration and
+    refinement round (iterations counted on from the PSO's).
     """
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     s = scenario.optimizer
+    risk = parse_risk(risk)
+    wind = planning_winds(scenario, members) if wind is None else wind
     n_seg = scenario.mission.n_segments
     seg_h = scenario.segment_h
     lower, upper, circular = search_box(scenario, n_seg)
-    cost = swarm_cost(scenario, seg_h)
+    cost = swarm_cost(scenario, seg_h, wind=wind, risk=risk)
     init = initial_swarm(scenario, n_seg, rng)
     pso = minimize(
         cost,
@@ -158,4 +222,6 @@ def optimize_schedule(scenario, seed=0, callback=None):
         seed=int(seed),
         wall_s=time.perf_counter() - start,
         scenario=scenario,
+        members=getattr(wind, "size", 1),
+        risk=risk.text,
     )

@@ -12,17 +12,18 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, replace
+from functools import cached_property
 from importlib import resources
 from typing import NamedTuple
 
+from . import winds
 from .aerodynamics import Airframe, stall_speed_mps
 from .atmosphere import pressure_pa
 from .battery import Battery
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
-from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun
+from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
 from .storage import parse_error, read_input, shown
-from .winds.fields import LinearShearWind, WindField
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
 UNITS = {
@@ -62,7 +63,12 @@ OPTIONAL = {
     "mass.propulsion",
     "mass.avionics_payload",
     "mass.other",
-}
+    "mission.start_utc",
+    *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
+                            "reference_altitude", "direction")),
+    *(f"forecast.{k}" for k in ("error_model", "sigma_issue", "sigma_reference", "reference_lead",
+                                "sigma_saturation", "correlation_time", "correlation_height", "correlation_length")),
+}  # fmt: skip
 
 # section -> key -> (kind, unit the model uses). Kind is a dimension from UNITS or one of the above.
 SCHEMA = {
@@ -83,7 +89,8 @@ SCHEMA = {
         "day_of_year": (NUMBER, None),
     },
     "wind": {
-        "model": (TEXT, None), "base": ("speed", "m/s"), "amplitude": ("speed", "m/s"),
+        "kind": (TEXT, None), "model": (TEXT, None), "path": (TEXT, None), "wind_seed": (INTEGER, None),
+        "base": ("speed", "m/s"), "amplitude": ("speed", "m/s"),
         "phase": ("time", "h"), "period": ("time", "h"), "shear": ("shear", "1/s"),
         "reference_altitude": ("length", "m"), "direction": ("angle", "rad"),
     },
@@ -105,8 +112,13 @@ SCHEMA = {
         "kp": ("gain", "rad/m"), "beta_start": ("length", "m"), "beta_full": ("length", "m"),
     },
     "mission": {
-        "start_time": ("time", "h"), "duration": ("time", "h"), "segments": (INTEGER, None),
+        "start_utc": (TEXT, None), "start_time": ("time", "h"), "duration": ("time", "h"), "segments": (INTEGER, None),
         "time_step": ("time", "s"),
+    },
+    "forecast": {
+        "error_model": (TEXT, None), "sigma_issue": ("speed", "m/s"), "sigma_reference": ("speed", "m/s"),
+        "reference_lead": ("time", "s"), "sigma_saturation": ("speed", "m/s"), "correlation_time": ("time", "s"),
+        "correlation_height": ("length", "m"), "correlation_length": ("length", "m"),
     },
     "cost": {
         "lambda_soc": (NUMBER, None), "lambda_dist": (NUMBER, None), "lambda_avg": (NUMBER, None),
@@ -190,6 +202,7 @@ class Mission(NamedTuple):
     n_segments: int  # schedule segments over the horizon
     time_step_s: float  # simulation step [s]
     closed_loop: bool  # guidance layer on
+    start_utc: str = ""  # the mission start in UTC (ISO 8601) when the scenario gives it or an ERA5 file implies it
 
 
 # with_options' overrides: the scenario keys each sets, and the command-line option that gives it
@@ -213,7 +226,7 @@ class Scenario:
     airframe: Airframe
     battery: Battery
     sun: Sun
-    wind: WindField
+    wind: winds.WindSpec  # the [wind] section: the central forecast's kind and source
     station: Station
     bounds: Bounds
     guidance: GuidanceParams
@@ -223,10 +236,37 @@ class Scenario:
     fdm: FdmSettings
     mass_budget: tuple = ()  # ((item, kg), ...) when the file gives a [mass] budget
     source: str = ""
+    forecast_error_model: str = winds.NONE  # [forecast] error_model: "none" or "lead-time"
+    forecast_error: winds.LeadTimeError = winds.DEFAULT_LEAD_TIME  # its parameters
 
     @property
     def segment_h(self):
         return self.mission.duration_h / self.mission.n_segments
+
+    @cached_property
+    def weather(self):
+        """The forecast and the truths (``winds.Weather``): built on first use, from the
+        [wind] and [forecast] sections; reading a wind file happens here."""
+        return winds.build_weather(self)
+
+    def with_wind(self, source=None, wind_seed=None, error_model=None):
+        """A copy with another wind: ``source`` a kind name (``"generative"``), a wind file
+        (.csv/.toml profile, .nc ERA5) or a wind-field object, ``wind_seed`` the weather situation, ``error_model``
+        "none" or "lead-time" (None keeps each; a new kind without an explicit error model
+        takes that kind's default: on except for linear-shear). An ERA5 file without a
+        ``mission.start_utc`` starts the mission at its first hour."""
+        label = "--wind" if source is not None else "--wind-seed"
+        spec = winds.wind_spec(source, wind_seed, self.wind, label)
+        if error_model is None:
+            error_model = self.forecast_error_model if spec.kind == self.wind.kind else _default_error_model(spec.kind)
+        if error_model not in winds.ERROR_MODELS:
+            raise InputError(
+                f'forecast.error_model: unknown model "{error_model}" (known: {", ".join(winds.ERROR_MODELS)})'
+            )
+        out = replace(self, wind=spec, forecast_error_model=error_model)
+        if spec.kind == winds.ERA5 and not out.mission.start_utc:
+            out = _era5_start(out, spec.path)
+        return out
 
     def with_options(
         self,
@@ -468,6 +508,7 @@ def _raw_tables(label, doc, depth=0):
                 name = key if key.isprintable() and 0 < len(key) <= 60 else shown(key)  # one line, however named
                 where = f"{section}.{name}" if section else name
                 raise InputError(f"{label}: {where}: unknown {'key' if section or key in SCHEMA else 'section or key'}")
+    _resolve_wind_path(label, tables)
     base = tables[""].get("base")
     if base is None:
         return tables
@@ -484,10 +525,128 @@ def _raw_tables(label, doc, depth=0):
             for key in keys:
                 if key not in tables["solar"]:
                     merged["solar"].pop(key, None)
+    kind = tables.get("wind", {}).get("kind")
+    if kind in winds.KIND_KEYS:  # a new wind kind drops the base's keys of the old one
+        for key in (
+            {k for keys in winds.KIND_KEYS.values() for k in keys} - set(winds.KIND_KEYS[kind]) - set(tables["wind"])
+        ):
+            merged["wind"].pop(key, None)
     return merged
 
 
 SOLAR_MODEL_KEYS = {"half-sine": ("sunrise", "sunset"), "geometric": ("day_of_year",)}
+
+
+def _resolve_wind_path(label, tables):
+    """A relative ``wind.path`` is relative to the scenario file that gives it."""
+    path = tables.get("wind", {}).get("path")
+    if isinstance(path, str) and path and not os.path.isabs(path):
+        folder = (
+            os.path.dirname(label) if not label.endswith("(shipped)") else str(resources.files("aether_fdm.scenarios"))
+        )
+        tables["wind"]["path"] = os.path.join(folder, path)
+
+
+def _default_error_model(kind):
+    """The forecast-error model a wind kind has unless the scenario says otherwise: the
+    seed document's analytic wind is known exactly; every other kind is a forecast."""
+    return winds.NONE if kind == winds.LINEAR_SHEAR else winds.LEAD_TIME
+
+
+def _wind(label, values):
+    """The [wind] section: its kind, with the keys that kind needs and no others."""
+    if "wind.model" in values:
+        raise InputError(f'{label}: wind.model: renamed to wind.kind (kind = "{values["wind.model"]}")')
+    kind = values.get("wind.kind")
+    if kind is None:
+        raise InputError(f"{label}: wind.kind: missing")
+    if kind not in winds.KINDS:
+        raise winds.kind_error(label, kind)
+    for key in winds.KIND_KEYS[kind]:
+        if f"wind.{key}" not in values:
+            raise InputError(f"{label}: wind.{key}: missing (the {kind} wind needs it)")
+    for keys in winds.KIND_KEYS.values():
+        for key in keys:
+            if key not in winds.KIND_KEYS[kind] and f"wind.{key}" in values:
+                raise InputError(f"{label}: wind.{key}: not used by the {kind} wind")
+    v = values.get
+    if kind == winds.LINEAR_SHEAR:
+        if not v("wind.period") > 0:
+            raise InputError(f"{label}: wind.period: must be > 0")
+        linear = winds.LinearShearWind(v("wind.base"), v("wind.amplitude"), v("wind.phase"), v("wind.period"),
+                                 v("wind.shear"), v("wind.reference_altitude"), v("wind.direction"))  # fmt: skip
+        return winds.WindSpec(kind, field=linear)
+    if kind == winds.GENERATIVE:
+        if not 0 <= v("wind.wind_seed") < 2**32:
+            raise InputError(f"{label}: wind.wind_seed: must be in [0, 2^32)")
+        return winds.WindSpec(kind, wind_seed=v("wind.wind_seed"))
+    path = v("wind.path")
+    if not os.path.exists(path):
+        raise InputError(f"{label}: wind.path: no such wind file {path}")
+    return winds.WindSpec(kind, path=path)
+
+
+FORECAST_KEYS = {
+    "sigma_issue": "sigma_issue_mps", "sigma_reference": "sigma_reference_mps", "reference_lead": "reference_lead_s",
+    "sigma_saturation": "sigma_saturation_mps", "correlation_time": "correlation_time_s",
+    "correlation_height": "correlation_height_m", "correlation_length": "correlation_length_m",
+}  # fmt: skip
+
+
+def _forecast(label, values, kind):
+    """The [forecast] section: the error model (default by wind kind) and its parameters
+    (defaults: winds.DEFAULT_LEAD_TIME)."""
+    model = values.get("forecast.error_model", _default_error_model(kind))
+    if model not in winds.ERROR_MODELS:
+        known = ", ".join(f'"{m}"' for m in winds.ERROR_MODELS)
+        raise InputError(f'{label}: forecast.error_model: unknown model "{model}" (known: {known})')
+    given = {field: values[f"forecast.{key}"] for key, field in FORECAST_KEYS.items() if f"forecast.{key}" in values}
+    error = winds.DEFAULT_LEAD_TIME._replace(**given)
+    bad = error.check()
+    if bad is not None:
+        raise InputError(f"{label}: forecast.{bad[0]}: {bad[1]}")
+    return model, error
+
+
+def _start(label, values, sun):
+    """(start_utc, start_time_h, sun) of the [mission] section: ``start_utc`` (ISO 8601) sets
+    the local apparent solar time of the start and, for the geometric sun, its date."""
+    text = values.get("mission.start_utc")
+    if text is None:
+        return "", values["mission.start_time"], sun
+    utc = _parse_utc(label, "mission.start_utc", text)
+    day, solar_h = solar_clock_from_utc(utc, values["station.longitude"])
+    if sun.model == GEOMETRIC:
+        sun = sun._replace(day_of_year=day)
+    return utc.strftime("%Y-%m-%dT%H:%M:%SZ"), solar_h, sun
+
+
+def _parse_utc(label, key, text):
+    import datetime as dt
+
+    try:
+        utc = dt.datetime.fromisoformat(str(text).replace("Z", "+00:00"))
+    except ValueError:
+        raise InputError(f'{label}: {key}: expected an ISO 8601 time such as "2024-06-20T07:38:00Z"') from None
+    if utc.tzinfo is None:
+        raise InputError(f'{label}: {key}: give the time zone (e.g. "2024-06-20T07:38:00Z" for UTC)')
+    return utc.astimezone(dt.UTC)
+
+
+def _era5_start(scenario, path):
+    """``scenario`` starting at the first hour of its ERA5 file (no mission.start_utc given)."""
+    import numpy as np
+
+    from .winds.era5 import read_era5
+
+    st = scenario.station
+    cut = read_era5(path, st.latitude_deg, st.longitude_deg, None, scenario.mission.duration_h,
+                    st.altitude_min_m, st.altitude_max_m)  # fmt: skip
+    text = np.datetime_as_string(cut.start_utc, unit="s") + "Z"
+    utc = _parse_utc(path, "time", text)
+    day, solar_h = solar_clock_from_utc(utc, st.longitude_deg)
+    sun = scenario.sun._replace(day_of_year=day) if scenario.sun.model == GEOMETRIC else scenario.sun
+    return replace(scenario, mission=scenario.mission._replace(start_time_h=solar_h, start_utc=text), sun=sun)
 
 
 def _sun(label, values):
@@ -578,10 +737,9 @@ def load_scenario(name_or_path="seed"):
     capacity_wh = _battery_capacity(label, values)
     mass_budget = _mass_budget(label, values)
     sun = _sun(label, values)
-    if v("wind.model") != "linear-shear":
-        raise InputError(f'{label}: wind.model: unknown model "{v("wind.model")}" (known: "linear-shear")')
-    if not v("wind.period") > 0:
-        raise InputError(f"{label}: wind.period: must be > 0")
+    wind = _wind(label, values)
+    error_model, error = _forecast(label, values, wind.kind)
+    start_utc, start_time_h, sun = _start(label, values, sun)
     airframe = Airframe(
         v("aircraft.mass"),
         v("aircraft.wing_area"),
@@ -592,7 +750,7 @@ def load_scenario(name_or_path="seed"):
         v("aircraft.prop_efficiency"),
         v("aircraft.avionics_power"),
     )
-    return Scenario(
+    scenario = Scenario(
         name=v("name"),
         description=v("description", ""),
         airframe=airframe,
@@ -604,15 +762,7 @@ def load_scenario(name_or_path="seed"):
             v("battery.discharge_efficiency"),
         ),
         sun=sun,
-        wind=LinearShearWind(
-            v("wind.base"),
-            v("wind.amplitude"),
-            v("wind.phase"),
-            v("wind.period"),
-            v("wind.shear"),
-            v("wind.reference_altitude"),
-            v("wind.direction"),
-        ),
+        wind=wind,
         station=Station(
             v("station.radius"),
             v("station.altitude_min"),
@@ -642,11 +792,12 @@ def load_scenario(name_or_path="seed"):
             stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3),
         ),
         mission=Mission(
-            v("mission.start_time"),
+            start_time_h,
             v("mission.duration"),
             v("mission.segments"),
             v("mission.time_step"),
             v("guidance.enabled"),
+            start_utc,
         ),
         cost=CostWeights(
             v("cost.lambda_soc"),
@@ -683,4 +834,9 @@ def load_scenario(name_or_path="seed"):
         ),
         mass_budget=mass_budget,
         source=label,
+        forecast_error_model=error_model,
+        forecast_error=error,
     )
+    if wind.kind == winds.ERA5 and not start_utc:
+        scenario = _era5_start(scenario, wind.path)
+    return scenario

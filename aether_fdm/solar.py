@@ -131,6 +131,35 @@ def _fractional_year_rad(day_of_year):
     return 2.0 * math.pi * (day_of_year - 1.0) / DAYS_PER_YEAR
 
 
+def equation_of_time_min(day_of_year):
+    """Apparent minus mean solar time [min] on (fractional) ``day_of_year``: Spencer's (1971)
+    series, E = 229.18 (0.000075 + 0.001868 cos G - 0.032077 sin G - 0.014615 cos 2G
+    - 0.040849 sin 2G), within about 0.5 min of the almanac (-14 min in February, +16 in
+    November)."""
+    g = _fractional_year_rad(day_of_year)
+    return 229.18 * (
+        0.000075
+        + 0.001868 * math.cos(g)
+        - 0.032077 * math.sin(g)
+        - 0.014615 * math.cos(2 * g)
+        - 0.040849 * math.sin(2 * g)
+    )
+
+
+def solar_clock_from_utc(utc, longitude_deg):
+    """(day_of_year, solar_time_h) of a UTC instant at ``longitude_deg`` [deg, east +]:
+    local apparent solar time = UTC + longitude / 15 h + equation of time, and the local
+    (solar) date's day of year (1 = 1 January). ``utc``: a timezone-aware datetime."""
+    import datetime as _dt
+
+    utc = utc.astimezone(_dt.UTC)
+    mean = utc + _dt.timedelta(hours=longitude_deg / 15.0)
+    day0 = mean.timetuple().tm_yday + (mean.hour + mean.minute / 60.0) / 24.0
+    apparent = mean + _dt.timedelta(minutes=equation_of_time_min(day0))
+    hours = apparent.hour + apparent.minute / 60.0 + (apparent.second + apparent.microsecond * 1e-6) / 3600.0
+    return float(apparent.timetuple().tm_yday), hours
+
+
 @njit(cache=True)
 def declination_rad(day_of_year):
     """Solar declination delta [rad], Spencer (1971): 0.0006 rad max error in his fit year.

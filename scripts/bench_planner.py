@@ -86,7 +86,7 @@ def python_loop(scenario, controls, segment_h):
             t_h = m.start_time_h + k * dt_s / 3600.0
             seg = min(int(k * dt_s / (segment_h * 3600.0)), len(c) - 1)
             v, psi, theta, _, _ = guide(scenario.guidance, c[seg, 0], c[seg, 1], c[seg, 2], x, y, z)
-            w = scenario.wind
+            w = scenario.weather.forecast
             w_n, w_e = wind(w.kind, w.params, w.axes, w.grid, x, y, z, t_h)
             out_w = power(scenario.airframe, dens(z), v, theta)[4]
             e = bat(b, e, sun(scenario.sun, t_h), out_w, dt_s / 3600.0)[0]

@@ -22,7 +22,7 @@ from aether_fdm.winds.fields import LinearShearWind
 
 
 def steady_wind(scenario, north_mps):
-    return replace(scenario, wind=LinearShearWind(north_mps, 0.0, 6.0, 24.0, 0.0, 20000.0))
+    return scenario.with_wind(LinearShearWind(north_mps, 0.0, 6.0, 24.0, 0.0, 20000.0))
 
 
 def legs(*segments, hours=0.5):

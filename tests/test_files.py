@@ -27,7 +27,7 @@ def test_seed_scenario_holds_the_documents_values(seed):
     assert (b.capacity_wh, b.initial_soc, b.min_soc) == (50000.0, 0.5, 0.1)
     assert (s.panel_area_m2, s.panel_efficiency, s.irradiance_wpm2) == (30.0, 0.27, 1360.0)
     assert seed.bounds.airspeed_min_mps == 15.0 and seed.bounds.pitch_max_rad == pytest.approx(math.radians(5))
-    assert seed.wind.shear_per_s == pytest.approx(0.005) and seed.station.radius_m == 50000.0
+    assert seed.wind.field.shear_per_s == pytest.approx(0.005) and seed.station.radius_m == 50000.0
     assert (seed.optimizer.inertia, seed.optimizer.cognitive, seed.optimizer.social) == (0.5, 1.5, 1.5)
     assert (seed.cost.lambda_soc, seed.cost.lambda_dist, seed.cost.lambda_alt) == (1e6, 1e6, 5e4)
     assert not seed.cost.stall_penalty and seed.mission.n_segments == 12

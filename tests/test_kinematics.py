@@ -17,7 +17,7 @@ from aether_fdm.winds.fields import LinearShearWind
 
 
 def still_air(scenario):
-    return replace(scenario, wind=LinearShearWind(0.0, 0.0, 6.0, 24.0, 0.0, 20000.0))
+    return scenario.with_wind(LinearShearWind(0.0, 0.0, 6.0, 24.0, 0.0, 20000.0))
 
 
 def constant(v, heading_deg, pitch_deg, hours=2.0, segments=1):

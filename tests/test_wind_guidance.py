@@ -35,7 +35,7 @@ def test_wind_field_contract_swarm_call_matches_compiled_scalar(wind):
     [(20, 12, 25), (20, 0, 15), (20, 6, 20), (18, 12, 15), (18, 0, 5), (22, 12, 35), (22, 0, 25)],
 )
 def test_seed_wind_blows_north_with_the_documents_range(seed, altitude_km, t_h, expected):
-    north, east = seed.wind.velocity_mps(0.0, 0.0, altitude_km * 1000.0, t_h)
+    north, east = seed.weather.forecast.velocity_mps(0.0, 0.0, altitude_km * 1000.0, t_h)
     assert north == pytest.approx(expected) and east == pytest.approx(0.0)
 
 

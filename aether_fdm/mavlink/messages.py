@@ -250,8 +250,8 @@ def scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz):
         ("SCHED_START_H", scenario.mission.start_time_h),
         ("FLIGHT_H", hours),
     ]
-    w = scenario.wind
-    if hasattr(w, "base_mps"):  # the linear-shear field (the only one today)
+    w = scenario.wind.field if scenario.wind.kind == "linear-shear" else None
+    if w is not None:  # the parameters of a linear-shear field
         params += [
             ("WIND_BASE_MPS", w.base_mps),
             ("WIND_AMP_MPS", w.amplitude_mps),

@@ -1,0 +1,132 @@
+"""Forecast error: truth = forecast + a smooth random error field that grows with lead time.
+
+The ``lead-time`` model. The error e(t, z, x, y) of a forecast issued at t_i is
+
+    e = sigma(max(0, t - t_i)) u(t, z, x, y),
+    sigma(tau)^2 = sigma_0^2 + (sigma_inf^2 - sigma_0^2) (1 - exp(-tau / T)),
+
+with u a Gaussian random field of zero mean whose (north, east) components are independent,
+each with variance 1/2 (so that sigma is the RMS of the error *vector*: E|e|^2 = sigma^2),
+and separable squared-exponential correlation exp(-d^2 / (2 L^2)) in time, altitude and
+horizontal distance (isotropic). T follows from the error at a reference lead,
+sigma(tau_ref) = sigma_ref. Calibrated to the notes: about 1 m/s at issue time and 3.5 m/s
+at 12 h (Loon's forecast error; the Balloon Learning Environment's SimplexWindNoise gives
+about 1 m/s); it saturates at sigma_inf, the spread of the weather itself. Correlation
+scales: 6 h, 1 km and 300 km (the BLE wind GP's length scales are 9.6 h, 326 Pa (~0.4 km
+at 50 hPa) and 357 km).
+
+The field is drawn exactly (the square root of each axis' correlation matrix applied to
+white noise) on a coarse lattice at no more than half the correlation scale of each axis,
+interpolated multilinearly onto the wind grid and rescaled there by the variance that the
+interpolation between correlated nodes loses (at most 6 %, mid-cell), so the variance is
+exact at every node of the grid.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .fields import GRID, GridAxes, _velocity_array
+
+NO_PARAMS = np.zeros(1)
+
+NONE, LEAD_TIME = "none", "lead-time"
+ERROR_MODELS = (NONE, LEAD_TIME)
+
+
+class LeadTimeError(NamedTuple):
+    """Parameters of the ``lead-time`` forecast-error model (SI units)."""
+
+    sigma_issue_mps: float  # RMS vector error at issue time [m/s]
+    sigma_reference_mps: float  # RMS vector error at the reference lead [m/s]
+    reference_lead_s: float  # the reference lead [s]
+    sigma_saturation_mps: float  # RMS vector error at long lead [m/s]
+    correlation_time_s: float  # correlation scale in time [s]
+    correlation_height_m: float  # correlation scale in altitude [m]
+    correlation_length_m: float  # horizontal correlation scale [m]
+
+    @property
+    def growth_time_s(self):
+        """T of the growth law, from sigma at the reference lead."""
+        s0, sr, si = self.sigma_issue_mps**2, self.sigma_reference_mps**2, self.sigma_saturation_mps**2
+        return -self.reference_lead_s / math.log(1.0 - (sr - s0) / (si - s0))
+
+    def sigma_mps(self, lead_s):
+        """RMS vector error [m/s] at a lead time [s] (negative leads count as issue time)."""
+        tau = np.maximum(0.0, np.asarray(lead_s, dtype=float))
+        s0, si = self.sigma_issue_mps**2, self.sigma_saturation_mps**2
+        return np.sqrt(s0 + (si - s0) * (1.0 - np.exp(-tau / self.growth_time_s)))
+
+    def check(self):
+        """The first parameter out of range as (key, why), or None."""
+        checks = [
+            ("sigma_issue", 0 <= self.sigma_issue_mps <= 20, "must be in [0, 20] m/s"),
+            ("sigma_reference", self.sigma_issue_mps < self.sigma_reference_mps < self.sigma_saturation_mps,
+             "needs sigma_issue < sigma_reference < sigma_saturation"),
+            ("sigma_saturation", self.sigma_saturation_mps <= 40, "must be <= 40 m/s"),
+            ("reference_lead", 600 <= self.reference_lead_s <= 30 * 86400, "must be in [10 min, 30 d]"),
+            ("correlation_time", 600 <= self.correlation_time_s <= 30 * 86400, "must be in [10 min, 30 d]"),
+            ("correlation_height", 50 <= self.correlation_height_m <= 20000, "must be in [50 m, 20 km]"),
+            ("correlation_length", 1e3 <= self.correlation_length_m <= 5e6, "must be in [1, 5000] km"),
+        ]  # fmt: skip
+        for key, ok, why in checks:
+            if not ok:
+                return key, why
+        return None
+
+
+DEFAULT_LEAD_TIME = LeadTimeError(1.0, 3.5, 12 * 3600.0, 6.0, 6 * 3600.0, 1000.0, 300e3)
+
+
+def _sqrt_correlation(nodes, scale):
+    """Symmetric square root of the squared-exponential correlation matrix of ``nodes``."""
+    d = nodes[:, None] - nodes[None, :]
+    c = np.exp(-0.5 * (d / scale) ** 2)
+    w, v = np.linalg.eigh(c)
+    return (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
+
+
+def _lattice(nodes, scale):
+    """Coarse nodes at no more than half the correlation scale, covering ``nodes``."""
+    lo, hi = float(nodes[0]), float(nodes[-1])
+    n = max(2, int(math.ceil((hi - lo) / (0.5 * scale))) + 1)
+    return np.linspace(lo, hi, n) if hi > lo else np.array([lo, lo + 0.5 * scale])
+
+
+def unit_field(grid_axes, model, rng):
+    """A draw of u (zero mean, component variance 1/2, the model's correlation) at the
+    nodes of ``grid_axes``: (nt, nz, nx, ny, 2) float64."""
+    nodes = grid_axes.nodes()  # time [h], altitude, north, east [m]
+    scales = (
+        model.correlation_time_s / 3600.0,
+        model.correlation_height_m,
+        model.correlation_length_m,
+        model.correlation_length_m,
+    )
+    coarse = [_lattice(n, s) for n, s in zip(nodes, scales)]
+    field = rng.standard_normal((*(len(c) for c in coarse), 2)) * math.sqrt(0.5)
+    for axis, (c, s) in enumerate(zip(coarse, scales)):
+        field = np.moveaxis(np.tensordot(_sqrt_correlation(c, s), field, axes=([1], [axis])), 0, axis)
+    lattice = GridAxes(*((c[0], c[1] - c[0], len(c)) for c in coarse))
+    t, z, x, y = (a.ravel() for a in np.meshgrid(*nodes, indexing="ij"))
+    north, east = _velocity_array(GRID, NO_PARAMS, lattice.packed(), field.astype(np.float32), x, y, z, t)
+    u = np.stack([north, east], axis=-1).reshape(*grid_axes.shape, 2)
+    # restore the variance that interpolation between correlated nodes loses, axis by axis
+    for axis, (n, c, s) in enumerate(zip(nodes, coarse, scales)):
+        f = np.clip((n - c[0]) / (c[1] - c[0]), 0.0, len(c) - 1)
+        f -= np.minimum(np.floor(f), len(c) - 2)
+        rho = math.exp(-0.5 * ((c[1] - c[0]) / s) ** 2)
+        var = (1 - f) ** 2 + f**2 + 2 * f * (1 - f) * rho
+        shape = [1] * 5
+        shape[axis] = len(n)
+        u /= np.sqrt(var).reshape(shape)
+    return u
+
+
+def error_values(grid_axes, model, issued_h, rng):
+    """A draw of the error e [m/s] of a forecast issued at ``issued_h`` (model time [h]) at
+    the nodes of ``grid_axes``: (nt, nz, nx, ny, 2)."""
+    u = unit_field(grid_axes, model, rng)
+    lead_s = (grid_axes.nodes()[0] - issued_h) * 3600.0
+    return u * model.sigma_mps(lead_s)[:, None, None, None, None]

@@ -1,0 +1,145 @@
+"""Weather: what the planner knows (forecasts) and what the aircraft flies in (truths).
+
+As in the Balloon Learning Environment, one object holds both sides: the central
+``forecast`` (the wind field of the scenario's ``[wind]`` section, issued at the mission
+start) and, through the ``[forecast]`` error model, the ``truth`` the aircraft flies in,
+truth = forecast + error. Without an error model the truth *is* the forecast.
+
+- ``truth(seed)``: one draw of the error model around the central forecast; ``seed``
+  (the command line's ``--truth-seed``) picks it.
+- ``ensemble(M)``: M independent draws of the same error model around the central
+  forecast, a statistically consistent ensemble (the truth is one more independent draw);
+  ``ensemble(1)`` is the central forecast itself, so one member is the nominal planner.
+- ``forecast_issued(t_i, seed)`` / ``ensemble(M, t_i, seed)``: the forecast a later cycle
+  issues at t_i for truth ``seed``: truth minus an error that starts small again at t_i and
+  grows with lead time from t_i; and draws around it.
+
+Every draw comes from its own ``numpy.random.SeedSequence`` stream, keyed by its role
+(truth, member, later forecast), the weather situation and its index: members and truths
+never share a stream, and a seed reproduces its field bit for bit.
+
+Perturbed fields live on one uniform grid (``axes``) that holds the central forecast's own
+nodes (so a member equals the forecast plus its error exactly at every node): the central
+forecast's grid where it has one, refined to hourly nodes in time, else 250 m in altitude
+over the altitude band +-1 km and 50 km over +-400 km around the station.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .error import error_values
+from .fields import GRID, GridAxes, GridWind, WindSet
+
+TRUTH, MEMBER, REISSUE, REISSUE_MEMBER = 1, 2, 3, 4  # roles of a draw's random stream
+ENTROPY = 0x0A37E7  # the project's root entropy for forecast errors
+TIME_STEP_H = 1.0
+ALTITUDE_STEP_M = 250.0
+HORIZONTAL_STEP_M = 50e3
+HALF_WIDTH_M = 400e3
+MARGIN_H = 1.0  # the grid reaches this far beyond the flight window [h]
+
+
+def planning_axes(base, start_h, end_h, altitude_min_m, altitude_max_m):
+    """The grid that perturbed fields live on (see the module doc)."""
+    t_lo, t_hi = start_h - MARGIN_H, end_h + MARGIN_H
+    if base.kind == GRID:
+        a = base.axes
+        # time: the base's nodes refined to at most TIME_STEP_H, over the window
+        dt = a[1] / max(1, math.ceil(a[1] / TIME_STEP_H - 1e-9)) if a[2] > 1 else TIME_STEP_H
+        t0 = a[0] + dt * math.floor((t_lo - a[0]) / dt + 1e-9)
+        nt = int(math.ceil((t_hi - t0) / dt - 1e-9)) + 1
+        time_axis = (t0, dt, nt)
+    else:
+        time_axis = (t_lo, TIME_STEP_H, int(math.ceil((t_hi - t_lo) / TIME_STEP_H - 1e-9)) + 1)
+    z_lo = ALTITUDE_STEP_M * math.floor((altitude_min_m - 1000.0) / ALTITUDE_STEP_M)
+    z_hi = ALTITUDE_STEP_M * math.ceil((altitude_max_m + 1000.0) / ALTITUDE_STEP_M)
+    if base.kind == GRID and base.axes[5] > 1:
+        z_axis = tuple(base.axes[3:6])
+    else:
+        z_axis = (z_lo, ALTITUDE_STEP_M, int(round((z_hi - z_lo) / ALTITUDE_STEP_M)) + 1)
+    n_h = int(round(2 * HALF_WIDTH_M / HORIZONTAL_STEP_M)) + 1
+    lattice = (-HALF_WIDTH_M, HORIZONTAL_STEP_M, n_h)
+    x_axis = tuple(base.axes[6:9]) if base.kind == GRID and base.axes[8] > 1 else lattice
+    y_axis = tuple(base.axes[9:12]) if base.kind == GRID and base.axes[11] > 1 else lattice
+    return GridAxes(time_axis, z_axis, x_axis, y_axis)
+
+
+@dataclass(frozen=True, eq=False)
+class Weather:
+    """The forecast and the truths of one scenario (see the module doc)."""
+
+    forecast: object  # WindField: the central forecast, issued at the mission start
+    error_model: object  # LeadTimeError, or None for a truth that equals the forecast
+    issued_h: float  # issue time of the central forecast (the mission start) [h]
+    axes: GridAxes  # the grid of perturbed fields
+    wind_seed: int = 0  # the weather situation (it keys the error draws too)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def has_error(self):
+        return self.error_model is not None
+
+    def _draw(self, key, issued_h):
+        rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
+        return error_values(self.axes, self.error_model, issued_h, rng)
+
+    def _base_values(self):
+        if "base" not in self._cache:
+            self._cache["base"] = GridWind.sample(self.forecast, self.axes).grid.astype(np.float64)
+        return self._cache["base"]
+
+    def _field(self, values, name):
+        return GridWind(self.axes, values, name)
+
+    def truth(self, seed=0):
+        """The wind the aircraft flies in, for truth ``seed`` (the forecast without an error model)."""
+        if not self.has_error:
+            return self.forecast
+        key = ("truth", seed)
+        if key not in self._cache:
+            error = self._draw((TRUTH, self.wind_seed, int(seed)), self.issued_h)
+            self._cache[key] = self._field(self._base_values() + error, f"truth {seed}")
+        return self._cache[key]
+
+    def truth_error(self, seed):
+        """truth - forecast at the grid's nodes [m/s] (zeros without an error model)."""
+        return self.truth(seed).grid.astype(np.float64) - self._base_values()
+
+    def forecast_issued(self, issued_h=None, truth_seed=0):
+        """The central forecast issued at ``issued_h`` for truth ``truth_seed``: the
+        mission's forecast at (or before) the mission start, later the truth minus a new
+        error drawn from issue time ``issued_h``."""
+        if not self.has_error or issued_h is None or issued_h <= self.issued_h:
+            return self.forecast
+        key = ("issued", float(issued_h), int(truth_seed))
+        if key not in self._cache:
+            error = self._draw((REISSUE, self.wind_seed, int(truth_seed), _time_key(issued_h)), issued_h)
+            values = self.truth(truth_seed).grid.astype(np.float64) - error
+            self._cache[key] = self._field(values, f"forecast issued {issued_h:g} h (truth {truth_seed})")
+        return self._cache[key]
+
+    def ensemble(self, members, issued_h=None, truth_seed=0):
+        """A ``WindSet`` of ``members`` forecasts: the central forecast for one member (or
+        without an error model), else independent draws of the error model around it."""
+        central = self.forecast_issued(issued_h, truth_seed)
+        if members <= 1 or not self.has_error:
+            return central.as_set()
+        later = issued_h is not None and issued_h > self.issued_h
+        start = issued_h if later else self.issued_h
+        base = central.grid.astype(np.float64) if later else self._base_values()
+        grids = np.empty((members, *self.axes.shape, 2), dtype=np.float32)
+        for m in range(members):
+            key = (
+                (REISSUE_MEMBER, self.wind_seed, int(truth_seed), _time_key(issued_h), m)
+                if later
+                else (MEMBER, self.wind_seed, m)
+            )
+            grids[m] = base + self._draw(key, start)
+        return WindSet(GRID, np.zeros(1), self.axes.packed(), grids)
+
+
+def _time_key(time_h):
+    """An issue time as a whole number of seconds, for a random stream's key."""
+    return int(round(time_h * 3600.0))
