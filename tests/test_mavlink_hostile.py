@@ -13,7 +13,7 @@ os.environ["MAVLINK20"] = "1"
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mav
-from test_mavlink import SCHEDULE, free_port, setup_flight, write_schedule
+from test_mavlink import KEY, SCHEDULE, WRONG_KEY, free_port, setup_flight, write_schedule
 
 import aether_fdm.fly as fly
 from aether_fdm.cli import run
@@ -234,3 +234,45 @@ def test_replay_of_a_far_future_timestamp_finishes_with_a_warning(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("warning: ") and "2 record(s)" in proc.stderr
     assert "record 3" in proc.stderr and "HEARTBEAT" in kinds(got)
+
+
+def signed_vehicle(info, kind="udpin"):
+    vehicle = Vehicle(open_links([f"{kind}:127.0.0.1:0"]), info, key=KEY)
+    return vehicle, vehicle.channels[0].link.local_address
+
+
+def read_request(name):
+    return mav.MAVLink_param_request_read_message(1, 1, name, -1)
+
+
+def answered(vehicle, source, peer, name, seconds=1.5):
+    """The PARAM_VALUE ``name`` that ``peer`` receives within ``seconds`` (None if none)."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        (got,) = serve(vehicle, source, [peer], 0.05)
+        for m in got:
+            if m.get_type() == "PARAM_VALUE" and m.param_id == name.decode():
+                return m
+    return None
+
+
+def test_a_wrongly_signed_far_future_packet_does_not_lock_the_ground_station_out(flight_source):
+    info, source = flight_source
+    vehicle, address = signed_vehicle(info)
+    gcs = Peer.udp(key=KEY)
+    gcs.send(GCS_HEARTBEAT, address)
+    gcs.send(read_request(b"BATT_CAP_WH"), address)
+    assert answered(vehicle, source, gcs, b"BATT_CAP_WH") is not None
+    # the attacker, from the ground station's own address and port: its stream (255, 190, link 0),
+    # the wrong key and a timestamp near the end of the 48-bit range
+    forger = Peer(gcs.sock, key=WRONG_KEY)
+    forger.encoder.signing.timestamp = 2**48 - 100
+    forger.send(read_request(b"AIR_MASS_KG"), address)
+    assert answered(vehicle, source, gcs, b"AIR_MASS_KG", 0.5) is None
+    for name in (b"AIR_WING_M2", b"STN_RADIUS_M"):  # every later command of the station still works
+        gcs.send(read_request(name), address)
+        assert answered(vehicle, source, gcs, name) is not None, name
+    rejected = vehicle.report()["inbound_rejected"]
+    assert rejected["bad_signature"] == 1 and rejected["unsigned"] == 0
+    vehicle.close()
+    gcs.close()

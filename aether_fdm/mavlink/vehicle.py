@@ -17,6 +17,7 @@ files). With a signing key, unsigned and wrongly signed packets are dropped and 
 """
 
 import hashlib
+import hmac
 import math
 import struct
 import time
@@ -47,6 +48,7 @@ REPLY_BURST = 100  # ... of this depth
 REPLY_QUEUE = 256  # replies waiting; beyond it the oldest are dropped and counted
 STATUSTEXT_INTERVAL_S = 1.0  # live STATUSTEXT at most this often; the latest one wins
 SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
+SIGNING_WINDOW = 6_000_000  # 1 min in 10 us: how far behind the receiver a new stream may start
 
 # MAVLink FTP (payload: seq u16, session u8, opcode u8, size u8, req_opcode u8, burst u8, pad u8, offset u32, data)
 FTP_HEADER = struct.Struct("<HBBBBBBI")
@@ -98,6 +100,38 @@ def _signing_now():
     return int((max(time.time(), SIGNING_EPOCH_S) - SIGNING_EPOCH_S) * 100_000)
 
 
+class InboundSigning:
+    """The checks of signed inbound packets (mavlink.io, "Message signing"), in place of
+    pymavlink's ``check_signature``, which stores the sender's timestamp before it verifies the
+    signature: one wrongly signed packet with a far-future timestamp then locks the real sender
+    out. Here the signature is verified first, and only a good one touches any state."""
+
+    def __init__(self, key):
+        self.key = key
+        self.timestamp = _signing_now()  # the receiver's own: the wall clock, or the newest accepted packet's
+        self.streams = {}  # (link id, system, component) -> timestamp of its last accepted packet
+
+    def check(self, msgbuf, system, component):
+        """Whether a signed packet (header .. CRC, link id, 48-bit timestamp, signature) is
+        accepted: (1) its signature is SHA-256(key + packet up to the timestamp)[:6]; (2) its
+        timestamp is newer than the last of its stream; a new stream's first is at most one
+        minute behind the receiver's timestamp."""
+        digest = hashlib.sha256(self.key + bytes(msgbuf[:-6])).digest()[:6]
+        if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
+            return False
+        stream = (msgbuf[-13], system, component)
+        timestamp = int.from_bytes(msgbuf[-12:-6], "little")
+        last = self.streams.get(stream)
+        if last is not None:
+            if timestamp <= last:
+                return False  # a replay, or older than what the stream has sent
+        elif timestamp + SIGNING_WINDOW < self.timestamp:
+            return False  # a new stream more than a minute old
+        self.streams[stream] = timestamp
+        self.timestamp = max(self.timestamp, timestamp)
+        return True
+
+
 @dataclass(frozen=True)
 class VehicleInfo:
     """What the vehicle serves on request: parameters ((name, value), ...), missions
@@ -136,8 +170,8 @@ class _Channel:
             p = mavlink.MAVLink(None, 0, 0)
             p.robust_parsing = True
             if self.key is not None:
-                p.signing.secret_key = self.key
-                p.signing.timestamp = _signing_now()  # streams older than a minute are replays
+                p.signing.secret_key = self.key  # pymavlink then calls check_signature on signed packets
+                p.check_signature = InboundSigning(self.key).check
             self.parsers[peer] = p
         return p
 
