@@ -37,6 +37,13 @@ positive_int = _whole_number(1)
 nonnegative_int = _whole_number(0)
 
 
+def output_folder(text):
+    """--out: a folder's path; an empty one would mean the current folder."""
+    if not text:
+        raise argparse.ArgumentTypeError("must name a folder (an empty one would write into the current folder)")
+    return Path(text)
+
+
 def positive_float(text):
     try:
         value = float(text)
@@ -60,7 +67,7 @@ def make_parser(prog, description, examples):
 def add_common(parser):
     parser.add_argument("--scenario", metavar="NAME|PATH", help="shipped scenario name or TOML file (default: seed)")
     parser.add_argument(
-        "--out", metavar="DIR", type=Path, help="output folder (default: runs/<scenario>-<kind>-<time>)"
+        "--out", metavar="DIR", type=output_folder, help="output folder (default: runs/<scenario>-<kind>-<time>)"
     )
     parser.add_argument("--force", action="store_true", help="overwrite outputs already in --out")
     parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")

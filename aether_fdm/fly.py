@@ -5,6 +5,8 @@ import sys
 
 from .cli import (
     add_common,
+    add_weather_options,
+    apply_weather_options,
     default_out,
     make_parser,
     nonnegative_int,
@@ -12,12 +14,14 @@ from .cli import (
     run,
     schedule_inputs,
     summary_table,
+    wind_record,
     write_outputs,
 )
 from .compare import verdict_table
 from .errors import InputError
 from .kinematics import simulate_schedule
 from .mavlink.telemetry import parse_speed
+from .metrics import compute_metrics
 from .storage import json_text
 
 EXIT_LOST = 3
@@ -68,6 +72,7 @@ def parser():
         metavar="S",
         help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)",
     )
+    add_weather_options(p, truth=True, evaluate=False)
     add_mavlink_options(p, "flight")
     return p
 
@@ -131,6 +136,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     endpoints, key, speed = mavlink_settings(args)
     scenario, schedule = schedule_inputs(args)
+    scenario = apply_weather_options(scenario, args)
+    truth = scenario.weather.truth(args.truth_seed)
     out_dir = args.out or default_out(scenario.name, "fly")
     from .mavlink import FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
     from .storage import check_output_dir
@@ -140,10 +147,17 @@ def main(argv=None):
     check_output_dir(out_dir, names, args.force)
     closed_loop = False if args.open_loop else scenario.mission.closed_loop
     hours = schedule.duration_h if args.hours is None else args.hours
-    # the kinematic replay first: the planned path is the mission the vehicle serves
-    kinematic = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
+    # the kinematic replays first: the path planned on the forecast is the mission the vehicle
+    # serves; the replay in the same truth is what the 6-DoF flight is compared with
+    planned = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
+    has_error = scenario.weather.has_error
+    kinematic = (
+        simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours, wind=truth)
+        if has_error
+        else planned
+    )
     rate_hz = scenario.fdm.rate_hz if args.rate_hz is None else args.rate_hz
-    info, mission = flight_info(scenario, schedule, kinematic, hours, closed_loop, rate_hz)
+    info, mission = flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz)
     vehicle = None
     if endpoints:
         vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=stream_rates(args.high_latency))
@@ -186,6 +200,7 @@ def main(argv=None):
             on_tick=telemetry.on_tick,
             kinematic=kinematic,
             finish=finish,
+            wind=truth,
         )
     finally:
         if bar is not None:
@@ -199,10 +214,12 @@ def main(argv=None):
         "scenario_source": scenario.source,
         "schedule": str(args.schedule),
         "model": "6-DoF JSBSim " + scenario.fdm.aircraft,
+        "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed, "truth_is_forecast": not has_error},
         **metrics,
         **extra,
         "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
         "mavlink": telemetry.report(),
+        "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
     }
 
     def comparison_figure():
@@ -231,6 +248,17 @@ def main(argv=None):
             f"{flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time"
         )
         print(summary_table(scenario, metrics))
+        if has_error:
+            e = out_metrics["expected"]
+
+            def trio(key, fmt):
+                return " / ".join(f"{e[key][w]:{fmt}}" for w in ("planned", "kinematic_truth", "fdm_truth"))
+
+            print(
+                f"  Expected vs flown      truth {args.truth_seed}, planned / kinematic / 6-DoF: "
+                f"TWR50 {trio('time_in_station_pct', '.1f')} %, avg distance {trio('avg_distance_km', '.2f')} km, "
+                f"min SoC {trio('min_soc_pct', '.1f')} %"
+            )
         print(
             f"  6-DoF                  min airspeed margin over stall {extra['min_airspeed_margin_pct']:.1f} %, "
             f"max bank {extra['max_bank_deg']:.1f} deg, {extra['stall_events']} stall events; "
@@ -257,6 +285,15 @@ def main(argv=None):
         print("\n".join("  " + line for line in verdict_table(report["verdict"])))
         print(f"wrote {out}/")
     return EXIT_LOST if flight.lost else 0
+
+
+EXPECTATION_KEYS = ("time_in_station_pct", "avg_distance_km", "max_distance_km", "min_soc_pct", "final_soc_pct")
+
+
+def expectation(planned, kinematic, fdm):
+    """What the planner expected (the kinematic model on its forecast) against what happened
+    (the kinematic model and the 6-DoF flight in the truth), metric by metric."""
+    return {k: {"planned": planned[k], "kinematic_truth": kinematic[k], "fdm_truth": fdm[k]} for k in EXPECTATION_KEYS}
 
 
 def mavlink_summary(report, tlog_label="flight.tlog"):

@@ -2,7 +2,18 @@
 
 import sys
 
-from .cli import add_common, default_out, make_parser, nonnegative_int, positive_float, run, schedule_inputs
+from .cli import (
+    add_common,
+    add_weather_options,
+    apply_weather_options,
+    default_out,
+    make_parser,
+    nonnegative_int,
+    positive_float,
+    run,
+    schedule_inputs,
+    wind_record,
+)
 from .compare import verdict_table
 from .storage import OutputDir, check_output_dir, json_text
 
@@ -31,20 +42,24 @@ def parser():
     p.add_argument("--hours", type=positive_float, help="horizon [h] (default: the schedule's)")
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed (default: 0)")
+    add_weather_options(p, truth=True, evaluate=False)
     return p
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
+    scenario = apply_weather_options(scenario, args)
     out_dir = args.out or default_out(scenario.name, "validate")
     check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
     from .validation import validate_schedule
 
-    v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed)
+    truth = scenario.weather.truth(args.truth_seed)
+    v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed, wind=truth)
     metrics = {
         "scenario": scenario.name,
         "schedule": str(args.schedule),
+        "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed},
         "kinematic": v.kinematic_metrics,
         "fdm": {**v.metrics, **v.fdm_metrics},
     }

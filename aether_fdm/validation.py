@@ -32,11 +32,13 @@ def validate_schedule(
     on_tick=None,
     kinematic=None,
     finish=None,
+    wind=None,
 ):
     """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare.
 
-    ``kinematic`` is the replay when the caller has it already; ``finish(flight)`` runs
-    right after the 6-DoF flight (telemetry closes its log there)."""
+    Both fly in ``wind`` (default: the scenario's forecast; a truth for a flight in weather
+    the planner did not see). ``kinematic`` is the replay when the caller has it already;
+    ``finish(flight)`` runs right after the 6-DoF flight (telemetry closes its log there)."""
     flight = fly_schedule(
         scenario,
         schedule,
@@ -47,13 +49,16 @@ def validate_schedule(
         turbulence=turbulence,
         progress=progress,
         on_tick=on_tick,
+        wind=wind,
     )
     if finish is not None:
         finish(flight)
     traj = flight.trajectory
     metrics = compute_metrics(scenario, traj)
     if kinematic is None:
-        kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h)
+        kinematic = simulate_schedule(
+            scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h, wind=wind
+        )
     kin_metrics = compute_metrics(scenario, kinematic)
     report, series = compare_flights(scenario, kinematic, flight, kin_metrics, metrics)
     report["verdict"] = verdict(report)
