@@ -276,3 +276,42 @@ def test_a_wrongly_signed_far_future_packet_does_not_lock_the_ground_station_out
     assert rejected["bad_signature"] == 1 and rejected["unsigned"] == 0
     vehicle.close()
     gcs.close()
+
+
+def test_a_captured_signed_packet_is_refused_from_any_port(flight_source):
+    info, source = flight_source
+    vehicle, address = signed_vehicle(info)
+    gcs = Peer.udp(key=KEY)
+    gcs.send(GCS_HEARTBEAT, address)
+    captured = gcs.packet(read_request(b"BATT_CAP_WH"))
+    gcs.send(captured, address)
+    assert answered(vehicle, source, gcs, b"BATT_CAP_WH") is not None
+    gcs.send(captured, address)  # resent from the same port
+    assert answered(vehicle, source, gcs, b"BATT_CAP_WH", 0.5) is None
+    attacker = Peer.udp()
+    attacker.send(captured, address)  # and from another one
+    (got,) = serve(vehicle, source, [attacker], 1.5)
+    assert got == [] and attacker.bytes_received == 0  # no answer, no telemetry
+    assert vehicle.report()["inbound_rejected"]["bad_signature"] == 2
+    # the same station restarted on a new port (its stream, newer timestamps) is served
+    gcs.close()
+    restarted = Peer.udp(key=KEY)
+    restarted.send(read_request(b"AIR_MASS_KG"), address)
+    assert answered(vehicle, source, restarted, b"AIR_MASS_KG") is not None
+    vehicle.close()
+    restarted.close()
+    attacker.close()
+
+
+def test_a_new_signed_stream_may_start_at_most_a_minute_behind_the_vehicle(flight_source):
+    info, source = flight_source
+    vehicle, address = signed_vehicle(info)
+    minute = 6_000_000  # 10 us
+    for system, behind, accepted in ((201, 2 * minute, False), (202, minute // 2, True)):
+        gcs = Peer.udp(key=KEY, system=system)
+        gcs.encoder.signing.timestamp -= behind
+        gcs.send(read_request(b"BATT_CAP_WH"), address)
+        assert (answered(vehicle, source, gcs, b"BATT_CAP_WH", 1.0 if accepted else 0.5) is not None) == accepted
+        gcs.close()
+    assert vehicle.report()["inbound_rejected"]["bad_signature"] == 1
+    vehicle.close()

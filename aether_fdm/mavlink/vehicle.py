@@ -101,33 +101,40 @@ def _signing_now():
 
 
 class InboundSigning:
-    """The checks of signed inbound packets (mavlink.io, "Message signing"), in place of
-    pymavlink's ``check_signature``, which stores the sender's timestamp before it verifies the
-    signature: one wrongly signed packet with a far-future timestamp then locks the real sender
-    out. Here the signature is verified first, and only a good one touches any state."""
+    """The checks of signed inbound packets (mavlink.io, "Message signing"), one for the whole
+    vehicle, in place of pymavlink's ``check_signature``. That one stores the sender's timestamp
+    before it verifies the signature (one wrongly signed packet with a far-future timestamp then
+    locks the real sender out), and the vehicle kept one per peer address (a captured packet
+    resent from another port was a new stream, accepted). Here the signature is verified first
+    and only a good one touches any state; the last timestamp is kept per stream, the
+    (link id, system id, component id) of the sender, whatever address it comes from."""
 
     def __init__(self, key):
         self.key = key
         self.timestamp = _signing_now()  # the receiver's own: the wall clock, or the newest accepted packet's
         self.streams = {}  # (link id, system, component) -> timestamp of its last accepted packet
 
+    def now(self):
+        """The receiver's timestamp [10 us since 2015]."""
+        self.timestamp = max(self.timestamp, _signing_now())
+        return self.timestamp
+
     def check(self, msgbuf, system, component):
         """Whether a signed packet (header .. CRC, link id, 48-bit timestamp, signature) is
         accepted: (1) its signature is SHA-256(key + packet up to the timestamp)[:6]; (2) its
-        timestamp is newer than the last of its stream; a new stream's first is at most one
-        minute behind the receiver's timestamp."""
+        timestamp is at most one minute behind the receiver's (for a new stream's first packet
+        too); (3) it is newer than the last accepted one of its stream. An accepted timestamp
+        ahead of the receiver's becomes the receiver's."""
         digest = hashlib.sha256(self.key + bytes(msgbuf[:-6])).digest()[:6]
         if not hmac.compare_digest(digest, bytes(msgbuf[-6:])):
             return False
         stream = (msgbuf[-13], system, component)
         timestamp = int.from_bytes(msgbuf[-12:-6], "little")
-        last = self.streams.get(stream)
-        if last is not None:
-            if timestamp <= last:
-                return False  # a replay, or older than what the stream has sent
-        elif timestamp + SIGNING_WINDOW < self.timestamp:
-            return False  # a new stream more than a minute old
-        self.streams[stream] = timestamp
+        if timestamp + SIGNING_WINDOW < self.now():
+            return False  # more than a minute old
+        if timestamp <= self.streams.get(stream, -1):
+            return False  # a replay, or older than what the stream has sent
+        self.streams[stream] = timestamp  # grows only with correctly signed packets: key holders
         self.timestamp = max(self.timestamp, timestamp)
         return True
 
@@ -146,13 +153,13 @@ class VehicleInfo:
 class _Channel:
     """One link: its encoder (sequence numbers, signing), parsers per peer, reply queue."""
 
-    def __init__(self, link, link_id, key):
+    def __init__(self, link, link_id, key, inbound):
         self.link = link
         self.encoder = mavlink.MAVLink(self, SYSTEM_ID, COMPONENT_ID)
         if key is not None:
             s = self.encoder.signing
             s.secret_key, s.sign_outgoing, s.link_id, s.timestamp = key, True, link_id, _signing_now()
-        self.key = key
+        self.inbound = inbound
         self.parsers = {}
         self.replies = deque()
         self.param_next = None  # index of the next PARAM_VALUE of a PARAM_REQUEST_LIST
@@ -169,9 +176,9 @@ class _Channel:
                 self.parsers.pop(next(iter(self.parsers)))
             p = mavlink.MAVLink(None, 0, 0)
             p.robust_parsing = True
-            if self.key is not None:
-                p.signing.secret_key = self.key  # pymavlink then calls check_signature on signed packets
-                p.check_signature = InboundSigning(self.key).check
+            if self.inbound is not None:
+                p.signing.secret_key = self.inbound.key  # pymavlink then calls check_signature on signed packets
+                p.check_signature = self.inbound.check
             self.parsers[peer] = p
         return p
 
@@ -183,7 +190,8 @@ class Vehicle:
         self.clock = clock
         self.info = info
         self.rates = stream_rates() if rates is None else dict(rates)
-        self.channels = [_Channel(link, i, key) for i, link in enumerate(links)]
+        self.inbound = None if key is None else InboundSigning(key)
+        self.channels = [_Channel(link, i, key, self.inbound) for i, link in enumerate(links)]
         self.signing = key is not None
         now = clock()
         self._due = {name: now for name in self.rates}  # everything at once on the first call
@@ -222,10 +230,10 @@ class Vehicle:
             self._text = None
 
     def _sync_signing(self):
-        now = _signing_now()
+        now = self.inbound.now()  # the wall clock, or a newer accepted timestamp (the signing rules)
         for ch in self.channels:
             s = ch.encoder.signing
-            s.timestamp = max(s.timestamp, now)  # signing timestamps follow the wall clock
+            s.timestamp = max(s.timestamp, now)
 
     def next_deadline(self):
         """Clock time by which ``service`` should run again."""
