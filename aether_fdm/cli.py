@@ -117,9 +117,9 @@ def _planned_wind(scenario, wind):
     return scenario
 
 
-def add_weather_options(parser, planning=False, truth=False):
-    """The wind options: --wind, --wind-seed; a planner's --members, --risk, --eval-truths;
-    a flight's --truth-seed."""
+def add_weather_options(parser, planning=False, truth=False, evaluate=True):
+    """The wind options: --wind, --wind-seed; a planner's --members, --risk; --eval-truths
+    unless ``evaluate`` is False; a flight's --truth-seed."""
     g = parser.add_argument_group("weather: the forecast the planner sees and the truth the aircraft flies in")
     g.add_argument(
         "--wind",
@@ -147,13 +147,14 @@ def add_weather_options(parser, planning=False, truth=False):
             metavar="mean|cvar:A|worst",
             help="risk measure over the members (default: cvar:0.9, the mean of the worst 10 %%)",
         )
-    g.add_argument(
-        "--eval-truths",
-        type=nonnegative_int,
-        default=20,
-        metavar="K",
-        help="judge the plan on K truths it never saw (default: 20; 0: none)",
-    )
+    if evaluate:
+        g.add_argument(
+            "--eval-truths",
+            type=nonnegative_int,
+            default=20,
+            metavar="K",
+            help="judge the plan on K truths it never saw (default: 20; 0: none)",
+        )
     if truth:
         g.add_argument(
             "--truth-seed",
