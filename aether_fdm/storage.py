@@ -224,48 +224,120 @@ def save_schedule(path, schedule, **extra):
     write_atomic(path, json_text(schedule.to_dict(**extra)))
 
 
+STAGING_PREFIX = ".aether-staging-"
+
+
+def _why(exc):
+    return exc.strerror or str(exc)
+
+
+def _nearest_existing(path):
+    """``path`` made absolute, or its nearest ancestor that exists (the root always does)."""
+    path = Path(os.path.abspath(path))
+    while not os.path.lexists(path):
+        path = path.parent
+    return path
+
+
 def check_output_dir(out_dir, names, force):
-    """Refuse to overwrite files a user already has, unless ``force``."""
+    """Refuse an output folder that cannot be written (below a file, on a read-only or full
+    filesystem, without permission) or that would overwrite files a user already has,
+    unless ``force``; InputError before anything is computed."""
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
+    if not str(out_dir):
+        raise InputError("--out: must name a folder")
+    here = _nearest_existing(out)
+    if here == Path(os.path.abspath(out)) and not out.is_dir():
         raise InputError(f"{out}: --out exists and is not a folder")
+    if not here.is_dir():
+        raise InputError(f"{out}: --out is below {here}, which is not a folder")
     clashes = [n for n in names if (out / n).exists()]
     if clashes and not force:
         raise InputError(f"{out}: would overwrite {', '.join(clashes)}; choose another --out or pass --force")
+    try:  # the first folder a run makes is made in ``here``: try it now, not after hours of work
+        os.rmdir(tempfile.mkdtemp(dir=here, prefix=".aether-probe-"))
+    except OSError as exc:
+        raise InputError(f"{out}: --out: cannot make a folder in {here}: {_why(exc)}") from None
 
 
 class OutputDir:
-    """Collects files in a staging folder; ``commit()`` moves them into ``path`` at once."""
+    """Collects files in a staging folder; ``commit()`` moves them into ``path`` at once.
+
+    The staging folder is on the filesystem of ``path``, so the move is a rename: inside
+    ``path`` when it exists (it may be a mount point), beside it when it does not. Any
+    OSError (a full disk, a read-only filesystem) becomes an InputError and the staging
+    folder is removed."""
 
     def __init__(self, path):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.staging = Path(tempfile.mkdtemp(dir=self.path.parent, prefix=f".{self.path.name}.staging-"))
-        os.chmod(self.staging, 0o777 & ~_umask())
+        self._made = []  # parent folders made for ``path``, removed again if the run fails
+        try:
+            if self.path.is_dir():
+                parent = self.path
+            else:
+                parent = self.path.parent
+                self._make_parents(parent)
+            self.staging = Path(tempfile.mkdtemp(dir=parent, prefix=f"{STAGING_PREFIX}{os.getpid()}-"))
+            os.chmod(self.staging, 0o777 & ~_umask())
+        except OSError as exc:
+            self._remove_made()
+            raise InputError(f"{self.path}: --out: cannot make the folder: {_why(exc)}") from None
+
+    def _make_parents(self, folder):
+        missing = []
+        while not os.path.lexists(folder):
+            missing.append(folder)
+            folder = folder.parent
+        for folder in reversed(missing):
+            try:
+                os.mkdir(folder)
+            except FileExistsError:  # another run made it meanwhile: not ours to remove
+                continue
+            self._made.append(folder)
+
+    def _remove_made(self):
+        for folder in reversed(self._made):
+            try:
+                os.rmdir(folder)
+            except OSError:
+                break  # not empty: something else is in it now
+        self._made = []
 
     def file(self, name):
         """Path inside the staging folder, for writers that take a path (figures)."""
         return self.staging / name
 
     def write(self, name, data):
-        write_atomic(self.staging / name, data)
+        try:
+            write_atomic(self.staging / name, data)
+        except OSError as exc:
+            raise InputError(f"{self.path}: cannot write {name}: {_why(exc)}") from None
 
     def commit(self):
-        if not self.path.exists():
-            os.rename(self.staging, self.path)
-            return self.path
-        for item in sorted(self.staging.iterdir()):
-            os.replace(item, self.path / item.name)
-        self.staging.rmdir()
+        try:
+            if not self.path.exists():
+                os.rename(self.staging, self.path)
+                return self.path
+            for item in sorted(self.staging.iterdir()):
+                os.replace(item, self.path / item.name)
+            self.staging.rmdir()
+        except OSError as exc:
+            self.discard()
+            raise InputError(f"{self.path}: --out: cannot move the outputs in: {_why(exc)}") from None
         return self.path
 
     def discard(self):
         shutil.rmtree(self.staging, ignore_errors=True)
+        self._remove_made()
 
     def __enter__(self):
         return self
 
     def __exit__(self, exc_type, exc, tb):
-        if exc_type is not None:
-            self.discard()
+        if exc_type is None:
+            return False
+        self.discard()
+        if isinstance(exc, OSError):  # from a writer that takes a path (a figure): a full disk ...
+            name = Path(exc.filename).name if exc.filename else "the outputs"
+            raise InputError(f"{self.path}: cannot write {name}: {_why(exc)}") from None
         return False

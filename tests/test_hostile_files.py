@@ -250,3 +250,91 @@ def test_a_missing_base_names_the_file_and_the_key(tmp_path, capsys):
     status, _, err = cli(optimize, ["--scenario", mine, "--out", tmp_path / "out", "--quiet"], capsys)
     shipped = ", ".join(shipped_scenarios())
     assert_one_line_error(status, err, f'error: {mine}: base: no such scenario "x" (shipped: {shipped})')
+
+
+# --- output folders: every failure is the one-line error, and nothing is left behind ---------
+
+FAST = ["--particles", "12", "--iterations", "2", "--quiet"]
+
+
+def entries(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """tmpfs(name, options) mounts a tmpfs at tmp_path / name (root only: skipped elsewhere)."""
+    mounted = []
+
+    def mount(name, options="size=64m"):
+        target = tmp_path / name
+        target.mkdir()
+        proc = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", target], capture_output=True, text=True)
+        if proc.returncode:
+            pytest.skip(f"cannot mount a tmpfs here: {proc.stderr.strip()}")
+        mounted.append(target)
+        return target
+
+    yield mount
+    for target in reversed(mounted):
+        subprocess.run(["umount", "-l", target], check=False)
+
+
+def test_out_below_a_file_is_refused(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    status, _, err = cli(optimize, ["--out", tmp_path / "notes.txt" / "run", *FAST], capsys)
+    assert_one_line_error(status, err, "--out is below", "notes.txt, which is not a folder")
+    assert entries(tmp_path) == ["notes.txt"]
+
+
+def test_an_empty_out_is_refused_not_the_current_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = cli(optimize, ["--out", "", *FAST], capsys)
+    assert_one_line_error(status, err, "argument --out: must name a folder")
+    assert entries(tmp_path) == []
+
+
+@pytest.mark.parametrize("out", ["/proc/aether-run", "/proc/self", "/sys/aether-run"])
+def test_out_where_no_folder_can_be_made_is_refused(tmp_path, capsys, out):
+    status, _, err = cli(optimize, ["--out", out, *FAST], capsys)
+    assert_one_line_error(status, err, f"{out}: --out: cannot make a folder in")
+
+
+def test_out_on_a_read_only_filesystem_is_refused(tmp_path, tmpfs, capsys):
+    ro = tmpfs("ro", "ro,size=1m")
+    for out in (ro, ro / "run"):
+        status, _, err = cli(optimize, ["--out", out, *FAST], capsys)
+        assert_one_line_error(status, err, f"{out}: --out: cannot make a folder in {ro}: Read-only file system")
+
+
+def test_out_in_a_folder_without_write_permission_is_refused(tmp_path):
+    """Root ignores mode bits: the command runs without CAP_DAC_OVERRIDE, as a user would."""
+    if os.geteuid() != 0 or not os.path.exists("/usr/bin/setpriv"):
+        pytest.skip("needs root and setpriv to drop the capability that ignores mode bits")
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o555)
+    argv = ["setpriv", "--bounding-set=-dac_override,-dac_read_search", sys.executable, "-m", "aether_fdm.optimize"]
+    proc = subprocess.run([*argv, "--out", locked / "run", *FAST], capture_output=True, text=True, timeout=300)
+    assert_one_line_error(proc.returncode, proc.stderr, f"--out: cannot make a folder in {locked}: Permission denied")
+    assert entries(locked) == []
+
+
+@pytest.mark.parametrize("size, figures", [("200k", False), ("450k", True)])
+def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, tmpfs, capsys, size, figures):
+    """200 kB is full before trajectory.csv is written, 450 kB before the figures are."""
+    full = tmpfs("full", f"size={size}")
+    args = ["--out", full / "run", *FAST] + ([] if figures else ["--no-figures"])
+    status, _, err = cli(optimize, args, capsys)
+    assert_one_line_error(status, err, f"{full / 'run'}: cannot write ", ": No space left on device")
+    assert entries(full) == []
+
+
+def test_out_that_is_a_mount_point_is_written_and_rewritten(tmp_path, tmpfs, capsys):
+    """The staging folder is made on the target's filesystem (inside it), so the final move
+    is a rename, not a copy across devices."""
+    mnt = tmpfs("mnt")
+    assert cli(optimize, ["--out", mnt, "--no-figures", *FAST], capsys)[0] == 0
+    assert entries(mnt) == sorted(["best.json", "convergence.csv", "metrics.json", "trajectory.csv"])
+    before = (mnt / "best.json").read_bytes()
+    assert cli(optimize, ["--out", mnt, "--no-figures", "--seed", "4", "--force", *FAST], capsys)[0] == 0
+    assert (mnt / "best.json").read_bytes() != before and not [n for n in os.listdir(mnt) if n.startswith(".")]
