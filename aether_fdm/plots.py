@@ -2,21 +2,34 @@
 
 Pure plotting at the edge of the package: every function takes results (Scenario,
 PlanResult or Schedule, Trajectory, metrics dict) and returns a ``matplotlib.figure.Figure``
-built without pyplot, so it works headless and in threads; writing files is the caller's
-job (``fig.savefig(path, dpi=110)``). On screen: hours from local midnight, km for
-distances and altitudes, degrees for angles, kW and kWh, SoC in %. The frame is x north,
-y east: maps put east on the horizontal axis and north on the vertical one.
+built without pyplot, so it works headless and in threads; ``save_figure(fig, path)`` writes
+it. On screen: hours from local midnight, km for distances and altitudes, degrees for angles,
+kW and kWh, SoC in %. The frame is x north, y east: maps put east on the horizontal axis and
+north on the vertical one.
+
+Drawing is most of a figure's cost, so the figures are built to be drawn once: each is laid
+out at build time on a grid placed in inches (margins sized for the widest tick labels these
+panels carry), not by a layout engine that measures every label again on each draw; titles
+sit at a fixed height, not one found by measuring the tick labels; and ``save_figure``
+draws with Agg once and stores the opaque image as RGB PNG with fast compression.
 """
 
+import functools
+import gc
 import math
 
+import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator, MultipleLocator
+from PIL import Image, PngImagePlugin
 
 from .metrics import compute_metrics
 
-DPI = 110  # the resolution the figures are laid out for
+DPI = 110  # the resolution the figures are laid out for and saved at
+PNG_COMPRESS_LEVEL = 1  # zlib level: as small as matplotlib's default (RGBA, level 6) in a third of the time
+PAD_IN = 3 / 72  # the suptitle's distance from the top edge [in]
 MAX_3D_POINTS = 1500  # a 3-D line is drawn slowly; decimate to this many vertices
 OK_COLOR, FAIL_COLOR = "#2e8b57", "#c62828"
 LIMIT_COLOR = "#d62728"
@@ -25,6 +38,74 @@ PATH_COLOR, START_COLOR, END_COLOR = "#1f77b4", "#2ca02c", "#ff7f0e"
 
 
 # ---------------------------------------------------------------------------- helpers
+
+
+def _gc_paused(fn):
+    """Run ``fn`` with Python's cyclic garbage collector paused.
+
+    A figure allocates some 10^5 short-lived artists, paths and transforms; the collections
+    they trigger each scan every tracked object of the process (numba's and matplotlib's
+    included) and took about 15 % of the drawing time. What the figure leaves behind is
+    collected by the first collection after it.
+    """
+
+    @functools.wraps(fn)
+    def paused(*args, **kwargs):
+        if not gc.isenabled():  # nested call, or the caller paused it
+            return fn(*args, **kwargs)
+        gc.disable()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            gc.enable()
+
+    return paused
+
+
+@_gc_paused
+def save_figure(fig, path):
+    """Write ``fig`` as a PNG at its own resolution (``DPI``), drawn once by Agg.
+
+    The figures are opaque, so the image is stored as RGB (an alpha channel of 255s only
+    costs time to compress); the file carries the dpi and matplotlib's Software tag as
+    ``Figure.savefig`` writes them.
+    """
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    rgb = np.asarray(canvas.buffer_rgba())[..., :3]
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+    Image.fromarray(rgb).save(
+        path, format="png", dpi=(fig.dpi, fig.dpi), compress_level=PNG_COMPRESS_LEVEL, pnginfo=info
+    )
+
+
+def _gridspec(fig, nrows, ncols, left, right, top, bottom, wgap=0.0, hgap=0.0, **ratios):
+    """A GridSpec placed in inches: margins from the figure's edges and gaps between cells [in].
+
+    Margins hold tick labels, axis labels and titles; gaps hold them for the inner cells.
+    """
+    width_in, height_in = fig.get_size_inches()
+    cell_w = (width_in - left - right - (ncols - 1) * wgap) / ncols  # GridSpec's gaps are in mean cells
+    cell_h = (height_in - top - bottom - (nrows - 1) * hgap) / nrows
+    return fig.add_gridspec(
+        nrows,
+        ncols,
+        left=left / width_in,
+        right=1 - right / width_in,
+        top=1 - top / height_in,
+        bottom=bottom / height_in,
+        wspace=wgap / cell_w,
+        hspace=hgap / cell_h,
+        **ratios,
+    )
+
+
+def _set_title(ax, text, **kw):
+    """Axes title at the usual height above the frame; given explicitly, matplotlib does not
+    measure the y tick labels of every titled panel on each draw to place it."""
+    ax.set_title(text, y=1.0, **kw)
+    ax.title.set_y(1.0)  # Axes3D.set_title lowers its title to 0.92 (placed automatically, it went back to 1)
 
 
 def _grid(ax, y_ticks=5):
@@ -112,7 +193,7 @@ def _title(fig, scenario, what, traj=None):
     """Figure title: scenario, content and, for a flight, its length and guidance mode."""
     loop = "closed loop" if traj is not None and traj.closed_loop else "open loop"
     extra = f" ({traj.n_steps * traj.dt_s / 3600:g} h, {loop})" if traj is not None else ""
-    fig.suptitle(f"{scenario.name}: {what}{extra}", fontsize=13, weight="bold")
+    fig.suptitle(f"{scenario.name}: {what}{extra}", y=1 - PAD_IN / fig.get_figheight(), fontsize=13, weight="bold")
 
 
 # ---------------------------------------------------------------------------- figure 1
@@ -132,7 +213,7 @@ def _convergence_panel(ax, plan):
     ax.set_xlim(0, max(1, it[-1]))
     ax.set_xlabel("Iteration (PSO, then refinement rounds)")
     ax.set_ylabel("Cost J [-] (log scale)")
-    ax.set_title(f"Convergence: J = {plan.fun:.4g} after {plan.nfev} evaluations ({plan.wall_s:.1f} s)")
+    _set_title(ax, f"Convergence: J = {plan.fun:.4g} after {plan.nfev} evaluations ({plan.wall_s:.1f} s)")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=9)
 
@@ -153,7 +234,7 @@ def _schedule_panels(axes, scenario, schedule, what):
         ax.set_ylabel(label)
         _grid(ax)
         _time_axis(ax, edges, label=ax is axes[-1])
-    axes[0].set_title(f"{what}: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
+    _set_title(axes[0], f"{what}: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
     axes[1].set_ylim(-15, 375)  # north (0 or 360 deg) clear of the frame
     axes[1].yaxis.set_major_locator(MultipleLocator(90))
     pad = 0.1 * (b.pitch_max_rad - b.pitch_min_rad) or math.radians(1)
@@ -228,6 +309,7 @@ def _indicator_panel(ax, scenario, metrics):
         put(x, 96, text, family="monospace", fontsize=9.5, linespacing=1.5)
 
 
+@_gc_paused
 def plot_convergence(scenario, metrics, plan=None, schedule=None):
     """Figure 1: convergence of the search, the optimised schedule and the mission indicators.
 
@@ -238,19 +320,20 @@ def plot_convergence(scenario, metrics, plan=None, schedule=None):
     if plan is None and schedule is None:
         raise ValueError("plot_convergence needs a plan or a schedule")
     schedule = plan.schedule if plan is not None else schedule
-    fig = Figure(figsize=(14, 8.5 if plan is not None else 6.5), layout="constrained")
-    left, right = fig.add_gridspec(1, 2, width_ratios=(1.1, 1))  # columns laid out independently
-    right = right.subgridspec(3, 1)
+    fig = Figure(figsize=(14, 8.5 if plan is not None else 6.5), dpi=DPI)
+    # two columns laid out independently: the schedule on the right, the rest on the left
+    right = _gridspec(fig, 3, 1, left=8.04, right=0.13, top=0.52, bottom=0.47, hgap=0.33)
     axes = [fig.add_subplot(right[0])]
     axes += [fig.add_subplot(right[i], sharex=axes[0]) for i in (1, 2)]
     _schedule_panels(axes, scenario, schedule, "Optimised schedule" if plan is not None else "Schedule")
     if plan is not None:
-        left = left.subgridspec(2, 1, height_ratios=(2.1, 1))
+        left = _gridspec(fig, 2, 1, left=0.64, right=7.87, top=0.52, bottom=0.06, hgap=0.55, height_ratios=(2.1, 1))
         _convergence_panel(fig.add_subplot(left[0]), plan)
         _indicator_panel(fig.add_subplot(left[1]), scenario, metrics)
         _title(fig, scenario, f"optimisation and control schedule, seed {plan.seed}")
     else:
-        _indicator_panel(fig.add_subplot(left), scenario, metrics)
+        left = _gridspec(fig, 1, 1, left=0.04, right=6.68, top=0.31, bottom=0.04)
+        _indicator_panel(fig.add_subplot(left[0]), scenario, metrics)
         _title(fig, scenario, "control schedule and mission indicators")
     return fig
 
@@ -258,6 +341,7 @@ def plot_convergence(scenario, metrics, plan=None, schedule=None):
 # ---------------------------------------------------------------------------- figure 2
 
 
+@_gc_paused
 def plot_energy(scenario, traj, metrics=None):
     """Figure 2: powers [kW], cumulative energies [kWh] and SoC [%] over the flight.
 
@@ -268,17 +352,19 @@ def plot_energy(scenario, traj, metrics=None):
         metrics = compute_metrics(scenario, traj)
     t, n = traj.time_h, traj.n_steps
     net_kw = (traj.solar_w - traj.out_w) / 1000.0
-    fig = Figure(figsize=(11, 9), layout="constrained")
-    power, energy, soc = fig.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(11, 9), dpi=DPI)
+    grid = _gridspec(fig, 3, 1, left=0.66, right=0.13, top=0.52, bottom=0.47, hgap=0.35)
+    power, energy, soc = grid.subplots(sharex=True)
 
     power.plot(t, traj.solar_w / 1000, color=SOLAR_COLOR, lw=2, label="solar in")
     power.plot(t, traj.out_w / 1000, color=OUT_COLOR, lw=1.5, label="power out (propulsion + avionics)")
     power.plot(t, net_kw, color=NET_COLOR, lw=1.5, label="net (solar - out)")
     power.axhline(0, color="k", lw=0.8)
     power.set_ylabel("Power [kW]")
-    power.set_title(
+    _set_title(
+        power,
         f"Power balance: peak solar {traj.solar_w.max() / 1000:.1f} kW, "
-        f"mean power out {np.mean(traj.out_w[:n]) / 1000:.2f} kW"
+        f"mean power out {np.mean(traj.out_w[:n]) / 1000:.2f} kW",
     )
     power.legend(loc="upper left", fontsize=9)
 
@@ -291,9 +377,10 @@ def plot_energy(scenario, traj, metrics=None):
         e = _cumulative_kwh(p_w, traj)
         energy.plot(t, e, color=color, lw=2, label=f"{name}: {e[-1]:.1f} kWh")
     energy.set_ylabel("Cumulative energy [kWh]")
-    energy.set_title(
+    _set_title(
+        energy,
         f"Cumulative energy: stored {metrics['stored_energy_change_kwh']:+.1f} kWh, "
-        f"ledger error {metrics['energy_ledger_error_pct']:.1e} %"
+        f"ledger error {metrics['energy_ledger_error_pct']:.1e} %",
     )
     energy.legend(loc="upper left", fontsize=9)
 
@@ -311,9 +398,10 @@ def plot_energy(scenario, traj, metrics=None):
     soc.plot(t[i_min], soc_pct[i_min], "v", color=LIMIT_COLOR, ms=8)
     soc.set_ylim(0, 105)
     soc.set_ylabel("State of charge [%]")
-    soc.set_title(
+    _set_title(
+        soc,
         f"Battery ({scenario.battery.capacity_wh / 1000:g} kWh): min SoC {metrics['min_soc_pct']:.1f} % "
-        f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %"
+        f"at {metrics['min_soc_time_h']:.1f} h, final {metrics['final_soc_pct']:.1f} %",
     )
     soc.legend(loc="lower right", fontsize=8.5, ncol=2)
     for ax in (power, energy, soc):
@@ -338,6 +426,7 @@ def _station_circle(ax, radius_km):
     )
 
 
+@_gc_paused
 def plot_trajectory(scenario, traj, metrics=None):
     """Figure 3: 3-D path, top-down view in the station circle, altitude and distance vs time.
 
@@ -349,8 +438,8 @@ def plot_trajectory(scenario, traj, metrics=None):
     st = scenario.station
     t = traj.time_h
     east, north, alt = traj.y_m / 1000, traj.x_m / 1000, traj.altitude_m / 1000
-    fig = Figure(figsize=(13, 10), layout="constrained")
-    grid = fig.add_gridspec(2, 2)
+    fig = Figure(figsize=(13, 10), dpi=DPI)
+    grid = _gridspec(fig, 2, 2, left=0.83, right=0.13, top=0.52, bottom=0.47, wgap=0.82, hgap=1.01)
 
     ax3 = fig.add_subplot(grid[0, 0], projection="3d")
     half = max(np.ptp(east), np.ptp(north), 1e-3) / 2  # one horizontal scale: the path's true shape
@@ -364,7 +453,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     ax3.set_xlabel("East [km]")
     ax3.set_ylabel("North [km]")
     ax3.set_zlabel("Altitude [km]")
-    ax3.set_title("3-D path (scaled to the path)")
+    _set_title(ax3, "3-D path (scaled to the path)")
     for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
         axis.set_major_locator(MaxNLocator(4))
 
@@ -377,7 +466,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     top.set_aspect("equal", adjustable="datalim")
     top.set_xlabel("East [km]")
     top.set_ylabel("North [km]")
-    top.set_title(f"Top-down view: max {metrics['max_distance_km']:.1f} km from the station")
+    _set_title(top, f"Top-down view: max {metrics['max_distance_km']:.1f} km from the station")
     _grid(top)
     top.xaxis.set_major_locator(MaxNLocator(6))
     top.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=9)
@@ -396,7 +485,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     )
     alt_ax.set_ylabel("Altitude [km]")
     _grid(alt_ax)
-    alt_ax.set_title(f"Altitude (band shaded, target {st.target_altitude_m / 1000:g} km dotted)")
+    _set_title(alt_ax, f"Altitude (band shaded, target {st.target_altitude_m / 1000:g} km dotted)")
     _time_axis(alt_ax, t)
 
     dist_ax = fig.add_subplot(grid[1, 1], sharex=alt_ax)
@@ -406,9 +495,10 @@ def plot_trajectory(scenario, traj, metrics=None):
     )
     dist_ax.set_ylabel("Distance from station [km]")
     _grid(dist_ax)
-    dist_ax.set_title(
+    _set_title(
+        dist_ax,
         f"Station-keeping error: mean {metrics['avg_distance_km']:.2f} km, "
-        f"{metrics['time_in_station_pct']:.0f} % in station"
+        f"{metrics['time_in_station_pct']:.0f} % in station",
     )
     _time_axis(dist_ax, t)
     _title(fig, scenario, "trajectory", traj)
@@ -442,6 +532,7 @@ def _histogram(ax, values, traj, xlabel, limits, color=PATH_COLOR, label=None, b
         _fit_to_data(ax, edges, list(limits), axis="x")
 
 
+@_gc_paused
 def plot_distributions(scenario, traj, metrics=None):
     """Figure 4: time spent per bin of distance, altitude, SoC, speeds and vertical speed.
 
@@ -452,25 +543,25 @@ def plot_distributions(scenario, traj, metrics=None):
         metrics = compute_metrics(scenario, traj)
     n, st, b = traj.n_steps, scenario.station, scenario.bounds
     steps = slice(0, n)
-    fig = Figure(figsize=(14, 8), layout="constrained")
-    grid = fig.add_gridspec(2, 6)
+    fig = Figure(figsize=(14, 8), dpi=DPI)
+    grid = _gridspec(fig, 2, 6, left=0.6, right=0.22, top=0.52, bottom=0.47, wgap=0.62, hgap=0.72)
     dist, alt, soc = (fig.add_subplot(grid[0, 2 * i : 2 * i + 2]) for i in range(3))
     speed, climb = (fig.add_subplot(grid[1, 3 * i : 3 * i + 3]) for i in range(2))
 
     r_km = st.radius_m / 1000
     _histogram(dist, traj.distance_m[steps] / 1000, traj, "Distance from station [km]", [(r_km, f"radius {r_km:g} km")])
-    dist.set_title(f"Distance: mean {metrics['avg_distance_km']:.2f} km, max {metrics['max_distance_km']:.2f} km")
+    _set_title(dist, f"Distance: mean {metrics['avg_distance_km']:.2f} km, max {metrics['max_distance_km']:.2f} km")
 
     z_lo, z_hi = st.altitude_min_m / 1000, st.altitude_max_m / 1000
     band = [(z_lo, f"min {z_lo:g} km"), (z_hi, f"max {z_hi:g} km")]
     _histogram(alt, traj.altitude_m[steps] / 1000, traj, "Altitude [km]", band)
-    alt.set_title(f"Altitude: {metrics['altitude_violation_s'] / 60:.0f} min outside the band")
+    _set_title(alt, f"Altitude: {metrics['altitude_violation_s'] / 60:.0f} min outside the band")
 
     floor = 100 * scenario.battery.min_soc
     _histogram(
         soc, 100 * traj.soc[steps], traj, "State of charge [%]", [(floor, f"floor {floor:g} %")], color=NET_COLOR
     )
-    soc.set_title(f"SoC: min {metrics['min_soc_pct']:.1f} %, final {metrics['final_soc_pct']:.1f} %")
+    _set_title(soc, f"SoC: min {metrics['min_soc_pct']:.1f} %, final {metrics['final_soc_pct']:.1f} %")
 
     # Ground speed = airspeed + wind: both on one axis, against the airspeed bounds.
     ground = np.hypot(traj.ground_north_mps, traj.ground_east_mps)[steps]
@@ -482,9 +573,10 @@ def plot_distributions(scenario, traj, metrics=None):
     ]
     _histogram(speed, ground, traj, "Speed [m/s]", bounds, color=END_COLOR, label="ground speed", bins=edges)
     speed.legend(loc="center right", fontsize=9)
-    speed.set_title(
+    _set_title(
+        speed,
         f"Speeds: mean airspeed {metrics['mean_airspeed_mps']:.1f} m/s, "
-        f"mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s"
+        f"mean ground speed {metrics['mean_ground_speed_mps']:.1f} m/s",
     )
 
     vz_max = b.airspeed_max_mps * math.sin(b.pitch_max_rad)  # steepest climb and descent the bounds allow
@@ -497,7 +589,7 @@ def plot_distributions(scenario, traj, metrics=None):
         [(vz_min, f"{vz_min:.1f} m/s"), (vz_max, f"{vz_max:.1f} m/s")],
         color="#8c564b",
     )
-    climb.set_title("Vertical speed (limits: max airspeed x sin(pitch bounds))")
+    _set_title(climb, "Vertical speed (limits: max airspeed x sin(pitch bounds))")
     _title(fig, scenario, "distributions", traj)
     return fig
 
@@ -505,8 +597,9 @@ def plot_distributions(scenario, traj, metrics=None):
 # ---------------------------------------------------------------------------- all four
 
 
+@_gc_paused
 def figures(scenario, traj, metrics, plan=None, schedule=None):
-    """The figures by file name, to be written with ``fig.savefig(out / name, dpi=DPI)``.
+    """The figures by file name, to be written with ``save_figure(fig, out / name)``.
 
     Figure 1 plots the convergence only when ``plan`` is given; without one it shows
     ``schedule`` and the indicators, and is left out when there is no schedule either.
@@ -530,12 +623,14 @@ _PERIOD_COLORS = {
 }
 
 
+@_gc_paused
 def plot_comparison(scenario, report, series):
     """6-DoF flight against the kinematic replay of the same schedule (``compare.compare_flights``):
     distance, altitude, airspeed and SoC for both, the separation of the two tracks, and the
     periods where the aircraft could not follow the command."""
-    fig = Figure(figsize=(13, 11), layout="constrained")
-    axes = fig.subplots(3, 2, sharex=True).ravel()
+    fig = Figure(figsize=(13, 11), dpi=DPI)
+    grid = _gridspec(fig, 3, 2, left=0.65, right=0.2, top=0.49, bottom=0.47, wgap=2.01, hgap=0.33)
+    axes = grid.subplots(sharex=True).ravel()
     t = series["time_h"]
     panels = [
         ("distance_km", "Distance from station [km]", 1.0),
@@ -548,8 +643,8 @@ def plot_comparison(scenario, report, series):
         ax.plot(t, series[f"fdm_{key}"] * scale, color=END_COLOR, lw=1.2, label="6-DoF (JSBSim)")
         d = report["differences"][key]
         unit = label[label.index("[") + 1 : -1]
-        ax.set_title(
-            f"RMS difference {d['rms'] * scale:.3g} {unit}, max {d['max_abs'] * scale:.3g} {unit}", fontsize=10
+        _set_title(
+            ax, f"RMS difference {d['rms'] * scale:.3g} {unit}, max {d['max_abs'] * scale:.3g} {unit}", fontsize=10
         )
         ax.set_ylabel(label)
         ax.ticklabel_format(axis="y", useOffset=False)
@@ -558,7 +653,7 @@ def plot_comparison(scenario, report, series):
     sep = axes[4]
     sep.plot(t, series["separation_km"], color="#8c564b")
     s = report["differences"]["separation_km"]
-    sep.set_title(f"Separation of the tracks: RMS {s['rms']:.2f} km, max {s['max_abs']:.2f} km", fontsize=10)
+    _set_title(sep, f"Separation of the tracks: RMS {s['rms']:.2f} km, max {s['max_abs']:.2f} km", fontsize=10)
     sep.set_ylabel("Horizontal separation [km]")
     _grid(sep)
     per = axes[5]
@@ -570,15 +665,83 @@ def plot_comparison(scenario, report, series):
         )
     per.set_yticks(range(len(reasons)), [f"{r} ({report['could_not_follow_pct'][r]:.0f} %)" for r in reasons])
     per.set_ylim(-0.6, len(reasons) - 0.4)
-    per.set_title("Could not follow the command (share of the flight)", fontsize=10)
+    _set_title(per, "Could not follow the command (share of the flight)", fontsize=10)
     per.grid(alpha=0.3, axis="x")
     for ax in axes[4:]:
         _time_axis(ax, t)
     lost = " - aircraft LOST" if report["lost"] else ""
     fig.suptitle(
         f"{scenario.name}: 6-DoF flight vs kinematic replay ({report['horizon_h']:g} h){lost}",
+        y=1 - PAD_IN / fig.get_figheight(),
         fontsize=13,
         weight="bold",
         color=FAIL_COLOR if report["lost"] else "black",
     )
+    return fig
+
+
+# ---------------------------------------------------------------------------- figure 6: truths
+
+TRUTH_COLOR = "#7f9fbf"
+
+
+def _ecdf_panel(ax, values, planned, xlabel, bad, unit):
+    """Empirical CDF of ``values`` across truths, with the plan's own (forecast) value and
+    the median and 10th percentile on the bad side marked."""
+    v = np.sort(np.asarray(values, dtype=float))
+    frac = np.arange(1, len(v) + 1) / len(v)
+    ax.step(v, frac, where="post", color=PATH_COLOR, lw=2, label="held-out truths")
+    ax.axvline(planned, color=END_COLOR, lw=1.5, ls="--", label=f"on the forecast {planned:.2f} {unit}")
+    p10 = np.percentile(v, 10 if bad == "low" else 90)
+    ax.axvline(p10, color=LIMIT_COLOR, lw=1, ls=":", label=f"{'p10' if bad == 'low' else 'p90'} {p10:.2f} {unit}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Share of truths")
+    ax.set_ylim(0, 1.02)
+    _grid(ax)
+    ax.legend(loc="lower right" if bad == "low" else "upper left", fontsize=8)
+
+
+@_gc_paused
+def plot_truths(scenario, evaluation, planned):
+    """Figure 6: the plan flown in every held-out truth: each truth's track on the map with
+    the station circle (the forecast's track over them), and the distributions of TWR50,
+    average distance and minimum SoC across the truths against the plan's forecast values.
+
+    ``evaluation``: an ``evaluation.Evaluation``; ``planned``: the Trajectory on the forecast.
+    """
+    from .metrics import compute_metrics as metrics_of
+
+    st = scenario.station
+    fig = Figure(figsize=(14, 9), dpi=DPI)
+    grid = _gridspec(fig, 3, 2, left=0.83, right=0.2, top=0.55, bottom=0.6, wgap=0.9, hgap=0.75, width_ratios=[1.25, 1])
+    top = fig.add_subplot(grid[:, 0])
+    _station_circle(top, st.radius_m / 1000)
+    for i, traj in enumerate(evaluation.trajectories):
+        k = _decimate(traj.n_steps + 1, 600)
+        top.plot(traj.y_m[k] / 1000, traj.x_m[k] / 1000, color=TRUTH_COLOR, lw=0.8, alpha=0.7,
+                 label="in each truth" if i == 0 else None)  # fmt: skip
+    k = _decimate(planned.n_steps + 1, 600)
+    top.plot(planned.y_m[k] / 1000, planned.x_m[k] / 1000, color=END_COLOR, lw=2.0, label="on the forecast (planned)")
+    top.plot(0, 0, "+", color="k", ms=10)
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("East [km]")
+    top.set_ylabel("North [km]")
+    _grid(top)
+    top.legend(loc="upper right", fontsize=9)
+    summary = evaluation.summary()
+    _set_title(
+        top,
+        f"{summary['count']} truths: TWR50 median {summary['time_in_station_pct']['median']:.1f} %, "
+        f"survived {summary['survived_pct']:.0f} %",
+    )
+    planned_m = metrics_of(scenario, planned)
+    panels = (
+        ("time_in_station_pct", "Time within the station radius, TWR50 [%]", "low", "%"),
+        ("avg_distance_km", "Average distance from the station [km]", "high", "km"),
+        ("min_soc_pct", "Minimum state of charge [%]", "low", "%"),
+    )
+    for row, (key, label, bad, unit) in enumerate(panels):
+        ax = fig.add_subplot(grid[row, 1])
+        _ecdf_panel(ax, [m[key] for m in evaluation.metrics], planned_m[key], label, bad, unit)
+    _title(fig, scenario, "the plan in the truths it did not see", planned)
     return fig

@@ -20,9 +20,12 @@ TOML::
 Accepted names: ``altitude_m`` or ``altitude_km``; ``wind_north_mps`` / ``wind_east_mps`` or
 ``..._kn``; ``time_h``. Time is the model's clock (hours after local solar midnight of day 0,
 as ``mission.start_time``). The table must be complete (every altitude at every time), with
-at least two altitudes. The field is uniform horizontally and linear between rows; rows that
-are unevenly spaced are resampled onto an even grid at their smallest spacing (exact at rows
-that fall on it, linear in between), because the compiled kernel reads uniform grids.
+at least two altitudes. The field is uniform horizontally and linear between rows. The
+compiled kernel reads uniform grids, so rows that are unevenly spaced are resampled onto an
+even grid at the greatest common divisor of their spacings (to 1 m and 1 min), on which
+every row is a node and the field between rows is exactly the linear one; only when that
+takes more than 2000 nodes is the grid at the smallest spacing (then exact only at the rows
+that fall on it).
 """
 
 import csv
@@ -40,6 +43,7 @@ ALTITUDE = {"altitude_m": 1.0, "altitude_km": 1000.0}
 NORTH = {"wind_north_mps": 1.0, "wind_north_kn": 1852.0 / 3600.0}
 EAST = {"wind_east_mps": 1.0, "wind_east_kn": 1852.0 / 3600.0}
 TIME = {"time_h": 1.0}
+MAX_NODES = 2000  # nodes per axis of the resampled table
 MAX_SPEED_MPS = 150.0  # no stratospheric wind comes near it: a larger value is a typing error
 
 
@@ -158,16 +162,23 @@ def _read_toml(label, text):
     return times, alts, north, east
 
 
-def _uniform(values):
+def _uniform(values, resolution):
     """(origin, step, count) of an even grid through ``values``: the values themselves when
-    they are evenly spaced, else their span at their smallest spacing."""
+    they are evenly spaced, else a grid at the greatest common divisor of their offsets
+    (rounded to ``resolution``), so that every row is a node, unless that takes more than
+    MAX_NODES nodes; then at their smallest spacing."""
     if len(values) == 1:
         return float(values[0]), 1.0, 1
     steps = np.diff(values)
     if np.allclose(steps, steps[0], rtol=1e-9, atol=0.0):
         return float(values[0]), float(steps[0]), len(values)
-    n = int(math.ceil((values[-1] - values[0]) / steps.min() - 1e-9)) + 1
-    return float(values[0]), float((values[-1] - values[0]) / (n - 1)), n
+    offsets = np.round((values - values[0]) / resolution).astype(np.int64)
+    step = int(np.gcd.reduce(offsets[1:])) * resolution
+    span = values[-1] - values[0]
+    if step <= 0 or span / step + 1 > MAX_NODES:
+        step = steps.min()
+    n = int(math.ceil(span / step - 1e-9)) + 1
+    return float(values[0]), float(span / (n - 1)), n
 
 
 def read_profile(path, label=None):
@@ -185,7 +196,7 @@ def read_profile(path, label=None):
         raise InputError(f"{label}: altitude: must lie in 0-80 km")
     if max(np.abs(north).max(), np.abs(east).max()) > MAX_SPEED_MPS:
         raise InputError(f"{label}: wind: a component exceeds {MAX_SPEED_MPS:g} m/s")
-    t_axis, z_axis = _uniform(times), _uniform(alts)
+    t_axis, z_axis = _uniform(times, 1.0 / 60.0), _uniform(alts, 1.0)
     t_nodes = t_axis[0] + t_axis[1] * np.arange(t_axis[2])
     z_nodes = z_axis[0] + z_axis[1] * np.arange(z_axis[2])
     values = np.empty((t_axis[2], z_axis[2], 1, 1, 2))
