@@ -315,3 +315,26 @@ def test_a_new_signed_stream_may_start_at_most_a_minute_behind_the_vehicle(fligh
         gcs.close()
     assert vehicle.report()["inbound_rejected"]["bad_signature"] == 1
     vehicle.close()
+
+
+@pytest.mark.parametrize("kind", ["tcpin", "udpin"])
+def test_replies_go_to_the_asker_and_telemetry_to_every_client(flight_source, kind):
+    info, source = flight_source
+    vehicle = Vehicle(open_links([f"{kind}:127.0.0.1:0"]), info)
+    address = vehicle.channels[0].link.local_address
+    if kind == "tcpin":
+        asker, other = (Peer(socket.create_connection(address, timeout=2)) for _ in range(2))
+    else:
+        asker, other = Peer.udp(), Peer.udp(system=254)
+    for peer in (asker, other):
+        peer.send(GCS_HEARTBEAT, None if kind == "tcpin" else address)
+    serve(vehicle, source, [asker, other], 0.3)
+    asker.send(read_request(b"BATT_CAP_WH"), None if kind == "tcpin" else address)
+    to_asker, to_other = serve(vehicle, source, [asker, other], 2.5, ["PARAM_VALUE", "HEARTBEAT", "ATTITUDE"])
+    assert {"PARAM_VALUE", "HEARTBEAT"} <= kinds(to_asker)
+    assert "PARAM_VALUE" not in kinds(to_other) and {"HEARTBEAT", "ATTITUDE"} <= kinds(to_other)
+    seqs = [m.get_seq() for m in to_other]  # the other's sequence has no gap where the reply went
+    assert all((b - a) % 256 == 1 for a, b in zip(seqs, seqs[1:])), seqs
+    vehicle.close()
+    asker.close()
+    other.close()

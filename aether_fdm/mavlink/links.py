@@ -12,6 +12,10 @@
 HOST is a name, an IPv4 address or an IPv6 address in brackets (``udpout:[::1]:14550``; not
 for udpbcast: IPv6 has no broadcast). A name is used by its IPv4 address when it has one.
 
+Every link sends to destinations (``targets()``: telemetry goes to each) and names the one a
+reply to a peer goes to (``reply_target(peer)``): the fixed destination of udpout, udpbcast and
+tcp (None), the asking peer of udpin and tcpin.
+
 Sockets are non-blocking: a send that would block is dropped and counted, an OSError is
 counted and swallowed, so no listener, a refused or unreachable destination or a slow TCP
 reader never stalls the flight. Serial ports and files are not links here (a blocking
@@ -22,7 +26,7 @@ import contextlib
 import errno
 import socket
 import time
-from collections import OrderedDict, deque
+from collections import OrderedDict
 from typing import NamedTuple
 
 from ..errors import InputError
@@ -141,29 +145,32 @@ class _UdpLink:
     def local_address(self):
         return self.sock.getsockname()
 
-    def _targets(self):
+    def targets(self):
+        """Where telemetry goes: (None,), the fixed destination, or udpin's peers."""
         if self.destination is not None:
-            return (self.destination,)
+            return (None,)
         now = self.clock()
         while self.peers and next(iter(self.peers.values())) < now - PEER_TIMEOUT_S:
             self.peers.popitem(last=False)
         return tuple(self.peers)
 
-    def send(self, packet):
-        targets = self._targets()
-        if not targets:
-            self.counters.send_dropped += 1  # udpin with nobody to send to yet
-            return
+    def reply_target(self, peer):
+        return peer if self.destination is None else None
+
+    def has(self, target):
+        return True  # an address can always be sent to
+
+    def send(self, packet, target):
+        """Send ``packet`` to ``target`` (a peer's address, or None: the fixed destination)."""
         c = self.counters
-        for address in targets:
-            try:
-                self.sock.sendto(packet, address)
-                c.packets_sent += 1
-                c.bytes_sent += len(packet)
-            except BlockingIOError:
-                c.send_dropped += 1
-            except OSError as exc:  # unreachable network, ICMP refusals reported late, ...
-                c.error(exc)
+        try:
+            self.sock.sendto(packet, self.destination if target is None else target)
+            c.packets_sent += 1
+            c.bytes_sent += len(packet)
+        except BlockingIOError:
+            c.send_dropped += 1
+        except OSError as exc:  # unreachable network, ICMP refusals reported late, ...
+            c.error(exc)
 
     def receive(self, max_packets):
         """Up to ``max_packets`` (peer, datagram); never blocks."""
@@ -191,7 +198,7 @@ class _UdpLink:
         self.sock.close()
 
     def describe(self):
-        return {"peers": len(self._targets())}
+        return {"peers": len(self.targets())}
 
 
 def _stream_socket(sock):
@@ -279,7 +286,16 @@ class _TcpClient:
             self.connecting.close()
             self.connecting, self.retry_at = None, self.clock() + TCP_RETRY_S
 
-    def send(self, packet):
+    def targets(self):
+        return (None,)
+
+    def reply_target(self, peer):
+        return None
+
+    def has(self, target):
+        return True
+
+    def send(self, packet, target):
         self._advance()
         if self.stream is None:
             self.counters.send_dropped += 1  # not connected (yet)
@@ -317,7 +333,8 @@ class _TcpServer:
             self.sock.bind(address)
             self.sock.listen(MAX_PEERS)
             self.sock.setblocking(False)
-        self.clients = deque()
+        self.clients = OrderedDict()  # client number -> _TcpStream, oldest first
+        self._accepted = 0  # clients accepted so far: numbers are never reused
 
     @property
     def local_address(self):
@@ -331,31 +348,41 @@ class _TcpServer:
                 return
             except OSError:
                 return
-            self.clients.append(_TcpStream(_stream_socket(sock)))
+            self._accepted += 1
+            self.clients[self._accepted] = _TcpStream(_stream_socket(sock))
             while len(self.clients) > MAX_PEERS:
-                self.clients.popleft().close()
+                self.clients.popitem(last=False)[1].close()
 
     def _prune(self):
-        for client in [c for c in self.clients if not c.alive]:
-            client.close()
-            self.clients.remove(client)
+        for number in [n for n, c in self.clients.items() if not c.alive]:
+            self.clients.pop(number).close()
 
-    def send(self, packet):
+    def targets(self):
+        """The connected clients (by number): telemetry goes to every one."""
         self._prune()
-        if not self.clients:
-            self.counters.send_dropped += 1
+        return tuple(self.clients)
+
+    def reply_target(self, peer):
+        return peer
+
+    def has(self, target):
+        return target in self.clients
+
+    def send(self, packet, target):
+        client = self.clients.get(target)
+        if client is None or not client.alive:
+            self.counters.send_dropped += 1  # the client has gone
             return
-        for client in self.clients:
-            client.queue(packet, self.counters)
+        client.queue(packet, self.counters)
 
     def receive(self, max_packets):
         self._accept()
         out = []
-        for client in self.clients:
+        for number, client in self.clients.items():
             client.flush(self.counters)
             data = client.read()
             if data:
-                out.append((id(client), data))
+                out.append((number, data))
         self._prune()
         return out
 
@@ -363,7 +390,7 @@ class _TcpServer:
         pass
 
     def close(self):
-        for client in self.clients:
+        for client in self.clients.values():
             client.close()
         self.sock.close()
 

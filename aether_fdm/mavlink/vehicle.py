@@ -21,7 +21,7 @@ import hmac
 import math
 import struct
 import time
-from collections import deque
+from collections import OrderedDict, deque
 from dataclasses import dataclass, field
 
 from .messages import COMPONENT_ID, SYSTEM_ID, MissionItem, autopilot_version, mavlink, param_value
@@ -45,7 +45,8 @@ POLL_INTERVAL_S = 0.01
 MAX_PACKETS_PER_POLL = 16  # datagrams (or TCP reads) per link and poll
 REPLY_RATE_HZ = 400.0  # replies per link and second (token bucket) ...
 REPLY_BURST = 100  # ... of this depth
-REPLY_QUEUE = 256  # replies waiting; beyond it the oldest are dropped and counted
+REPLY_QUEUE = 256  # replies waiting per destination; beyond it the oldest are dropped and counted
+MAX_OUTPUTS = 16  # destinations and parsers kept per link (peers that spoke lately)
 STATUSTEXT_INTERVAL_S = 1.0  # live STATUSTEXT at most this often; the latest one wins
 SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
 SIGNING_WINDOW = 6_000_000  # 1 min in 10 us: how far behind the receiver a new stream may start
@@ -150,29 +151,51 @@ class VehicleInfo:
     home: object = None
 
 
-class _Channel:
-    """One link: its encoder (sequence numbers, signing), parsers per peer, reply queue."""
+class _Output:
+    """One destination of a link (``link.targets()``, ``link.reply_target(peer)``): its own
+    encoder, so that sequence numbers and signing timestamps run per destination as a ground
+    station counts them (a reply to another peer leaves no gap), the replies waiting for it and
+    a parameter list on its way to it."""
 
-    def __init__(self, link, link_id, key, inbound):
-        self.link = link
-        self.encoder = mavlink.MAVLink(self, SYSTEM_ID, COMPONENT_ID)
+    def __init__(self, target, link_id, key):
+        self.target = target
+        self.encoder = mavlink.MAVLink(None, SYSTEM_ID, COMPONENT_ID)
         if key is not None:
             s = self.encoder.signing
             s.secret_key, s.sign_outgoing, s.link_id, s.timestamp = key, True, link_id, _signing_now()
-        self.inbound = inbound
-        self.parsers = {}
         self.replies = deque()
         self.param_next = None  # index of the next PARAM_VALUE of a PARAM_REQUEST_LIST
+
+    def pending(self):
+        return bool(self.replies) or self.param_next is not None
+
+
+class _Channel:
+    """One link: its destinations, a parser per peer, and the reply budget (a token bucket)."""
+
+    def __init__(self, link, link_id, key, inbound):
+        self.link, self.link_id, self.key, self.inbound = link, link_id, key, inbound
+        self.outputs = OrderedDict()  # target -> _Output, least recently used first
+        self.parsers = {}
         self.tokens = float(REPLY_BURST)
         self.refilled = None  # clock time of the last token refill
 
-    def write(self, packet):  # the encoder's "file"
-        self.link.send(packet)
+    def output(self, target):
+        out = self.outputs.get(target)
+        if out is not None:
+            self.outputs.move_to_end(target)
+            return out
+        if len(self.outputs) >= MAX_OUTPUTS:  # bounded: a spoofer cannot grow it, nor evict a streamed-to peer
+            live = set(self.link.targets())
+            stale = [t for t in self.outputs if t not in live]
+            self.outputs.pop(stale[0] if stale else next(iter(self.outputs)))
+        out = self.outputs[target] = _Output(target, self.link_id, self.key)
+        return out
 
     def parser(self, peer):
         p = self.parsers.get(peer)
         if p is None:
-            if len(self.parsers) >= 16:  # bounded: a spoofer cannot grow it
+            if len(self.parsers) >= MAX_OUTPUTS:  # bounded: a spoofer cannot grow it
                 self.parsers.pop(next(iter(self.parsers)))
             p = mavlink.MAVLink(None, 0, 0)
             p.robust_parsing = True
@@ -205,19 +228,31 @@ class Vehicle:
         self.last_encode_error = None
 
     # ------------------------------------------------------------ outgoing
-    def _send(self, channel, msg):
+    def _send(self, ch, out, msg):
+        """Pack ``msg`` with ``out``'s encoder and send it to its destination."""
         try:
-            channel.encoder.send(msg)
+            packet = msg.pack(out.encoder)
         except Exception as exc:  # a value out of a field's range: skip the packet, never the flight
             self.encode_errors += 1
             self.last_encode_error = f"{msg.get_type()}: {type(exc).__name__}: {exc}"
+            return
+        out.encoder.seq = (out.encoder.seq + 1) % 256
+        ch.link.send(packet, out.target)
+
+    def _broadcast(self, ch, msg):
+        """Send ``msg`` to every destination of the link that gets telemetry."""
+        targets = ch.link.targets()
+        if not targets:
+            ch.link.counters.send_dropped += 1  # nobody to send to yet (udpin, tcpin)
+        for target in targets:
+            self._send(ch, ch.output(target), msg)
 
     def send_all(self, msg):
         """Send ``msg`` on every link now."""
         if self.signing:
             self._sync_signing()
         for ch in self.channels:
-            self._send(ch, msg)
+            self._broadcast(ch, msg)
 
     def statustext(self, msg):
         """Queue a STATUSTEXT; sent at most every STATUSTEXT_INTERVAL_S (the latest wins)."""
@@ -232,8 +267,9 @@ class Vehicle:
     def _sync_signing(self):
         now = self.inbound.now()  # the wall clock, or a newer accepted timestamp (the signing rules)
         for ch in self.channels:
-            s = ch.encoder.signing
-            s.timestamp = max(s.timestamp, now)
+            for out in ch.outputs.values():
+                s = out.encoder.signing
+                s.timestamp = max(s.timestamp, now)
 
     def next_deadline(self):
         """Clock time by which ``service`` should run again."""
@@ -254,7 +290,7 @@ class Vehicle:
                     msg = source(name)
                     if msg is not None:
                         for ch in self.channels:
-                            self._send(ch, msg)
+                            self._broadcast(ch, msg)
                     period = 1.0 / rate
                     due = due + period if due + period > now else now + period  # no bursts after a stall
                     self._due[name] = due
@@ -313,7 +349,7 @@ class Vehicle:
         if msg.get_srcSystem() == SYSTEM_ID and msg.get_srcComponent() == COMPONENT_ID:
             return  # our own packets echoed back (broadcast)
         try:
-            self._handle(ch, msg, kind)
+            self._handle(ch.output(ch.link.reply_target(peer)), msg, kind)  # replies go to the asker
         except Exception:  # hostile field values (e.g. NaN indices): ignore the request
             self.malformed += 1
 
@@ -322,68 +358,72 @@ class Vehicle:
         component = getattr(msg, "target_component", 0)
         return system in (0, SYSTEM_ID) and component in (0, COMPONENT_ID)
 
-    def _reply(self, ch, msg):
-        if len(ch.replies) >= REPLY_QUEUE:
-            ch.replies.popleft()
+    def _reply(self, out, msg):
+        if len(out.replies) >= REPLY_QUEUE:
+            out.replies.popleft()
             self.replies_dropped += 1
-        ch.replies.append(msg)
+        out.replies.append(msg)
 
     def _flush(self, ch, now):
         last = now if ch.refilled is None else ch.refilled
         ch.tokens = min(REPLY_BURST, ch.tokens + (now - last) * REPLY_RATE_HZ)
         ch.refilled = now
-        if (ch.replies or ch.param_next is not None) and self.signing:
+        for target in [t for t in ch.outputs if not ch.link.has(t)]:
+            ch.outputs.pop(target)  # a TCP client that has gone, with whatever it was waiting for
+        pending = [out for out in ch.outputs.values() if out.pending()]
+        if pending and self.signing:
             self._sync_signing()
-        while ch.tokens >= 1.0 and ch.replies:
-            self._send(ch, ch.replies.popleft())
-            ch.tokens -= 1.0
-            self.answered += 1
-        params = self.info.params
-        while ch.tokens >= 1.0 and ch.param_next is not None:
-            if ch.param_next < len(params):
-                self._send(ch, param_value(params, ch.param_next))
+        while pending and ch.tokens >= 1.0:  # one packet per destination in turn
+            for out in pending:
+                if ch.tokens < 1.0:
+                    break
+                self._send(ch, out, out.replies.popleft() if out.replies else self._next_param(out))
                 ch.tokens -= 1.0
                 self.answered += 1
-                ch.param_next += 1
-            if ch.param_next >= len(params):
-                ch.param_next = None
+            pending = [out for out in pending if out.pending()]
 
-    def _handle(self, ch, msg, kind):
+    def _next_param(self, out):
+        params = self.info.params
+        msg = param_value(params, out.param_next)
+        out.param_next = out.param_next + 1 if out.param_next + 1 < len(params) else None
+        return msg
+
+    def _handle(self, out, msg, kind):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         if kind == "HEARTBEAT" or not self._for_us(msg):
             return
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
-            self._command(ch, msg, src)
+            self._command(out, msg, src)
         elif kind == "PARAM_REQUEST_LIST":
-            if ch.param_next is None:  # a list already on its way is not restarted by repeats
-                ch.param_next = 0
+            if out.param_next is None and self.info.params:  # a list on its way is not restarted by repeats
+                out.param_next = 0
         elif kind in ("PARAM_REQUEST_READ", "PARAM_SET"):
-            self._param(ch, msg, kind, src)
+            self._param(out, msg, kind, src)
         elif kind == "MISSION_REQUEST_LIST":
             items = self.info.missions.get(msg.mission_type, ())
-            self._reply(ch, mavlink.MAVLink_mission_count_message(*src, len(items), msg.mission_type))
+            self._reply(out, mavlink.MAVLink_mission_count_message(*src, len(items), msg.mission_type))
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             items = self.info.missions.get(msg.mission_type, ())
             if 0 <= msg.seq < len(items):
                 item = items[msg.seq]
                 build = item.message if kind == "MISSION_REQUEST_INT" else item.float_message
-                self._reply(ch, build(msg.seq, msg.mission_type, *src))
+                self._reply(out, build(msg.seq, msg.mission_type, *src))
             else:
                 self._reply(
-                    ch,
+                    out,
                     mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type),
                 )
         elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
             # the mission is the schedule's: read-only
-            self._reply(ch, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED, msg.mission_type))
+            self._reply(out, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED, msg.mission_type))
         elif kind == "FILE_TRANSFER_PROTOCOL":
-            self._ftp_nak(ch, msg, src)
+            self._ftp_nak(out, msg, src)
         elif kind == "PING" and msg.target_system == 0:  # a ping request, not a reply
-            self._reply(ch, mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, *src))
+            self._reply(out, mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, *src))
         # REQUEST_DATA_STREAM, SET_MESSAGE_INTERVAL (a command), SETUP_SIGNING ...: the rates and
         # the key are fixed by the operator
 
-    def _command(self, ch, msg, src):
+    def _command(self, out, msg, src):
         cmd = msg.command
         answer = None
         if cmd == mavlink.MAV_CMD_REQUEST_MESSAGE:
@@ -393,9 +433,9 @@ class Vehicle:
         elif cmd == mavlink.MAV_CMD_GET_HOME_POSITION:
             answer = self._message_by_id(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
         result = mavlink.MAV_RESULT_UNSUPPORTED if answer is None else mavlink.MAV_RESULT_ACCEPTED
-        self._reply(ch, mavlink.MAVLink_command_ack_message(cmd, result, 0, 0, *src))
+        self._reply(out, mavlink.MAVLink_command_ack_message(cmd, result, 0, 0, *src))
         if answer is not None:
-            self._reply(ch, answer)  # the spec's order: the ACK, then the message
+            self._reply(out, answer)  # the spec's order: the ACK, then the message
 
     def _message_by_id(self, msg_id):
         if not (isinstance(msg_id, (int, float)) and math.isfinite(msg_id)):
@@ -412,17 +452,17 @@ class Vehicle:
             msg = self.info.home
         return msg
 
-    def _param(self, ch, msg, kind, src):
+    def _param(self, out, msg, kind, src):
         params = self.info.params
         name = msg.param_id.decode("ascii", "replace") if isinstance(msg.param_id, bytes) else str(msg.param_id)
         index = msg.param_index if kind == "PARAM_REQUEST_READ" else -1
         if index < 0:
             index = next((i for i, (n, _) in enumerate(params) if n == name), -1)
         if 0 <= index < len(params):
-            self._reply(ch, param_value(params, index))  # PARAM_SET too: the unchanged value
+            self._reply(out, param_value(params, index))  # PARAM_SET too: the unchanged value
         elif hasattr(mavlink, "MAVLink_param_error_message"):  # a pymavlink without it: no answer, as before it
             self._reply(
-                ch,
+                out,
                 mavlink.MAVLink_param_error_message(
                     *src,
                     name.encode("ascii", "replace")[:16],
@@ -431,14 +471,14 @@ class Vehicle:
                 ),
             )
 
-    def _ftp_nak(self, ch, msg, src):
+    def _ftp_nak(self, out, msg, src):
         payload = bytes(msg.payload)
         if len(payload) < FTP_HEADER.size:
             payload = payload + bytes(FTP_HEADER.size - len(payload))
         seq, session, opcode = FTP_HEADER.unpack_from(payload)[:3]
         error = _FTP_ERRORS.get(opcode, FTP_UNKNOWN_COMMAND)
         nak = FTP_HEADER.pack((seq + 1) & 0xFFFF, session, FTP_NAK, 1, opcode, 0, 0, 0) + bytes([error])
-        self._reply(ch, mavlink.MAVLink_file_transfer_protocol_message(0, *src, list(nak.ljust(251, b"\0"))))
+        self._reply(out, mavlink.MAVLink_file_transfer_protocol_message(0, *src, list(nak.ljust(251, b"\0"))))
 
     # ------------------------------------------------------------ the end
     def close(self):
