@@ -83,9 +83,8 @@ def main():
         summary[plan] = pooled([r for r in rows if r["plan"] == plan])
         print(line(f"{plan} ({'1 member' if plan == 'nominal' else f'{args.members} members, {args.risk}'})",
                    summary[plan]))  # fmt: skip
-    print(
-        f"  planning wall time, median: nominal {np.median(walls['nominal']):.1f} s, robust {np.median(walls['robust']):.1f} s"
-    )
+    med = {k: float(np.median(v)) for k, v in walls.items()}
+    print(f"  planning wall time, median: nominal {med['nominal']:.1f} s, robust {med['robust']:.1f} s")
 
     seed = ae.load_scenario("seed").with_wind(error_model="lead-time")
     plan = ae.optimize_schedule(seed, seed=args.seed)
