@@ -353,7 +353,7 @@ def plot_energy(scenario, traj, metrics=None):
     t, n = traj.time_h, traj.n_steps
     net_kw = (traj.solar_w - traj.out_w) / 1000.0
     fig = Figure(figsize=(11, 9), dpi=DPI)
-    grid = _gridspec(fig, 3, 1, left=0.66, right=0.13, top=0.52, bottom=0.47, hgap=0.35)
+    grid = _gridspec(fig, 3, 1, left=0.66, right=0.2, top=0.52, bottom=0.47, hgap=0.35)
     power, energy, soc = grid.subplots(sharex=True)
 
     power.plot(t, traj.solar_w / 1000, color=SOLAR_COLOR, lw=2, label="solar in")
@@ -439,7 +439,7 @@ def plot_trajectory(scenario, traj, metrics=None):
     t = traj.time_h
     east, north, alt = traj.y_m / 1000, traj.x_m / 1000, traj.altitude_m / 1000
     fig = Figure(figsize=(13, 10), dpi=DPI)
-    grid = _gridspec(fig, 2, 2, left=0.83, right=0.13, top=0.52, bottom=0.47, wgap=0.82, hgap=1.01)
+    grid = _gridspec(fig, 2, 2, left=0.83, right=0.2, top=0.52, bottom=0.47, wgap=0.82, hgap=1.01)
 
     ax3 = fig.add_subplot(grid[0, 0], projection="3d")
     half = max(np.ptp(east), np.ptp(north), 1e-3) / 2  # one horizontal scale: the path's true shape
@@ -544,7 +544,7 @@ def plot_distributions(scenario, traj, metrics=None):
     n, st, b = traj.n_steps, scenario.station, scenario.bounds
     steps = slice(0, n)
     fig = Figure(figsize=(14, 8), dpi=DPI)
-    grid = _gridspec(fig, 2, 6, left=0.6, right=0.22, top=0.52, bottom=0.47, wgap=0.62, hgap=0.72)
+    grid = _gridspec(fig, 2, 6, left=0.66, right=0.22, top=0.52, bottom=0.47, wgap=0.75, hgap=0.72)
     dist, alt, soc = (fig.add_subplot(grid[0, 2 * i : 2 * i + 2]) for i in range(3))
     speed, climb = (fig.add_subplot(grid[1, 3 * i : 3 * i + 3]) for i in range(2))
 
@@ -629,7 +629,7 @@ def plot_comparison(scenario, report, series):
     distance, altitude, airspeed and SoC for both, the separation of the two tracks, and the
     periods where the aircraft could not follow the command."""
     fig = Figure(figsize=(13, 11), dpi=DPI)
-    grid = _gridspec(fig, 3, 2, left=0.65, right=0.2, top=0.49, bottom=0.47, wgap=2.01, hgap=0.33)
+    grid = _gridspec(fig, 3, 2, left=0.82, right=0.2, top=0.49, bottom=0.47, wgap=2.01, hgap=0.33)
     axes = grid.subplots(sharex=True).ravel()
     t = series["time_h"]
     panels = [

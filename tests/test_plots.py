@@ -1,6 +1,9 @@
 """The four figures: real PNGs of the laid-out size, indicators that follow the metrics,
-panels that show what the metrics count."""
+panels that show what the metrics count, a fixed layout that holds every label."""
 
+import gc
+import io
+import itertools
 import struct
 import subprocess
 import sys
@@ -10,6 +13,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.image import imread
+from PIL import Image
 
 from aether_fdm import plots
 from aether_fdm.kinematics import simulate_schedule
@@ -48,13 +52,56 @@ def png_size(path):
 def save_and_check(figs, tmp_path):
     for name, fig in figs.items():
         path = tmp_path / name
-        fig.savefig(path, dpi=plots.DPI)
+        plots.save_figure(fig, path)
         width, height = (round(v * plots.DPI) for v in fig.get_size_inches())
         assert png_size(path) == (width, height)
         pixels = imread(path)
         assert pixels.shape[:2] == (height, width)
         drawn = np.mean(np.any(pixels[..., :3] < 0.9, axis=-1))  # share of pixels that are not white
         assert 0.03 < drawn < 0.9, f"{name}: {drawn:.1%} of the image is drawn"
+        check_layout(fig, name)
+
+
+def check_layout(fig, name):
+    """What a layout engine would guarantee: every panel's ticks, labels, title and legend
+    inside the figure, clear of every other panel's and of the figure title."""
+    fig_box = fig.bbox
+    boxes = [(ax.get_title() or ax.get_ylabel() or ax.name, ax.get_tightbbox()) for ax in fig.axes]
+    for label, box in boxes:
+        assert box.x0 >= -0.5 and box.y0 >= -0.5, f"{name}: {label!r} leaves the figure at {box.extents}"
+        assert box.x1 <= fig_box.x1 + 0.5 and box.y1 <= fig_box.y1 + 0.5, f"{name}: {label!r} leaves the figure"
+        assert not box.overlaps(fig._suptitle.get_window_extent()), f"{name}: {label!r} under the figure title"
+    for (a, box_a), (b, box_b) in itertools.combinations(boxes, 2):
+        assert not box_a.overlaps(box_b), f"{name}: {a!r} and {b!r} overlap"
+
+
+def comparison_inputs(scenario, traj):
+    """A 6-DoF comparison's report and series with the longest labels fig5 carries: 100 % in
+    every reason, an altitude that needs four decimals, tracks thousands of km apart."""
+    t = traj.time_h
+    series = {"time_h": t}
+    for key, values in (
+        ("distance_km", traj.distance_m / 1000),
+        ("altitude_m", traj.altitude_m),
+        ("airspeed_mps", traj.airspeed_mps),
+        ("soc_pct", 100 * traj.soc),
+    ):
+        series[f"kinematic_{key}"] = values
+        series[f"fdm_{key}"] = values * 1.0001 + 0.1
+    series["separation_km"] = 0.5 * traj.distance_m / 1000
+    differences = {
+        key: {"rms": 0.1, "max_abs": 0.2} for key in ("distance_km", "altitude_m", "airspeed_mps", "soc_pct")
+    }
+    differences["separation_km"] = {"rms": 1234.5, "max_abs": 4321.0}
+    reasons = list(plots._PERIOD_COLORS)
+    report = {
+        "horizon_h": float(t[-1]),
+        "lost": True,
+        "differences": differences,
+        "could_not_follow": [{"start_h": float(t[0]), "end_h": float(t[-1]), "reason": r} for r in reasons],
+        "could_not_follow_pct": {r: 100.0 for r in reasons},
+    }
+    return report, series
 
 
 def indicator(fig, key):
@@ -128,6 +175,58 @@ def test_histograms_count_the_integrated_steps_in_hours(planned):
     assert hours == pytest.approx(traj.n_steps * traj.dt_s / 3600, rel=1e-9)  # T steps, not T + 1 rows
 
 
+def test_a_short_flight_and_the_comparison_fit_their_layout(seed, tmp_path):
+    # 2 h: time ticks every 0.25 h ("2.00" at the right edge), altitude changes of metres
+    scenario, schedule = seed, upwind_schedule(seed)
+    traj = simulate_schedule(scenario, schedule, hours=2.0)
+    figs = plots.figures(scenario, traj, compute_metrics(scenario, traj), schedule=schedule)
+    drifting = simulate_schedule(
+        seed.with_options(closed_loop=False),
+        Schedule(seed.segment_h, np.full(12, 35.0), np.zeros(12), np.zeros(12)),
+    )
+    figs["fig5_compare.png"] = plots.plot_comparison(seed, *comparison_inputs(seed, drifting))
+    save_and_check(figs, tmp_path)
+
+
+def test_titles_of_a_row_line_up(planned):
+    scenario, _, traj, metrics = planned
+    fig = plots.plot_trajectory(scenario, traj, metrics)
+    plots.save_figure(fig, io.BytesIO())
+    three_d, top_down = fig.axes[:2]  # Axes3D lowers its title unless told where it goes
+    assert three_d.title.get_window_extent().y0 == pytest.approx(top_down.title.get_window_extent().y0)
+
+
+def test_saved_png_is_the_drawing_without_alpha(planned, tmp_path):
+    scenario, _, traj, metrics = planned
+    fig = plots.plot_energy(scenario, traj, metrics)
+    path = tmp_path / "fig2.png"
+    plots.save_figure(fig, path)
+    with Image.open(path) as image:
+        assert image.mode == "RGB" and image.info["dpi"] == pytest.approx((plots.DPI, plots.DPI), abs=0.01)  # px/m
+        assert image.info["Software"].startswith("Matplotlib")
+        saved = np.asarray(image)
+    assert np.array_equal(saved, np.asarray(fig.canvas.buffer_rgba())[..., :3])  # lossless
+    assert np.all(np.asarray(fig.canvas.buffer_rgba())[..., 3] == 255)  # opaque: alpha said nothing
+    reference = io.BytesIO()
+    fig.savefig(reference, dpi=plots.DPI)  # matplotlib's own path draws the same pixels
+    assert np.array_equal(saved, np.asarray(Image.open(reference).convert("RGB")))
+
+
+def test_drawing_leaves_the_garbage_collector_as_it_was(planned):
+    scenario, plan, traj, metrics = planned
+    plots.save_figure(plots.plot_convergence(scenario, metrics, plan), io.BytesIO())
+    assert gc.isenabled()
+    with pytest.raises(ValueError):
+        plots.plot_convergence(scenario, metrics)
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        plots.plot_energy(scenario, traj, metrics)
+        assert not gc.isenabled()  # a caller's pause is not ended by a figure
+    finally:
+        gc.enable()
+
+
 def test_three_days_without_a_plan(seed, tmp_path):
     scenario = replace(seed, mission=seed.mission._replace(duration_h=72.0, n_segments=36))
     schedule = upwind_schedule(scenario)
@@ -154,7 +253,7 @@ def test_figures_are_drawn_without_pyplot():
         "from aether_fdm.metrics import compute_metrics\n"
         "sc = load_scenario('seed'); s = upwind_schedule(sc); t = simulate_schedule(sc, s)\n"
         "for fig in plots.figures(sc, t, compute_metrics(sc, t), schedule=s).values():\n"
-        "    fig.savefig(io.BytesIO(), dpi=plots.DPI)\n"
+        "    plots.save_figure(fig, io.BytesIO())\n"
         "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot was imported'\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
