@@ -308,8 +308,9 @@ def ask(vehicle, gcs, send, want, source, seconds=2.0):
 
 @pytest.fixture
 def served(seed):
-    """A vehicle listening on udpin (replies and telemetry go to the peers that talk to it),
-    a ground station pointed at it and the telemetry of one row as the source."""
+    """A vehicle listening on udpin (replies go to the peer that asks, telemetry to the ground
+    stations that heartbeat), a ground station pointed at it and the telemetry of one row as the
+    source."""
     info, mission = setup_flight(seed)
     port = free_port()
     vehicle = Vehicle(open_links([f"udpin:127.0.0.1:{port}"]), info)
@@ -319,6 +320,7 @@ def served(seed):
     gcs = mavutil.mavlink_connection(
         f"udpout:127.0.0.1:{port}", dialect="common", source_system=255, source_component=190
     )
+    gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)  # as every ground station does
     yield SimpleNamespace(vehicle=vehicle, gcs=gcs, source=tel.source, info=info, port=port)
     vehicle.close()
     gcs.close()
@@ -411,7 +413,7 @@ def test_scripted_ground_station_gets_every_answer(seed, served):
         v, g, lambda: mm.command_long_send(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0), "COMMAND_ACK", src
     )
     assert ack.command == mav.MAV_CMD_NAV_TAKEOFF and ack.result == mav.MAV_RESULT_UNSUPPORTED
-    # and, as a udpin link, telemetry now flows to the ground station that spoke
+    # and, as a udpin link, telemetry flows to the ground station that heartbeats
     beat, _ = ask(v, g, lambda: None, "HEARTBEAT", src, seconds=2.0)
     assert beat is not None and v.report()["inbound_rejected"] == {"unsigned": 0, "bad_signature": 0, "malformed": 0}
 
@@ -431,18 +433,21 @@ def test_garbage_and_floods_are_ignored_without_stalling(served):
         b"\x00" * 500,
     ]
     flood = mav.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0).pack(mav.MAVLink(None, 9, 1))
+    time.sleep(POLL_INTERVAL_S * 1.1)
+    v.service(src)  # the ground station's heartbeat
+    heartbeat = v.report()["inbound_accepted"]
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         for data in junk * 20:
             s.sendto(data, ("127.0.0.1", served.port))
         for _ in range(20):
             time.sleep(POLL_INTERVAL_S * 1.1)
             v.service(src)  # a poll each time
-        assert v.report()["inbound_rejected"]["malformed"] >= 20 * 7 and v.report()["inbound_accepted"] == 0
+        assert v.report()["inbound_rejected"]["malformed"] >= 20 * 7 and v.report()["inbound_accepted"] == heartbeat
         for _ in range(3000):  # a request flood
             s.sendto(flood, ("127.0.0.1", served.port))
     time.sleep(0.05)
     v.service(src)
-    assert v.report()["inbound_accepted"] == MAX_PACKETS_PER_POLL  # one poll reads a bounded number
+    assert v.report()["inbound_accepted"] == heartbeat + MAX_PACKETS_PER_POLL  # one poll reads a bounded number
     slowest, start = 0.0, time.monotonic()
     while time.monotonic() - start < 0.5:
         t = time.perf_counter()

@@ -338,3 +338,58 @@ def test_replies_go_to_the_asker_and_telemetry_to_every_client(flight_source, ki
     vehicle.close()
     asker.close()
     other.close()
+
+
+def test_an_unproven_udpin_peer_is_answered_within_three_times_what_it_sent(flight_source):
+    info, source = flight_source
+    vehicle = Vehicle(open_links(["udpin:127.0.0.1:0"]), info)
+    address = vehicle.channels[0].link.local_address
+    peer, sent = Peer.udp(), 0
+
+    def send(msg):
+        nonlocal sent
+        data = peer.packet(msg)
+        sent += len(data)
+        peer.send(data, address)
+
+    send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GENERIC, mav.MAV_AUTOPILOT_GENERIC, 0, 0, 0, 3))  # 21 bytes
+    serve(vehicle, source, [peer], 1.5)
+    assert peer.bytes_received == 0  # it streamed 29 kB over 30 s to whoever sent that (1376x)
+    for msg in (
+        mav.MAVLink_param_request_list_message(1, 1),  # 53 PARAM_VALUEs, 1.96 kB, for 14 bytes
+        mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0),
+        mav.MAVLink_mission_request_list_message(1, 1, 0),
+        read_request(b"STN_RADIUS_M"),
+    ):
+        send(msg)
+    (got,) = serve(vehicle, source, [peer], 1.5)
+    assert 0 < peer.bytes_received <= 3 * sent
+    assert {"COMMAND_ACK", "AUTOPILOT_VERSION", "MISSION_COUNT", "PARAM_VALUE"} <= kinds(got)
+    assert not kinds(got) & {"HEARTBEAT", "ATTITUDE"}  # answers, no telemetry
+    # a ground station's heartbeat proves it: the withheld list goes out, telemetry starts
+    send(GCS_HEARTBEAT)
+    (more,) = serve(vehicle, source, [peer], 2.5, ["HEARTBEAT"])
+    names = {m.param_id for m in got + more if m.get_type() == "PARAM_VALUE"}
+    assert names == {name for name, _ in info.params} and "ATTITUDE" in kinds(more)
+    vehicle.close()
+    peer.close()
+
+
+def test_a_ground_station_silent_for_the_peer_timeout_is_no_longer_streamed_to(flight_source):
+    from aether_fdm.mavlink.links import PEER_TIMEOUT_S
+
+    info, source = flight_source
+    now = [1000.0]
+    clock = lambda: now[0]  # noqa: E731
+    vehicle = Vehicle(open_links(["udpin:127.0.0.1:0"], clock=clock), info, clock=clock)
+    gcs = Peer.udp()
+    gcs.send(GCS_HEARTBEAT, vehicle.channels[0].link.local_address)
+    heard = []
+    for t in (0.0, 1.0, 2.0, PEER_TIMEOUT_S - 0.5, PEER_TIMEOUT_S + 0.5, PEER_TIMEOUT_S + 1.5):
+        now[0] = 1000.0 + t
+        vehicle.service(source)
+        time.sleep(0.05)
+        heard.append("HEARTBEAT" in kinds(gcs.receive()))
+    assert heard == [False, True, True, True, False, False]  # not at t = 0: its heartbeat was read after
+    vehicle.close()
+    gcs.close()

@@ -2,8 +2,9 @@
 
     udpout:HOST:PORT    send to a ground station listening there (QGroundControl listens on
                         udp 14550); its replies are read on the same socket
-    udpin:HOST:PORT     listen (``udp:`` is the same); send to every peer whose MAVLink was
-                        accepted in the last PEER_TIMEOUT_S (at most MAX_PEERS)
+    udpin:HOST:PORT     listen (``udp:`` is the same); stream to every peer that has shown it is
+                        a ground station (a HEARTBEAT of type GCS) and was heard in the last
+                        PEER_TIMEOUT_S (at most MAX_PEERS); answer others within a credit
     udpbcast:ADDR:PORT  broadcast to ADDR (e.g. 192.168.1.255)
     tcp:HOST:PORT       connect to a TCP server; refused or dropped connections are retried
                         every TCP_RETRY_S
@@ -14,7 +15,10 @@ for udpbcast: IPv6 has no broadcast). A name is used by its IPv4 address when it
 
 Every link sends to destinations (``targets()``: telemetry goes to each) and names the one a
 reply to a peer goes to (``reply_target(peer)``): the fixed destination of udpout, udpbcast and
-tcp (None), the asking peer of udpin and tcpin.
+tcp (None), the asking peer of udpin and tcpin. ``proven(target)`` says whether a destination
+is known to want what it is sent: a UDP source address can be forged, so a udpin peer is proven
+only by its ground station's heartbeats; the vehicle answers an unproven one in proportion to
+what it sent, and streams nothing to it (no reflection of a forged packet into a flood).
 
 Sockets are non-blocking: a send that would block is dropped and counted, an OSError is
 counted and swallowed, so no listener, a refused or unreachable destination or a slow TCP
@@ -32,7 +36,7 @@ from typing import NamedTuple
 from ..errors import InputError
 
 KINDS = {"udpout": "udpout", "udpin": "udpin", "udp": "udpin", "udpbcast": "udpbcast", "tcp": "tcp", "tcpin": "tcpin"}
-PEER_TIMEOUT_S = 30.0
+PEER_TIMEOUT_S = 10.0  # a ground station heartbeats at 1 Hz: ten missed ones
 MAX_PEERS = 8
 TCP_RETRY_S = 2.0
 TCP_BUFFER_BYTES = 64 * 1024  # unsent bytes kept per TCP peer; beyond it new packets are dropped
@@ -160,6 +164,9 @@ class _UdpLink:
     def has(self, target):
         return True  # an address can always be sent to
 
+    def proven(self, target):
+        return target is None or target in self.targets()
+
     def send(self, packet, target):
         """Send ``packet`` to ``target`` (a peer's address, or None: the fixed destination)."""
         c = self.counters
@@ -185,9 +192,10 @@ class _UdpLink:
             out.append((address, data))
         return out
 
-    def accept_peer(self, peer):
-        """A peer whose MAVLink was accepted: udpin sends to it from now on."""
-        if self.endpoint.kind != "udpin":
+    def heard(self, peer, ground_station):
+        """A peer whose MAVLink was accepted: on udpin, a ``ground_station`` (its packet was a GCS
+        heartbeat) gets telemetry from now on, and any accepted packet keeps a streamed-to peer."""
+        if self.endpoint.kind != "udpin" or not (ground_station or peer in self.peers):
             return
         self.peers[peer] = self.clock()
         self.peers.move_to_end(peer)
@@ -295,6 +303,9 @@ class _TcpClient:
     def has(self, target):
         return True
 
+    def proven(self, target):
+        return True  # a destination the operator chose
+
     def send(self, packet, target):
         self._advance()
         if self.stream is None:
@@ -310,7 +321,7 @@ class _TcpClient:
         data = self.stream.read()
         return [("tcp", data)] if data else []
 
-    def accept_peer(self, peer):
+    def heard(self, peer, ground_station):
         pass
 
     def close(self):
@@ -368,6 +379,9 @@ class _TcpServer:
     def has(self, target):
         return target in self.clients
 
+    def proven(self, target):
+        return True  # a TCP handshake: the address is real
+
     def send(self, packet, target):
         client = self.clients.get(target)
         if client is None or not client.alive:
@@ -386,7 +400,7 @@ class _TcpServer:
         self._prune()
         return out
 
-    def accept_peer(self, peer):
+    def heard(self, peer, ground_station):
         pass
 
     def close(self):

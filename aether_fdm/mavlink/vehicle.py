@@ -7,6 +7,9 @@ pacing loop while it waits). It sends every stream whose period has passed, buil
 decimated in simulated time), reads inbound packets at most every POLL_INTERVAL_S, and
 sends queued replies at most REPLY_RATE_HZ per link. Work per wall second is therefore
 bounded whatever arrives: a flood costs at most MAX_PACKETS_PER_POLL parses per poll.
+Replies go to the peer that asked; a destination the link cannot vouch for (a udpin address
+before its ground station's heartbeat: it may be forged) is sent at most REPLY_CREDIT times
+the bytes it sent, the rest waits.
 
 Inbound (see docs/mavlink.md): COMMAND_LONG/COMMAND_INT (REQUEST_MESSAGE for
 AUTOPILOT_VERSION, HOME_POSITION and every streamed message, GET_HOME_POSITION,
@@ -47,6 +50,7 @@ REPLY_RATE_HZ = 400.0  # replies per link and second (token bucket) ...
 REPLY_BURST = 100  # ... of this depth
 REPLY_QUEUE = 256  # replies waiting per destination; beyond it the oldest are dropped and counted
 MAX_OUTPUTS = 16  # destinations and parsers kept per link (peers that spoke lately)
+REPLY_CREDIT = 3  # an unproven address is sent at most 3x the bytes it sent (QUIC's limit, RFC 9000 8.1)
 STATUSTEXT_INTERVAL_S = 1.0  # live STATUSTEXT at most this often; the latest one wins
 SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us from 2015-01-01
 SIGNING_WINDOW = 6_000_000  # 1 min in 10 us: how far behind the receiver a new stream may start
@@ -155,7 +159,7 @@ class _Output:
     """One destination of a link (``link.targets()``, ``link.reply_target(peer)``): its own
     encoder, so that sequence numbers and signing timestamps run per destination as a ground
     station counts them (a reply to another peer leaves no gap), the replies waiting for it and
-    a parameter list on its way to it."""
+    a parameter list on its way to it, and what it may be sent before it is proven."""
 
     def __init__(self, target, link_id, key):
         self.target = target
@@ -165,6 +169,7 @@ class _Output:
             s.secret_key, s.sign_outgoing, s.link_id, s.timestamp = key, True, link_id, _signing_now()
         self.replies = deque()
         self.param_next = None  # index of the next PARAM_VALUE of a PARAM_REQUEST_LIST
+        self.credit = 0  # bytes it may still be sent while unproven (link.proven)
 
     def pending(self):
         return bool(self.replies) or self.param_next is not None
@@ -228,16 +233,22 @@ class Vehicle:
         self.last_encode_error = None
 
     # ------------------------------------------------------------ outgoing
-    def _send(self, ch, out, msg):
-        """Pack ``msg`` with ``out``'s encoder and send it to its destination."""
+    def _send(self, ch, out, msg, limited=False):
+        """Pack ``msg`` with ``out``'s encoder and send it to its destination; with ``limited``,
+        only within ``out.credit`` (False: withheld, to wait for credit or proof)."""
         try:
             packet = msg.pack(out.encoder)
         except Exception as exc:  # a value out of a field's range: skip the packet, never the flight
             self.encode_errors += 1
             self.last_encode_error = f"{msg.get_type()}: {type(exc).__name__}: {exc}"
-            return
+            return True
+        if limited:
+            if len(packet) > out.credit:
+                return False
+            out.credit -= len(packet)
         out.encoder.seq = (out.encoder.seq + 1) % 256
         ch.link.send(packet, out.target)
+        return True
 
     def _broadcast(self, ch, msg):
         """Send ``msg`` to every destination of the link that gets telemetry."""
@@ -345,11 +356,13 @@ class Vehicle:
             self.malformed += 1
             return
         self.accepted += 1
-        ch.link.accept_peer(peer)
         if msg.get_srcSystem() == SYSTEM_ID and msg.get_srcComponent() == COMPONENT_ID:
             return  # our own packets echoed back (broadcast)
+        ch.link.heard(peer, kind == "HEARTBEAT" and msg.type == mavlink.MAV_TYPE_GCS)
+        out = ch.output(ch.link.reply_target(peer))  # replies go to the asker
+        out.credit += REPLY_CREDIT * len(msg.get_msgbuf())
         try:
-            self._handle(ch.output(ch.link.reply_target(peer)), msg, kind)  # replies go to the asker
+            self._handle(out, msg, kind)
         except Exception:  # hostile field values (e.g. NaN indices): ignore the request
             self.malformed += 1
 
@@ -373,20 +386,23 @@ class Vehicle:
         pending = [out for out in ch.outputs.values() if out.pending()]
         if pending and self.signing:
             self._sync_signing()
+        params = self.info.params
         while pending and ch.tokens >= 1.0:  # one packet per destination in turn
+            withheld = set()
             for out in pending:
                 if ch.tokens < 1.0:
                     break
-                self._send(ch, out, out.replies.popleft() if out.replies else self._next_param(out))
+                msg = out.replies[0] if out.replies else param_value(params, out.param_next)
+                if not self._send(ch, out, msg, limited=not ch.link.proven(out.target)):
+                    withheld.add(out)  # it waits in its queue
+                    continue
+                if out.replies:
+                    out.replies.popleft()
+                else:
+                    out.param_next = out.param_next + 1 if out.param_next + 1 < len(params) else None
                 ch.tokens -= 1.0
                 self.answered += 1
-            pending = [out for out in pending if out.pending()]
-
-    def _next_param(self, out):
-        params = self.info.params
-        msg = param_value(params, out.param_next)
-        out.param_next = out.param_next + 1 if out.param_next + 1 < len(params) else None
-        return msg
+            pending = [out for out in pending if out.pending() and out not in withheld]
 
     def _handle(self, out, msg, kind):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
