@@ -270,6 +270,7 @@ def write_outputs(
     figs = {}
     if figures:
         from .plots import figures as make_figures  # matplotlib only when figures are drawn
+        from .plots import save_figure
 
         figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
         if extra_figures is not None:
@@ -282,7 +283,7 @@ def write_outputs(
         out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
         out.write("metrics.json", json_text(metrics))
         for name, fig in figs.items():
-            fig.savefig(out.file(name), dpi=110)
+            save_figure(fig, out.file(name))
         return out.commit()
 
 

@@ -67,9 +67,9 @@ def main(argv=None):
         out.write("compare.json", json_text(v.report))
         out.write("metrics.json", json_text(metrics))
         if not args.no_figures:
-            from .plots import plot_comparison
+            from .plots import plot_comparison, save_figure
 
-            plot_comparison(scenario, v.report, v.series).savefig(out.file("fig5_compare.png"), dpi=110)
+            save_figure(plot_comparison(scenario, v.report, v.series), out.file("fig5_compare.png"))
         written = out.commit()
     if not args.quiet:
         print(
