@@ -276,8 +276,8 @@ def write_outputs(
         if extra_figures is not None:
             figs.update(extra_figures())
     names = list(files) + ["trajectory.csv", "metrics.json"]
-    check_output_dir(out_dir, names + list(figs), force)
-    with OutputDir(out_dir) as out:
+    expected = check_output_dir(out_dir, names + list(figs), force)
+    with OutputDir(out_dir, expected) as out:
         for name, text in files.items():
             out.write(name, text)
         out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))

@@ -4,7 +4,10 @@ An output folder is filled in a hidden staging folder beside it and moved into p
 only when every file is written, so a failed run leaves no half-written outputs.
 """
 
+import contextlib
 import csv
+import errno
+import fcntl
 import io
 import json
 import math
@@ -225,6 +228,12 @@ def save_schedule(path, schedule, **extra):
 
 
 STAGING_PREFIX = ".aether-staging-"
+# every file an Aether command writes into its output folder
+RUN_FILES = (
+    "best.json", "metrics.json", "trajectory.csv", "convergence.csv", "compare.json", "flight.tlog",
+    "fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png",
+    "fig5_compare.png", "fig6_truths.png",
+)  # fmt: skip
 
 
 def _why(exc):
@@ -239,10 +248,37 @@ def _nearest_existing(path):
     return path
 
 
+def _run_state(out, names=()):
+    """What of a run ``out`` holds: (name, inode, mtime, size) of each of its files, () when
+    it holds none or does not exist. A run that finds it changed at commit was raced."""
+    state = []
+    for name in sorted(set(RUN_FILES) | set(names)):
+        try:
+            st = os.stat(Path(out) / name)
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+        state.append((name, st.st_ino, st.st_mtime_ns, st.st_size))
+    return tuple(state)
+
+
+@contextlib.contextmanager
+def _locked(folder):
+    """An exclusive lock on ``folder`` (flock: released when the process ends, however)."""
+    fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        with contextlib.suppress(OSError):  # a filesystem without locks: commit unlocked
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
 def check_output_dir(out_dir, names, force):
     """Refuse an output folder that cannot be written (below a file, on a read-only or full
     filesystem, without permission) or that would overwrite files a user already has,
-    unless ``force``; InputError before anything is computed."""
+    unless ``force``; InputError before anything is computed. Returns the state of the
+    folder (``OutputDir(..., expected=)``): a run that finds it changed when it commits
+    fails instead of overwriting another run's files."""
     out = Path(out_dir)
     if not str(out_dir):
         raise InputError("--out: must name a folder")
@@ -258,6 +294,7 @@ def check_output_dir(out_dir, names, force):
         os.rmdir(tempfile.mkdtemp(dir=here, prefix=".aether-probe-"))
     except OSError as exc:
         raise InputError(f"{out}: --out: cannot make a folder in {here}: {_why(exc)}") from None
+    return _run_state(out, names)
 
 
 class OutputDir:
@@ -266,10 +303,13 @@ class OutputDir:
     The staging folder is on the filesystem of ``path``, so the move is a rename: inside
     ``path`` when it exists (it may be a mount point), beside it when it does not. Any
     OSError (a full disk, a read-only filesystem) becomes an InputError and the staging
-    folder is removed."""
+    folder is removed. Concurrent runs into one folder: the first to commit wins; a later
+    one finds the folder changed since ``expected`` (check_output_dir's state; default:
+    the state now) and fails without touching it."""
 
-    def __init__(self, path):
+    def __init__(self, path, expected=None):
         self.path = Path(path)
+        self.expected = _run_state(self.path) if expected is None else expected
         self._made = []  # parent folders made for ``path``, removed again if the run fails
         try:
             if self.path.is_dir():
@@ -313,14 +353,29 @@ class OutputDir:
         except OSError as exc:
             raise InputError(f"{self.path}: cannot write {name}: {_why(exc)}") from None
 
+    def _raced(self):
+        self.discard()
+        return InputError(
+            f"{self.path}: another run wrote into --out while this one worked; its files are kept and "
+            f"this run wrote nothing (choose another --out)"
+        )
+
     def commit(self):
         try:
-            if not self.path.exists():
-                os.rename(self.staging, self.path)
+            if self.staging.parent != self.path:  # a new folder: one rename, refused onto another run's
+                try:
+                    os.rename(self.staging, self.path)
+                except OSError as exc:
+                    if exc.errno in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR, errno.EISDIR):
+                        raise self._raced() from None
+                    raise
                 return self.path
-            for item in sorted(self.staging.iterdir()):
-                os.replace(item, self.path / item.name)
-            self.staging.rmdir()
+            with _locked(self.path):
+                if _run_state(self.path, os.listdir(self.staging)) != self.expected:
+                    raise self._raced()
+                for item in sorted(self.staging.iterdir()):
+                    os.replace(item, self.path / item.name)
+                self.staging.rmdir()
         except OSError as exc:
             self.discard()
             raise InputError(f"{self.path}: --out: cannot move the outputs in: {_why(exc)}") from None

@@ -338,3 +338,52 @@ def test_out_that_is_a_mount_point_is_written_and_rewritten(tmp_path, tmpfs, cap
     before = (mnt / "best.json").read_bytes()
     assert cli(optimize, ["--out", mnt, "--no-figures", "--seed", "4", "--force", *FAST], capsys)[0] == 0
     assert (mnt / "best.json").read_bytes() != before and not [n for n in os.listdir(mnt) if n.startswith(".")]
+
+
+# --- two runs into one folder -----------------------------------------------------------------
+
+
+def hidden(*folders):
+    return [p.name for folder in folders for p in folder.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_a_run_that_finds_another_runs_files_at_commit_fails_and_keeps_them(tmp_path, capsys, monkeypatch, existing):
+    """The rival starts and finishes while this run is about to move its files in."""
+    out = tmp_path / "run"
+    if existing:
+        out.mkdir()
+    real_commit = storage.OutputDir.commit
+    rivals = []
+
+    def commit_after_a_rival(self):
+        if not rivals:  # this run's commit: the rival runs first (its own commit is the real one)
+            rivals.append("running")
+            rivals.append(run(optimize.main, ["--out", str(out), "--seed", "7", "--no-figures", *FAST]))
+        return real_commit(self)
+
+    monkeypatch.setattr(storage.OutputDir, "commit", commit_after_a_rival)
+    status, _, err = cli(optimize, ["--out", out, "--seed", "3", "--no-figures", *FAST], capsys)
+    assert rivals == ["running", 0]
+    assert_one_line_error(status, err, f"{out}: another run wrote into --out while this one worked")
+    assert json.loads((out / "best.json").read_text())["seed"] == 7
+    assert hidden(out, tmp_path) == []
+
+
+def test_two_runs_started_together_into_one_new_folder(tmp_path):
+    """Without the commit-time check both exited 0 in 4 of 10 tries, one replacing the
+    other's files; now exactly one wins, whatever the interleaving."""
+    for attempt in range(2):
+        out = tmp_path / f"run{attempt}"
+        argv = [sys.executable, "-m", "aether_fdm.optimize", "--out", out, "--no-figures", *FAST]
+        procs = [
+            subprocess.Popen([*argv, "--seed", seed], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for seed in ("1", "2")
+        ]
+        results = [p.communicate(timeout=600) for p in procs]
+        codes = [p.returncode for p in procs]
+        assert sorted(codes) == [0, 2], results
+        loser_err = results[codes.index(2)][1]
+        assert loser_err.count("\n") == 1 and "Traceback" not in loser_err, loser_err
+        assert json.loads((out / "best.json").read_text())["seed"] == 1 + codes.index(0)
+        assert hidden(out, tmp_path) == []
