@@ -2,7 +2,9 @@
 
 import argparse
 import math
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -238,8 +240,21 @@ def default_out(scenario_name, kind):
     return out
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the program is, as Ctrl-C raises KeyboardInterrupt: the same
+    clean-up runs (the staging folder is removed) and nothing is left half-written."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 def run(main, argv):
-    """Call ``main(argv)``; bad input becomes one line on stderr and exit status 2."""
+    """Call ``main(argv)``; bad input becomes one line on stderr and exit status 2, Ctrl-C
+    (SIGINT) exit status 130 and SIGTERM 143, with what was written."""
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return main(argv)
     except SystemExit as exc:  # argparse: --help, --version and option errors
@@ -247,9 +262,21 @@ def run(main, argv):
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        print("interrupted: nothing written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return _stopped("interrupted", 128 + signal.SIGINT, exc)
+    except Terminated as exc:
+        return _stopped("terminated", 128 + signal.SIGTERM, exc)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _stopped(what, status, exc):
+    # a signal that came while an output folder was moved into place is raised after the
+    # move, with the folder (storage.OutputDir.commit): it is complete
+    written = getattr(exc, "written", None)
+    print(f"{what}: " + (f"{written}/ was complete and is kept" if written else "nothing written"), file=sys.stderr)
+    return status
 
 
 def write_outputs(

@@ -13,8 +13,10 @@ import json
 import math
 import os
 import shutil
+import signal
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -261,16 +263,85 @@ def _run_state(out, names=()):
     return tuple(state)
 
 
+_O_DIRECTORY = getattr(os, "O_DIRECTORY", 0)
+
+
 @contextlib.contextmanager
 def _locked(folder):
     """An exclusive lock on ``folder`` (flock: released when the process ends, however)."""
-    fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    fd = os.open(folder, os.O_RDONLY | _O_DIRECTORY)
     try:
-        with contextlib.suppress(OSError):  # a filesystem without locks: commit unlocked
+        with contextlib.suppress(OSError):  # a filesystem without locks: go on unlocked
             fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
         os.close(fd)
+
+
+def _clear_stale(parent):
+    """Remove the staging folders in ``parent`` whose run is gone. A run holds a lock on its
+    staging folder while it lives (the kernel drops it when the process ends, even by
+    SIGKILL), so one that can be locked is stale; where locks are not supported, none is."""
+    try:
+        names = [n for n in os.listdir(parent) if n.startswith(STAGING_PREFIX)]
+    except OSError:
+        return
+    for name in names:
+        path = os.path.join(parent, name)
+        try:
+            fd = os.open(path, os.O_RDONLY | _O_DIRECTORY | getattr(os, "O_NOFOLLOW", 0))
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:  # its run is alive (or nothing can tell)
+            os.close(fd)
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        os.close(fd)
+
+
+def _new_staging(parent):
+    """(path, descriptor) of a new staging folder in ``parent``, locked while the descriptor
+    is open; stale ones beside it are cleared first. Both under a lock on ``parent``, so
+    that no run clears a staging folder that another has made and not yet locked."""
+    with _locked(parent):
+        _clear_stale(parent)
+        path = Path(tempfile.mkdtemp(dir=parent, prefix=f"{STAGING_PREFIX}{os.getpid()}-"))
+        fd = os.open(path, os.O_RDONLY | _O_DIRECTORY)
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    return path, fd
+
+
+@contextlib.contextmanager
+def _signals_held(written):
+    """Hold SIGINT and SIGTERM while the block moves an output folder into place, so that
+    it is not cut in half; one that came is raised after the block, marked ``written``
+    (the folder, complete by then)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signals are handled in the main thread only
+        return
+    pending, saved = [], {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(sig)
+        if handler is not None:  # None: set outside Python, cannot be put back
+            saved[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+    if pending:
+        handler = saved[pending[0]]
+        if handler == signal.SIG_DFL:
+            signal.raise_signal(pending[0])  # its default action: the process ends
+        elif callable(handler):
+            try:
+                handler(pending[0], None)
+            except BaseException as exc:
+                exc.written = written
+                raise
 
 
 def check_output_dir(out_dir, names, force):
@@ -291,7 +362,9 @@ def check_output_dir(out_dir, names, force):
     if clashes and not force:
         raise InputError(f"{out}: would overwrite {', '.join(clashes)}; choose another --out or pass --force")
     try:  # the first folder a run makes is made in ``here``: try it now, not after hours of work
-        os.rmdir(tempfile.mkdtemp(dir=here, prefix=".aether-probe-"))
+        probe, fd = _new_staging(here)
+        os.rmdir(probe)
+        os.close(fd)
     except OSError as exc:
         raise InputError(f"{out}: --out: cannot make a folder in {here}: {_why(exc)}") from None
     return _run_state(out, names)
@@ -311,16 +384,17 @@ class OutputDir:
         self.path = Path(path)
         self.expected = _run_state(self.path) if expected is None else expected
         self._made = []  # parent folders made for ``path``, removed again if the run fails
+        self._fd, self.staging = None, None  # the descriptor holds the staging folder's lock
         try:
             if self.path.is_dir():
                 parent = self.path
             else:
                 parent = self.path.parent
                 self._make_parents(parent)
-            self.staging = Path(tempfile.mkdtemp(dir=parent, prefix=f"{STAGING_PREFIX}{os.getpid()}-"))
+            self.staging, self._fd = _new_staging(parent)
             os.chmod(self.staging, 0o777 & ~_umask())
         except OSError as exc:
-            self._remove_made()
+            self.discard()
             raise InputError(f"{self.path}: --out: cannot make the folder: {_why(exc)}") from None
 
     def _make_parents(self, folder):
@@ -362,27 +436,41 @@ class OutputDir:
 
     def commit(self):
         try:
-            if self.staging.parent != self.path:  # a new folder: one rename, refused onto another run's
-                try:
-                    os.rename(self.staging, self.path)
-                except OSError as exc:
-                    if exc.errno in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR, errno.EISDIR):
-                        raise self._raced() from None
-                    raise
-                return self.path
-            with _locked(self.path):
-                if _run_state(self.path, os.listdir(self.staging)) != self.expected:
-                    raise self._raced()
-                for item in sorted(self.staging.iterdir()):
-                    os.replace(item, self.path / item.name)
-                self.staging.rmdir()
+            with _signals_held(self.path):
+                self._move_in()
         except OSError as exc:
             self.discard()
             raise InputError(f"{self.path}: --out: cannot move the outputs in: {_why(exc)}") from None
         return self.path
 
+    def _move_in(self):
+        if self.staging.parent != self.path:  # a new folder: one rename, refused onto another run's
+            try:
+                os.rename(self.staging, self.path)
+            except OSError as exc:
+                if exc.errno in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR, errno.EISDIR):
+                    raise self._raced() from None
+                raise
+            self._made = []  # they hold the new folder now
+            self._release()
+            return
+        with _locked(self.path):
+            if _run_state(self.path, os.listdir(self.staging)) != self.expected:
+                raise self._raced()
+            for item in sorted(self.staging.iterdir()):
+                os.replace(item, self.path / item.name)
+            self.staging.rmdir()
+        self._release()
+
+    def _release(self):
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
     def discard(self):
-        shutil.rmtree(self.staging, ignore_errors=True)
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
+        self._release()
         self._remove_made()
 
     def __enter__(self):

@@ -387,3 +387,93 @@ def test_two_runs_started_together_into_one_new_folder(tmp_path):
         assert loser_err.count("\n") == 1 and "Traceback" not in loser_err, loser_err
         assert json.loads((out / "best.json").read_text())["seed"] == 1 + codes.index(0)
         assert hidden(out, tmp_path) == []
+
+
+# --- signals and the staging folders of runs that died -----------------------------------------
+
+DRIVER = """
+import os, signal, sys
+from aether_fdm import optimize, storage
+from aether_fdm.cli import run
+{patch}
+sys.exit(run(optimize.main, sys.argv[1:]))
+"""
+
+
+def driven(patch, *args):
+    """optimize in its own process, with ``patch`` (code) applied first: a signal sent at an
+    exact point of the run, as a user's kill would land there."""
+    code = DRIVER.format(patch=patch)
+    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+SIGTERM_AFTER_FIRST_FILE = """
+real_write = storage.OutputDir.write
+def write(self, name, data):
+    real_write(self, name, data)
+    os.kill(os.getpid(), signal.SIGTERM)
+storage.OutputDir.write = write
+"""
+
+
+def test_sigterm_while_writing_leaves_nothing(tmp_path):
+    out = tmp_path / "run"
+    proc = driven(SIGTERM_AFTER_FIRST_FILE, "--out", out, "--no-figures", *FAST)
+    assert proc.returncode == 143 and proc.stderr == "terminated: nothing written\n", proc.stderr
+    assert not out.exists() and hidden(tmp_path) == []
+
+
+# the signal comes in the middle of the commit: after its first rename or replace
+SIGTERM_IN_COMMIT = """
+real_move_in, moving = storage.OutputDir._move_in, []
+def move_in(self):
+    moving.append(True)
+    real_move_in(self)
+storage.OutputDir._move_in = move_in
+def after_first(real):
+    def move(src, dst):
+        real(src, dst)
+        if moving:
+            moving.clear()
+            os.kill(os.getpid(), signal.SIGTERM)
+    return move
+os.rename, os.replace = after_first(os.rename), after_first(os.replace)
+"""
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_sigterm_during_the_commit_waits_for_it_to_finish(tmp_path, capsys, existing):
+    """A folder is replaced whole or not at all: the signal is held until the last file is
+    in, then ends the run (exit 143), saying the folder is complete."""
+    out = tmp_path / "run"
+    if existing:
+        assert cli(optimize, ["--out", out, "--seed", "1", "--no-figures", *FAST], capsys)[0] == 0
+    proc = driven(SIGTERM_IN_COMMIT, "--out", out, "--seed", "2", "--force", "--no-figures", *FAST)
+    assert proc.returncode == 143 and proc.stderr == f"terminated: {out}/ was complete and is kept\n", proc.stderr
+    assert json.loads((out / "best.json").read_text())["seed"] == 2
+    assert json.loads((out / "metrics.json").read_text())["seed"] == 2
+    assert hidden(out, tmp_path) == []
+
+
+KILLED_WHILE_STAGING = """
+out = storage.OutputDir(sys.argv[1])
+out.write("metrics.json", "{}")
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_staging_folders_of_dead_runs_are_cleared_and_live_ones_kept(tmp_path, capsys, existing):
+    out = tmp_path / "run"
+    if existing:
+        out.mkdir()
+    where = out if existing else tmp_path  # the staging folder is inside an existing --out, else beside it
+    live = storage.OutputDir(out)  # a run still working
+    try:
+        assert driven(KILLED_WHILE_STAGING, out).returncode == -9
+        assert len(hidden(where)) == 2  # the killed run's staging folder is left
+        assert cli(optimize, ["--out", out, "--no-figures", *FAST], capsys)[0] == 0
+        assert hidden(where) == [live.staging.name] and hidden(tmp_path if existing else out) == []
+    finally:
+        live.discard()
+    assert hidden(out, tmp_path) == []
