@@ -43,3 +43,13 @@ def battery_step(battery, energy_wh, solar_w, load_w, dt_h):
         return energy_wh - drawn_w * dt_h, 0.0, drawn_w - need_w, 0.0
     delivered_w = available_w * battery.discharge_efficiency
     return 0.0, 0.0, available_w - delivered_w, need_w - delivered_w
+
+
+def motor_power_limit(energy_wh, solar_w, avionics_w):
+    """(available, limit [W]) of the electrical power the motors may draw next: everything
+    while the battery holds energy; with an empty battery only what the sun gives beyond
+    the avionics (nothing at night), and ``available`` 0 when that is nothing."""
+    if energy_wh > 0.0:
+        return 1.0, 1e6
+    spare_w = max(0.0, solar_w - avionics_w)
+    return (1.0 if spare_w > 0.0 else 0.0), spare_w

@@ -30,11 +30,11 @@ import numpy as np
 from . import jsbsim_model as jm
 from .aerodynamics import drag_coefficient, stall_speed_mps
 from .atmosphere import density_scalar
-from .battery import battery_step
+from .battery import battery_step, motor_power_limit
 from .geodesy import local_from_geodetic
 from .guidance import guidance
 from .solar import solar_power_w
-from .trajectory import FDM_CHANNELS, FDM_INDEX, Trajectory, summarize
+from .trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
 from .winds.fields import wind_velocity
 
 DEPARTURE_ROLL_RAD = math.radians(60.0)
@@ -66,23 +66,90 @@ class FlightResult:
     rate_hz: float
     guidance_rate_hz: float
     trim_airspeed_mps: float
+    interrupted: bool = False  # Ctrl-C or SIGTERM ended it early
+    plans: tuple = ()  # the PlanRecords of a replanned flight
 
     @property
     def real_time_factor(self):
         return self.flown_h * 3600.0 / self.wall_s if self.wall_s > 0 else math.inf
 
 
-def _first_command(scenario, schedule, closed_loop):
-    v, psi, theta = schedule.controls()[0]
+def _first_command(scenario, commands, closed_loop):
+    v, psi, theta, _ = commands.command(0.0, None)
     if closed_loop:
         v, psi, theta, _, _ = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, scenario.station.initial_altitude_m)
     return v, psi, theta
 
 
-def fly_schedule(
+class _EventWatch:
+    """The flight's events as the state crosses their thresholds (results, not crashes)."""
+
+    def __init__(self, scenario):
+        self.scenario, self.events, self.lost = scenario, [], False
+        self.stalled = self.out_of_band = self.empty = False
+
+    def lose(self, t_h, detail):
+        self.events.append(Event(t_h, "lost", detail, True))
+        self.lost = True
+
+    def check(self, t_h, row, r, energy_next_wh):
+        st, f, R, c = self.scenario.station, self.scenario.fdm, jm.READ_INDEX, FDM_INDEX
+        if not np.all(np.isfinite(row[: c["segment"]])):
+            self.lose(t_h, "non-finite state")
+        aoa, roll, pitch = r[R["aoa_rad"]], r[R["roll_rad"]], r[R["pitch_rad"]]
+        z, tas = row[c["altitude_m"]], row[c["airspeed_mps"]]
+        if not self.lost and (
+            abs(roll) > DEPARTURE_ROLL_RAD or abs(pitch) > DEPARTURE_PITCH_RAD or aoa > DEPARTURE_AOA_RAD
+        ):
+            self.lose(
+                t_h,
+                f"departure from controlled flight: bank {math.degrees(roll):.0f} deg, "
+                f"pitch {math.degrees(pitch):.0f} deg, angle of attack {math.degrees(aoa):.0f} deg",
+            )
+        if not self.lost and z < f.lost_altitude_m:
+            self.lose(t_h, f"fell below {f.lost_altitude_m / 1000:g} km")
+        if (aoa > jm.STALL_AOA_RAD) != self.stalled:
+            self.stalled = not self.stalled
+            detail = f"angle of attack {math.degrees(aoa):.1f} deg, {tas:.1f} m/s TAS, segment {int(row[c['segment']])}"
+            self.events.append(Event(t_h, "stall" if self.stalled else "stall_recovered", detail))
+        band = st.altitude_min_m <= z <= st.altitude_max_m
+        if band == self.out_of_band:
+            self.out_of_band = not band
+            self.events.append(Event(t_h, "left_band" if self.out_of_band else "back_in_band", f"altitude {z:.0f} m"))
+        if (energy_next_wh <= 0.0) != self.empty:
+            self.empty = not self.empty
+            detail = f"solar {row[c['solar_w']]:.0f} W, load {row[c['out_w']]:.0f} W"
+            self.events.append(Event(t_h, "battery_empty" if self.empty else "battery_recovered", detail))
+
+
+# the 6-DoF channels read straight from JSBSim: channel -> (READ name, scale to SI)
+_DIRECT = {
+    "roll_rad": ("roll_rad", 1.0), "pitch_attitude_rad": ("pitch_rad", 1.0), "angle_of_attack_rad": ("aoa_rad", 1.0),
+    "eas_mps": ("eas_fps", jm.FT_M), "throttle": ("throttle", 1.0), "shaft_w": ("shaft_w", 1.0),
+    "stall_speed_mps": ("stall_speed_mps", 1.0), "stall_protection": ("stall_protection", 1.0),
+    "bank_limited": ("bank_limited", 1.0), "power_limited": ("power_limited", 1.0),
+    "throttle_saturated": ("throttle_saturated", 1.0), "ground_north_mps": ("v_north_fps", jm.FT_M),
+    "ground_east_mps": ("v_east_fps", jm.FT_M),
+}  # fmt: skip
+_DIRECT_COLS = np.array([FDM_INDEX[k] for k in _DIRECT])
+_DIRECT_READ = np.array([jm.READ_INDEX[v[0]] for v in _DIRECT.values()])
+_DIRECT_SCALE = np.array([v[1] for v in _DIRECT.values()])
+
+
+def fly_schedule(scenario, schedule, **options):
+    """Fly a fixed ``schedule`` in JSBSim (``fly`` with a ``ScheduleCommands`` source);
+    the horizon defaults to the schedule's."""
+    from .control import ScheduleCommands
+
+    if options.get("hours") is None:
+        options["hours"] = schedule.duration_h
+    return fly(scenario, ScheduleCommands(schedule), **options)
+
+
+def fly(
     scenario,
-    schedule,
-    hours=None,
+    commands,
+    hours,
     rate_hz=None,
     closed_loop=None,
     seed=0,
@@ -91,13 +158,15 @@ def fly_schedule(
     on_tick=None,
     wind=None,
 ):
-    """Fly ``schedule`` in JSBSim for ``hours`` (default: the schedule's horizon).
+    """Fly ``hours`` in JSBSim, asking ``commands`` (a command source, ``control``) for the
+    schedule's command at every guidance tick with the state the 6-DoF model is in.
 
     ``progress(sim_s, wall_s)`` is called every simulated minute; ``on_tick(sim_s, row)``
     after every guidance tick with the record row just written (``FDM_CHANNELS`` order;
     telemetry hooks in there). Raises InputError (TrimError) when the start cannot be
     trimmed; everything after the trim is a result. ``wind`` is the field the aircraft
-    flies in (default: the scenario's forecast).
+    flies in (default: the scenario's forecast). Ctrl-C (KeyboardInterrupt) ends the flight
+    early with what was flown so far (``FlightResult.interrupted``).
     """
     wind = scenario.weather.forecast if wind is None else wind
     f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
@@ -106,169 +175,86 @@ def fly_schedule(
     steps_per_tick = max(1, int(round(rate_hz / f.guidance_rate_hz)))
     tick_s = steps_per_tick / rate_hz
     tick_h = tick_s / 3600.0
-    planned_h = schedule.duration_h if hours is None else float(hours)
+    planned_h = float(hours)
     n_ticks = max(1, int(round(planned_h * 3600.0 / tick_s)))
-    controls = schedule.controls()
-    segment_s = schedule.segment_h * 3600.0
 
     model = jm.HapsFDM(scenario, rate_hz, seed=seed, turbulence_severity=turbulence)
-    v0, psi0, gamma0 = _first_command(scenario, schedule, closed_loop)
+    v0, psi0, gamma0 = _first_command(scenario, commands, closed_loop)
     z0 = st.initial_altitude_m
     v_trim = max(v0, f.stall_margin * stall_speed_mps(air, density_scalar(z0)))
     model.place(st.latitude_deg, st.longitude_deg, z0, v_trim, psi0)
     model.trim(z0, v_trim)
     model.engage(v0, psi0, gamma0)
 
-    R = jm.READ_INDEX
+    R, c = jm.READ_INDEX, FDM_INDEX
     record = np.full((n_ticks + 1, len(FDM_CHANNELS)), np.nan)
     energy = bat.initial_soc * bat.capacity_wh
-    events, lost = [], False
-    stalled = out_of_band = empty = False
+    watch = _EventWatch(scenario)
     power_available = 1.0
     start = time.perf_counter()
-    k = 0
-    for k in range(n_ticks + 1):
-        r = model.read()
-        t_s = k * tick_s
-        t_h = scenario.mission.start_time_h + t_s / 3600.0
-        x, y = local_from_geodetic(r[R["latitude_deg"]], r[R["longitude_deg"]], st.latitude_deg, st.longitude_deg)
-        z = r[R["altitude_ft"]] * jm.FT_M
-        tas = r[R["tas_fps"]] * jm.FT_M
-        climb = r[R["h_dot_fps"]] * jm.FT_M
-        seg = min(int(t_s / segment_s), len(controls) - 1)
-        v_c, psi_c, th_c = controls[seg]
-        if closed_loop:
-            v_c, psi_c, th_c, alpha, beta = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z)
-        else:
-            alpha = beta = 0.0
-        w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x, y, z, t_h)
-        rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
-        cl = r[R["cl"]]
-        cd = drag_coefficient(air, cl)
-        solar_w = solar_power_w(scenario.sun, t_h)
-        motor_w = r[R["motor_w"]]
-        out_w = motor_w + air.avionics_power_w
-        energy_next, curt_w, loss_w, unserved_w = battery_step(bat, energy, solar_w, out_w, tick_h)
-        gamma = math.asin(max(-1.0, min(1.0, climb / tas))) if tas > 0 else math.nan
-        dist = math.hypot(x, y)
-        record[k] = (
-            t_h,
-            x,
-            y,
-            z,
-            dist,
-            tas,
-            r[R["heading_rad"]] % (2 * math.pi),
-            gamma,
-            r[R["v_north_fps"]] * jm.FT_M,
-            r[R["v_east_fps"]] * jm.FT_M,
-            climb,
-            w_n,
-            w_e,
-            rho,
-            cl,
-            cd,
-            0.5 * rho * tas * tas * air.wing_area_m2 * cd,
-            solar_w,
-            motor_w,
-            out_w,
-            curt_w,
-            loss_w,
-            unserved_w,
-            energy,
-            energy / bat.capacity_wh,
-            alpha,
-            beta,
-            seg,
-            v_c,
-            psi_c,
-            th_c,
-            r[R["roll_rad"]],
-            r[R["pitch_rad"]],
-            r[R["aoa_rad"]],
-            r[R["eas_fps"]] * jm.FT_M,
-            r[R["throttle"]],
-            motor_w,
-            r[R["shaft_w"]],
-            r[R["stall_speed_mps"]],
-            r[R["stall_protection"]],
-            r[R["bank_limited"]],
-            r[R["power_limited"]],
-            r[R["throttle_saturated"]],
-            power_available,
-        )
+    done = -1  # the last complete row
+    interrupted = False
+    try:
+        for k in range(n_ticks + 1):
+            r = model.read()
+            t_s = k * tick_s
+            t_h = scenario.mission.start_time_h + t_s / 3600.0
+            x, y = local_from_geodetic(r[R["latitude_deg"]], r[R["longitude_deg"]], st.latitude_deg, st.longitude_deg)
+            z = r[R["altitude_ft"]] * jm.FT_M
+            tas = r[R["tas_fps"]] * jm.FT_M
+            climb = r[R["h_dot_fps"]] * jm.FT_M
+            # the command source sees the state the 6-DoF model is in (a replanner plans from it)
+            v_c, psi_c, th_c, seg = commands.command(t_s, FlightState(t_h, x, y, z, energy))
+            if closed_loop:
+                v_c, psi_c, th_c, alpha, beta = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z)
+            else:
+                alpha = beta = 0.0
+            w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x, y, z, t_h)
+            rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
+            cl = r[R["cl"]]
+            cd = drag_coefficient(air, cl)
+            solar_w = solar_power_w(scenario.sun, t_h)
+            motor_w = r[R["motor_w"]]
+            out_w = motor_w + air.avionics_power_w
+            energy_next, curt_w, loss_w, unserved_w = battery_step(bat, energy, solar_w, out_w, tick_h)
 
-        # events: results, not crashes
-        if not np.all(np.isfinite(record[k, : FDM_INDEX["segment"]])):
-            events.append(Event(t_h, "lost", "non-finite state", True))
-            lost = True
-        aoa, roll, pitch = r[R["aoa_rad"]], r[R["roll_rad"]], r[R["pitch_rad"]]
-        if not lost and (abs(roll) > DEPARTURE_ROLL_RAD or abs(pitch) > DEPARTURE_PITCH_RAD or aoa > DEPARTURE_AOA_RAD):
-            events.append(
-                Event(
-                    t_h,
-                    "lost",
-                    f"departure from controlled flight: bank {math.degrees(roll):.0f} deg, "
-                    f"pitch {math.degrees(pitch):.0f} deg, angle of attack {math.degrees(aoa):.0f} deg",
-                    True,
-                )
-            )
-            lost = True
-        if not lost and z < f.lost_altitude_m:
-            events.append(Event(t_h, "lost", f"fell below {f.lost_altitude_m / 1000:g} km", True))
-            lost = True
-        if (aoa > jm.STALL_AOA_RAD) != stalled:
-            stalled = not stalled
-            events.append(
-                Event(
-                    t_h,
-                    "stall" if stalled else "stall_recovered",
-                    f"angle of attack {math.degrees(aoa):.1f} deg, {tas:.1f} m/s TAS, segment {seg}",
-                )
-            )
-        band = st.altitude_min_m <= z <= st.altitude_max_m
-        if band == out_of_band:
-            out_of_band = not band
-            events.append(Event(t_h, "left_band" if out_of_band else "back_in_band", f"altitude {z:.0f} m"))
-        if (energy_next <= 0.0) != empty:
-            empty = not empty
-            events.append(
-                Event(
-                    t_h, "battery_empty" if empty else "battery_recovered", f"solar {solar_w:.0f} W, load {out_w:.0f} W"
-                )
-            )
-        if on_tick is not None:
-            on_tick(t_s, record[k])
-        if lost or k == n_ticks:
-            break
+            row = record[k]
+            row[_DIRECT_COLS] = np.take(r, _DIRECT_READ) * _DIRECT_SCALE
+            row[c["time_h"]], row[c["x_m"]], row[c["y_m"]], row[c["altitude_m"]] = t_h, x, y, z
+            row[c["distance_m"]], row[c["airspeed_mps"]] = math.hypot(x, y), tas
+            row[c["heading_rad"]] = r[R["heading_rad"]] % (2 * math.pi)
+            row[c["pitch_rad"]] = math.asin(max(-1.0, min(1.0, climb / tas))) if tas > 0 else math.nan  # flight path
+            row[c["climb_mps"]], row[c["wind_north_mps"]], row[c["wind_east_mps"]] = climb, w_n, w_e
+            row[c["density_kgpm3"]], row[c["cl"]], row[c["cd"]] = rho, cl, cd
+            row[c["drag_n"]] = 0.5 * rho * tas * tas * air.wing_area_m2 * cd
+            row[c["solar_w"]], row[c["prop_w"]], row[c["motor_w"]], row[c["out_w"]] = solar_w, motor_w, motor_w, out_w
+            row[c["curtailed_w"]], row[c["loss_w"]], row[c["unserved_w"]] = curt_w, loss_w, unserved_w
+            row[c["energy_wh"]], row[c["soc"]] = energy, energy / bat.capacity_wh
+            row[c["alpha"]], row[c["beta"]], row[c["segment"]] = alpha, beta, seg
+            row[c["airspeed_cmd_mps"]], row[c["heading_cmd_rad"]], row[c["pitch_cmd_rad"]] = v_c, psi_c, th_c
+            row[c["power_available"]] = power_available
+            done = k
 
-        # set-points, power and wind for the next tick, then step the physics
-        model.command(v_c, psi_c, th_c)
-        if energy_next > 0.0:
-            power_available, shaft_limit_w = 1.0, 1e6
-        else:
-            spare_w = max(0.0, solar_w - air.avionics_power_w)
-            power_available, shaft_limit_w = (1.0 if spare_w > 0 else 0.0), spare_w * f.motor_efficiency
-        model.set_power(power_available, shaft_limit_w)
-        energy = energy_next
-        ramp_steps = int(math.ceil(f.wind_ramp_s * rate_hz)) - k * steps_per_tick
-        if ramp_steps > 0:  # ramp the wind in, a little every physics step
-            ok = True
-            for j in range(steps_per_tick):
-                share = min(1.0, (k * steps_per_tick + j + 1) / (f.wind_ramp_s * rate_hz))
-                model.set_wind(share * w_n, share * w_e)
-                ok = model.run(1) and ok
-        else:
-            model.set_wind(w_n, w_e)
-            ok = model.run(steps_per_tick)
-        if not ok:
-            events.append(Event(t_h, "lost", "JSBSim stopped", True))
-            lost = True
-            break
-        if progress is not None and (k + 1) % max(1, int(60 / tick_s)) == 0:
-            progress((k + 1) * tick_s, time.perf_counter() - start)
+            watch.check(t_h, row, r, energy_next)
+            if on_tick is not None:
+                on_tick(t_s, row)
+            if watch.lost or k == n_ticks:
+                break
+
+            # set-points, power and wind for the next tick, then step the physics
+            model.command(v_c, psi_c, th_c)
+            power_available, limit_w = motor_power_limit(energy_next, solar_w, air.avionics_power_w)
+            model.set_power(power_available, limit_w * f.motor_efficiency)
+            energy = energy_next
+            if not _step(model, f, rate_hz, steps_per_tick, k, w_n, w_e):
+                watch.lose(t_h, "JSBSim stopped")
+                break
+            if progress is not None and (k + 1) % max(1, int(60 / tick_s)) == 0:
+                progress((k + 1) * tick_s, time.perf_counter() - start)
+    except KeyboardInterrupt:
+        interrupted = True
     wall = time.perf_counter() - start
-    data = record[: k + 1]
+    data = record[: done + 1]
     traj = Trajectory(
         data,
         summarize(data, tick_s, scenario.station, scenario.airframe.cl_max, FDM_CHANNELS),
@@ -276,9 +262,25 @@ def fly_schedule(
         closed_loop,
         FDM_CHANNELS,
     )
+    flown_h = (data.shape[0] - 1) * tick_s / 3600.0
     return FlightResult(
-        traj, tuple(events), lost, planned_h, (data.shape[0] - 1) * tick_s / 3600.0, wall, rate_hz, 1.0 / tick_s, v_trim
-    )
+        traj, tuple(watch.events), watch.lost, planned_h, flown_h, wall, rate_hz, 1.0 / tick_s, v_trim, interrupted,
+        tuple(commands.records),
+    )  # fmt: skip
+
+
+def _step(model, fdm, rate_hz, steps_per_tick, k, wind_north_mps, wind_east_mps):
+    """Step the physics one guidance tick in the wind; during the first ``fdm.wind_ramp``
+    seconds the wind is ramped in a little every physics step (a step confuses the trim)."""
+    if int(math.ceil(fdm.wind_ramp_s * rate_hz)) - k * steps_per_tick > 0:
+        ok = True
+        for j in range(steps_per_tick):
+            share = min(1.0, (k * steps_per_tick + j + 1) / (fdm.wind_ramp_s * rate_hz))
+            model.set_wind(share * wind_north_mps, share * wind_east_mps)
+            ok = model.run(1) and ok
+        return ok
+    model.set_wind(wind_north_mps, wind_east_mps)
+    return model.run(steps_per_tick)
 
 
 def fdm_metrics(scenario, flight):

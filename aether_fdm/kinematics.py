@@ -34,6 +34,7 @@ CHUNK_PARTICLES = 2  # trajectories per scheduling chunk of the parallel swarm l
 def _fly(
     controls,
     segment_s,
+    segment_offset_s,
     n_steps,
     dt_s,
     start_h,
@@ -74,7 +75,7 @@ def _fly(
         cos_psi = sin_psi = cos_theta = sin_theta = rho = 0.0
         for k in range(n_steps + 1):
             t_h = start_h + k * dt_h
-            seg = min(int(k * dt_s / segment_s), n_segments - 1)
+            seg = min(int((k * dt_s + segment_offset_s) / segment_s), n_segments - 1)
             v_cmd, psi_cmd, theta_cmd = controls[p, seg, 0], controls[p, seg, 1], controls[p, seg, 2]
             if closed_loop:
                 v, psi, theta, alpha, beta = guidance(guide, v_cmd, psi_cmd, theta_cmd, x, y, z)
@@ -155,7 +156,9 @@ def step_count(duration_h, time_step_s):
     return max(1, int(round(duration_h * 3600.0 / time_step_s)))
 
 
-def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hours=None, wind=None, start=None):
+def fly_swarm(
+    scenario, controls, segment_h, closed_loop=None, record=False, hours=None, wind=None, start=None, offset_h=0.0
+):
     """Fly P schedules at once, in one wind field or in each of a set of M.
 
     controls: (P, K, 3) array of (airspeed [m/s], heading [rad], pitch [rad]) per segment,
@@ -163,6 +166,7 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hou
     horizon is ``hours``, by default K segment_h (past the last segment its command holds).
     wind: a wind field, or a ``WindSet`` of M fields (default: the scenario's forecast).
     start: the ``FlightState`` the flights start from (default: the mission's start).
+    offset_h: how far into the schedule the flights start (a plan made earlier) [h].
     Returns (summary, trajectory): summary (P, len(SUMMARY)) for one field, (P, M,
     len(SUMMARY)) for a set; trajectory (P[, M], T + 1, len(CHANNELS)), or None without
     ``record``.
@@ -187,8 +191,9 @@ def fly_swarm(scenario, controls, segment_h, closed_loop=None, record=False, hou
     # busy or not), and the default static split can leave one thread with all the dear ones
     with numba.parallel_chunksize(CHUNK_PARTICLES):
         _fly(
-            controls, segment_h * 3600.0, n_steps, dt_s, start.time_h, start.x_m, start.y_m, start.altitude_m,
-            start.energy_wh, scenario.airframe, b, scenario.sun, scenario.guidance, bool(closed_loop),
+            controls, segment_h * 3600.0, offset_h * 3600.0, n_steps, dt_s,
+            start.time_h, start.x_m, start.y_m, start.altitude_m, start.energy_wh,
+            scenario.airframe, b, scenario.sun, scenario.guidance, bool(closed_loop),
             wind_set.kind, wind_set.params, wind_set.axes, wind_set.grids,
             st.radius_m, st.altitude_min_m, st.altitude_max_m, trajectory, summary,
         )  # fmt: skip
@@ -205,11 +210,12 @@ def initial_state(scenario):
     )
 
 
-def simulate_schedule(scenario, schedule, closed_loop=None, hours=None, wind=None, start=None):
+def simulate_schedule(scenario, schedule, closed_loop=None, hours=None, wind=None, start=None, offset_h=0.0):
     """Fly one schedule in the kinematic model (for ``hours``, default its horizon), in
-    ``wind`` (default: the scenario's forecast) from ``start`` (default: the mission's)."""
+    ``wind`` (default: the scenario's forecast) from ``start`` (default: the mission's),
+    ``offset_h`` into the schedule."""
     summary, traj = fly_swarm(
-        scenario, schedule.controls()[None], schedule.segment_h, closed_loop, True, hours, wind, start
+        scenario, schedule.controls()[None], schedule.segment_h, closed_loop, True, hours, wind, start, offset_h
     )
     if closed_loop is None:
         closed_loop = scenario.mission.closed_loop

@@ -29,6 +29,7 @@ from .errors import InputError
 from .guidance import stall_floor_mps
 from .pso import PSOOptions, compass_search, minimize
 from .schedule import Schedule
+from .winds.fields import WindSet
 
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range
 
@@ -50,21 +51,33 @@ def search_box(scenario, n_segments):
     return lower, upper, circular
 
 
-def upwind_schedule(scenario, n_segments=None, samples_per_segment=16):
-    """Head into each segment's mean wind at the initial altitude, airspeed = its speed."""
+def upwind_schedule(scenario, n_segments=None, samples_per_segment=16, start=None, wind=None, segment_h=None):
+    """Head into each segment's mean wind at the start's altitude, airspeed = its speed.
+
+    By default from the mission's start over its horizon in the scenario's forecast;
+    ``start`` (a FlightState), ``wind`` (a field) and ``segment_h`` plan from elsewhere."""
     n = scenario.mission.n_segments if n_segments is None else n_segments
-    seg_h = scenario.mission.duration_h / n
-    t = (
-        scenario.mission.start_time_h
-        + (np.arange(n)[:, None] + (np.arange(samples_per_segment) + 0.5) / samples_per_segment) * seg_h
-    )
-    north, east = scenario.weather.forecast.velocity_mps(0.0, 0.0, scenario.station.initial_altitude_m, t)
+    seg_h = scenario.mission.duration_h / n if segment_h is None else segment_h
+    t0 = scenario.mission.start_time_h if start is None else start.time_h
+    altitude_m = scenario.station.initial_altitude_m if start is None else start.altitude_m
+    wind = scenario.weather.forecast if wind is None else wind
+    t = t0 + (np.arange(n)[:, None] + (np.arange(samples_per_segment) + 0.5) / samples_per_segment) * seg_h
+    x0, y0 = (0.0, 0.0) if start is None else (start.x_m, start.y_m)
+    north, east = wind.velocity_mps(x0, y0, altitude_m, t)
     wn, we = north.mean(axis=1), east.mean(axis=1)
     b = scenario.bounds
-    v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, scenario.station.initial_altitude_m))
+    v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, altitude_m))
     airspeed = np.clip(np.hypot(wn, we), v_min, b.airspeed_max_mps)
     heading = np.arctan2(-we, -wn) % (2 * math.pi)
     return Schedule(seg_h, airspeed, heading, np.zeros(n))
+
+
+class Terminal(NamedTuple):
+    """The terminal cost of a plan that ends before its mission does (receding horizon):
+    lambda (max(0, SoC_target - SoC_end)^2 + d_end^2), SoC in percentage points, d in km."""
+
+    target_soc: float  # the SoC the rest of the mission needs at the horizon's end [fraction]
+    weight: float  # lambda [per pp^2 and per km^2]
 
 
 class Risk(NamedTuple):
@@ -110,16 +123,25 @@ def risk_measure(costs, risk):
     return worst_first @ mass
 
 
-def swarm_cost(scenario, segment_h, closed_loop=None, wind=None, risk=None, start=None, hours=None):
+def swarm_cost(
+    scenario, segment_h, closed_loop=None, wind=None, risk=None, start=None, hours=None, terminal=None, offset_h=0.0
+):
     """The objective ``cost(positions (P, 3 N)) -> (P,)``: each schedule flown from ``start``
-    in ``wind`` (a field, or a WindSet whose member costs ``risk`` combines)."""
+    in ``wind`` (a field, or a WindSet whose member costs ``risk`` combines), with the
+    ``terminal`` cost in place of the scenario's periodic one when given, starting
+    ``offset_h`` into the schedules."""
     b, st = scenario.battery, scenario.station
     risk = Risk("mean") if risk is None else risk
+    weights, target = scenario.cost, b.initial_soc
+    if terminal is not None:
+        weights, target = weights._replace(periodic=True, lambda_periodic=terminal.weight), terminal.target_soc
 
     def cost(positions):
         controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
-        summary, _ = kin.fly_swarm(scenario, controls, segment_h, closed_loop, wind=wind, start=start, hours=hours)
-        total = cost_terms(summary, scenario.cost, b.min_soc, st.radius_m, b.initial_soc)["total"]
+        summary, _ = kin.fly_swarm(
+            scenario, controls, segment_h, closed_loop, wind=wind, start=start, hours=hours, offset_h=offset_h
+        )
+        total = cost_terms(summary, weights, b.min_soc, st.radius_m, target)["total"]
         return total if total.ndim == 1 else risk_measure(total, risk)
 
     return cost
@@ -158,60 +180,102 @@ class PlanResult:
     risk: str = "mean"  # the risk measure over them
 
 
-def initial_swarm(scenario, n_segments, rng):
-    """Starting positions of the guided particles (the rest are drawn uniformly by the PSO)."""
+def initial_swarm(scenario, n_segments, rng, upwind=None, warm_start=None):
+    """Starting positions of the guided particles (the rest are drawn uniformly by the PSO):
+    around the upwind schedule (``upwind``, default the mission's), one exactly on it; with a
+    ``warm_start`` (K, 3) plan, that plan exactly and half the guided particles around it."""
     s = scenario.optimizer
     lower, upper, _ = search_box(scenario, n_segments)
     n_guided = int(round(s.guided_fraction * s.n_particles))
-    if n_guided == 0:
+    if n_guided == 0 and warm_start is None:
         return None
-    base = upwind_schedule(scenario, n_segments).controls().ravel()
-    guided = base + rng.normal(0.0, s.guided_spread, size=(n_guided, base.size)) * (upper - lower)
+    base = (upwind_schedule(scenario, n_segments) if upwind is None else upwind).controls().ravel()
+    guided = base + rng.normal(0.0, s.guided_spread, size=(max(n_guided, 1), base.size)) * (upper - lower)
     guided[0] = base
-    return guided
+    if warm_start is None:
+        return guided
+    warm = np.asarray(warm_start, dtype=float).ravel()
+    n_warm = max(1, len(guided) // 2)
+    around = warm + rng.normal(0.0, s.guided_spread, size=(n_warm, warm.size)) * (upper - lower)
+    around[0] = warm
+    return np.concatenate([around, guided[: max(1, len(guided) - n_warm)]])
 
 
-def optimize_schedule(scenario, seed=0, callback=None, members=1, risk="mean", wind=None):
+def optimize_schedule(
+    scenario,
+    seed=0,
+    callback=None,
+    members=1,
+    risk="mean",
+    wind=None,
+    start=None,
+    horizon_h=None,
+    warm_start=None,
+    terminal=None,
+    iterations=None,
+    refine_rounds=None,
+    central=None,
+    offset_h=0.0,
+):
     """Optimise a schedule for ``scenario``; ``seed`` makes the run reproducible bit for bit.
 
     ``members`` > 1 optimises against that many forecast members at once under ``risk``
     (``mean``, ``cvar:0.9``, ``worst``); ``wind`` plans on a given field or WindSet
-    instead. ``callback(iteration, best_cost)`` is called after each PSO iteration and
-    refinement round (iterations counted on from the PSO's).
+    instead. Planning from any state: ``start`` (a FlightState; default the mission's
+    start), over ``horizon_h`` (default the mission's; segments keep their length), warm
+    started from ``warm_start`` (K, 3), with a ``Terminal`` cost, seeded upwind in ``central``
+    (default: ``wind``, or the scenario's forecast for a set), the plan's segment 0 having
+    started ``offset_h`` before ``start`` (segments aligned with the mission's); ``iterations`` and
+    ``refine_rounds`` override the scenario's search budget. ``callback(iteration,
+    best_cost)`` is called after each PSO iteration and refinement round (iterations
+    counted on from the PSO's).
     """
-    start = time.perf_counter()
+    t_wall = time.perf_counter()
     rng = np.random.default_rng(seed)
     s = scenario.optimizer
+    n_it = s.n_iterations if iterations is None else int(iterations)
+    n_refine = s.refine_rounds if refine_rounds is None else int(refine_rounds)
     risk = parse_risk(risk)
     wind = planning_winds(scenario, members) if wind is None else wind
-    n_seg = scenario.mission.n_segments
     seg_h = scenario.segment_h
+    if horizon_h is None:
+        n_seg, hours = scenario.mission.n_segments, None
+    else:
+        n_seg, hours = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9)), float(horizon_h)
     lower, upper, circular = search_box(scenario, n_seg)
-    cost = swarm_cost(scenario, seg_h, wind=wind, risk=risk)
-    init = initial_swarm(scenario, n_seg, rng)
+    cost = swarm_cost(
+        scenario, seg_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h
+    )
+    upwind = None
+    if start is not None or horizon_h is not None:
+        if central is None:
+            central = scenario.weather.forecast if isinstance(wind, WindSet) else wind
+        plan_start = None if start is None else start._replace(time_h=start.time_h - offset_h)
+        upwind = upwind_schedule(scenario, n_seg, start=plan_start, wind=central, segment_h=seg_h)
+    init = initial_swarm(scenario, n_seg, rng, upwind=upwind, warm_start=warm_start)
     pso = minimize(
         cost,
         lower,
         upper,
-        PSOOptions(s.n_particles, s.n_iterations, s.inertia, s.cognitive, s.social, s.velocity_clamp),
+        PSOOptions(s.n_particles, n_it, s.inertia, s.cognitive, s.social, s.velocity_clamp),
         rng,
         circular=circular,
         init=init,
         callback=callback,
     )
 
-    refine_callback = None if callback is None else (lambda r, best: callback(s.n_iterations + r, best))
+    refine_callback = None if callback is None else (lambda r, best: callback(n_it + r, best))
     x, f, nfev_refine, refine_history = compass_search(
-        cost, pso.x, pso.fun, lower, upper, REFINE_STEP, s.refine_rounds, circular=circular, callback=refine_callback
+        cost, pso.x, pso.fun, lower, upper, REFINE_STEP, n_refine, circular=circular, callback=refine_callback
     )
-    pso_nfev = s.n_particles * (np.arange(s.n_iterations + 1) + 1)
-    refine_nfev = pso.nfev + 6 * n_seg * (np.arange(s.refine_rounds) + 1)
+    pso_nfev = s.n_particles * (np.arange(n_it + 1) + 1)
+    refine_nfev = pso.nfev + 6 * n_seg * (np.arange(n_refine) + 1)
     return PlanResult(
         schedule=Schedule.from_controls(x.reshape(-1, 3), seg_h),
         x=x,
         fun=f,
         pso_fun=pso.fun,
-        nit=s.n_iterations + s.refine_rounds,
+        nit=n_it + n_refine,
         nfev=pso.nfev + nfev_refine,
         success=pso.success and bool(np.isfinite(f)),
         message=pso.message,
@@ -220,7 +284,7 @@ def optimize_schedule(scenario, seed=0, callback=None, members=1, risk="mean", w
         phase=("pso",) * len(pso.history) + ("refine",) * len(refine_history),
         nfev_history=np.concatenate([pso_nfev, refine_nfev]),
         seed=int(seed),
-        wall_s=time.perf_counter() - start,
+        wall_s=time.perf_counter() - t_wall,
         scenario=scenario,
         members=getattr(wind, "size", 1),
         risk=risk.text,

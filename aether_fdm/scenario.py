@@ -64,6 +64,8 @@ OPTIONAL = {
     "mass.avionics_payload",
     "mass.other",
     "mission.start_utc",
+    "optimizer.replan_iterations",
+    "optimizer.replan_refine_rounds",
     *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
                             "reference_altitude", "direction")),
     *(f"forecast.{k}" for k in ("error_model", "sigma_issue", "sigma_reference", "reference_lead",
@@ -135,7 +137,7 @@ SCHEMA = {
         "particles": (INTEGER, None), "iterations": (INTEGER, None), "inertia": (NUMBER, None),
         "cognitive": (NUMBER, None), "social": (NUMBER, None), "velocity_clamp": ("fraction", "1"),
         "guided_fraction": ("fraction", "1"), "guided_spread": ("fraction", "1"),
-        "refine_rounds": (INTEGER, None),
+        "refine_rounds": (INTEGER, None), "replan_iterations": (INTEGER, None), "replan_refine_rounds": (INTEGER, None),
     },
 }  # fmt: skip
 
@@ -163,6 +165,8 @@ class OptimizerSettings(NamedTuple):
     guided_fraction: float  # fraction of particles started near the upwind schedule
     guided_spread: float  # their standard deviation, fraction of each range
     refine_rounds: int
+    replan_iterations: int = 30  # PSO iterations of a replanning step (warm started)
+    replan_refine_rounds: int = 8  # its compass-search rounds
 
 
 class Station(NamedTuple):
@@ -421,7 +425,9 @@ class Scenario:
             ("optimizer.iterations", 0 <= o.n_iterations <= 1000000, "must be in [0, 1000000]"),
             ("optimizer.velocity_clamp", 0 < o.velocity_clamp <= 1, "must be in (0, 100] %"),
             ("optimizer.guided_fraction", 0 <= o.guided_fraction <= 1, "must be in [0, 100] %"),
-            ("optimizer.refine_rounds", o.refine_rounds >= 0, "must be >= 0"),
+            ("optimizer.refine_rounds", 0 <= o.refine_rounds <= 100000, "must be in [0, 100000]"),
+            ("optimizer.replan_iterations", 0 <= o.replan_iterations <= 100000, "must be in [0, 100000]"),
+            ("optimizer.replan_refine_rounds", 0 <= o.replan_refine_rounds <= 100000, "must be in [0, 100000]"),
         ]
         for key, ok, why in checks:
             if not ok:
@@ -821,6 +827,8 @@ def load_scenario(name_or_path="seed"):
             v("optimizer.guided_fraction"),
             v("optimizer.guided_spread"),
             v("optimizer.refine_rounds"),
+            v("optimizer.replan_iterations", 30),
+            v("optimizer.replan_refine_rounds", 8),
         ),
         fdm=FdmSettings(
             v("fdm.aircraft"),

@@ -4,7 +4,9 @@ The format is part of the interface:
     {"format": "aether-schedule/1", "segment_hours": 2.0,
      "segments": [{"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}, ...]}
 plus optional top-level keys (``scenario``, ``metrics``, ``seed`` ...) that readers ignore.
-Inside, angles are radians; degrees exist only in the file.
+``start_time_h`` (optional) says when segment 0 starts on the model's clock (hours after
+local solar midnight of day 0); a plan made in flight carries it, and without it a schedule
+starts at the mission's start. Inside, angles are radians; degrees exist only in the file.
 """
 
 import math
@@ -22,18 +24,25 @@ MAX_HORIZON_H = 24.0 * 31  # longest horizon a schedule may span [h]
 
 @dataclass(frozen=True)
 class Schedule:
-    """Piecewise-constant commands; segment k holds over [k, k + 1) segment_h."""
+    """Piecewise-constant commands; segment k holds over [k, k + 1) segment_h after the
+    schedule's start: ``start_time_h`` on the model's clock, or the mission's start (None)."""
 
     segment_h: float
     airspeed_mps: np.ndarray  # (K,) true airspeed [m/s]
     heading_rad: np.ndarray  # (K,) compass heading, clockwise from north [rad]
     pitch_rad: np.ndarray  # (K,) flight-path angle [rad]
+    start_time_h: float | None = None  # when segment 0 starts [h, model clock]; None: the mission's start
 
     @classmethod
-    def from_controls(cls, controls, segment_h):
+    def from_controls(cls, controls, segment_h, start_time_h=None):
         """From a (K, 3) array of (airspeed [m/s], heading [rad], pitch [rad])."""
         c = np.array(controls, dtype=float).reshape(-1, 3)
-        return cls(float(segment_h), c[:, 0].copy(), c[:, 1] % (2 * math.pi), c[:, 2].copy())
+        start = None if start_time_h is None else float(start_time_h)
+        return cls(float(segment_h), c[:, 0].copy(), c[:, 1] % (2 * math.pi), c[:, 2].copy(), start)
+
+    def start_h(self, mission_start_h):
+        """When segment 0 starts [h], given the mission's start."""
+        return mission_start_h if self.start_time_h is None else self.start_time_h
 
     def controls(self):
         """(K, 3) array of (airspeed [m/s], heading [rad], pitch [rad])."""
@@ -53,7 +62,8 @@ class Schedule:
             {"airspeed_mps": float(v), "heading_deg": float(np.degrees(h)) % 360.0, "pitch_deg": float(np.degrees(p))}
             for v, h, p in zip(self.airspeed_mps, self.heading_rad, self.pitch_rad)
         ]
-        return {"format": FORMAT, "segment_hours": float(self.segment_h), "segments": segments, **extra}
+        start = {} if self.start_time_h is None else {"start_time_h": float(self.start_time_h)}
+        return {"format": FORMAT, "segment_hours": float(self.segment_h), **start, "segments": segments, **extra}
 
 
 def _number(label, where, value):
@@ -96,7 +106,14 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
             values[i, j] = _number(label, f"{where}.{key}", seg[key])
         if not 0.0 <= values[i, 1] <= 360.0:
             raise InputError(f"{label}: {where}.heading_deg: {values[i, 1]:g} deg is outside [0, 360]")
-    schedule = Schedule(segment_h, values[:, 0], np.radians(values[:, 1]) % (2 * math.pi), np.radians(values[:, 2]))
+    start = doc.get("start_time_h")
+    if start is not None:
+        start = _number(label, "start_time_h", start)
+        if not -1e4 <= start <= 1e4:
+            raise InputError(f"{label}: start_time_h: {start:g} h is not a time of the mission")
+    schedule = Schedule(
+        segment_h, values[:, 0], np.radians(values[:, 1]) % (2 * math.pi), np.radians(values[:, 2]), start
+    )
     if scenario is not None:
         check_bounds(schedule, scenario, label)
     return schedule

@@ -1,0 +1,341 @@
+"""Command sources: what a flight asks, every guidance tick, for its commands.
+
+A flight (kinematic or 6-DoF) asks its command source ``command(t_s, state)`` for the
+schedule's (airspeed, heading, pitch) and segment at ``t_s`` seconds after the flight's
+start, given the state it measured. Two sources:
+
+- ``ScheduleCommands``: a schedule fixed before take-off (the behaviour of every flight
+  before replanning existed, unchanged);
+- ``Replanner``: receding-horizon control. Every ``every_h`` of flight time it re-optimises
+  from the measured state (time, position, altitude, stored energy) over the next
+  ``horizon_h`` (cut at the mission's end), on the forecast issued at that time (for a
+  truth: truth minus a new error that grows from that issue time, ``Weather.
+  forecast_issued``; with ``members`` > 1 an ensemble of draws around it), warm-started
+  from its last plan shifted to now (plus the usual upwind-seeded particles). A horizon
+  that ends before the mission does carries a terminal cost standing for the rest of the
+  mission: lambda_periodic (max(0, SoC_ref - SoC_end)^2 + d_end^2), with SoC_ref the state
+  of charge the plan made before take-off has at that hour; a horizon that reaches the
+  mission's end has the scenario's own cost (its periodic term when it has one), so
+  without forecast error a replan has nothing to change. A replanning step that fails (an
+  error, or no finite cost) keeps the last plan and says so in its record; it never stops
+  the flight.
+
+Every plan is a ``PlanRecord`` (issue time, the state it started from, its schedule with
+``start_time_h``, cost, success); ``plans.jsonl`` holds one per line.
+"""
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .kinematics import fly_swarm, initial_state, simulate_schedule
+from .planner import Terminal, optimize_schedule, parse_risk
+from .schedule import Schedule, schedule_from_dict
+from .trajectory import CHANNELS, FlightState, Trajectory, summarize
+
+PLANS_FORMAT = "aether-plans/1"
+EPS_S = 1e-6  # clock tolerance when a replanning time is reached [s]
+
+
+class ScheduleCommands:
+    """A schedule fixed before take-off; segment k holds over [k, k + 1) segment_h after
+    the schedule's start (``offset_s`` after the flight's)."""
+
+    def __init__(self, schedule, offset_s=0.0):
+        self.schedule = schedule
+        self.controls = schedule.controls()
+        self.segment_s = schedule.segment_h * 3600.0
+        self.offset_s = float(offset_s)
+
+    def command(self, t_s, state=None):
+        """(airspeed [m/s], heading [rad], pitch [rad], segment) at ``t_s`` after the flight's start."""
+        seg = min(int((t_s - self.offset_s) / self.segment_s), len(self.controls) - 1)
+        v, psi, theta = self.controls[seg]
+        return v, psi, theta, seg
+
+    @property
+    def records(self):
+        return ()
+
+
+@dataclass(frozen=True)
+class PlanRecord:
+    """One plan of a replanned flight."""
+
+    index: int  # 0 = the plan made before take-off
+    issued_h: float  # model time of issue [h]
+    state: FlightState  # the state it was planned from
+    schedule: Schedule  # the plan, with its start_time_h
+    horizon_h: float  # how far ahead it was optimised [h]
+    cost: float  # its cost on the forecast it was planned on
+    success: bool  # False: the step failed and the last plan was kept
+    message: str  # what happened
+    wall_s: float  # time the replanning step took [s]
+    members: int = 1
+    risk: str = "mean"
+    planned: object = field(default=None, compare=False, repr=False)  # Trajectory: the plan flown on its forecast
+
+    def to_dict(self):
+        return {
+            "index": self.index,
+            "issued_h": self.issued_h,
+            "state": {
+                "time_h": self.state.time_h,
+                "x_m": self.state.x_m,
+                "y_m": self.state.y_m,
+                "altitude_m": self.state.altitude_m,
+                "energy_wh": self.state.energy_wh,
+            },
+            "horizon_h": self.horizon_h,
+            "cost": self.cost if math.isfinite(self.cost) else None,
+            "success": self.success,
+            "message": self.message,
+            "wall_s": self.wall_s,
+            "members": self.members,
+            "risk": self.risk,
+            "schedule": self.schedule.to_dict(),
+        }
+
+
+def plans_jsonl_text(records):
+    """plans.jsonl: a header line, then one plan per line."""
+    lines = [json.dumps({"format": PLANS_FORMAT, "plans": len(records)})]
+    lines += [json.dumps(r.to_dict(), allow_nan=False) for r in records]
+    return "\n".join(lines) + "\n"
+
+
+def read_plans(path, scenario=None):
+    """The PlanRecords of a plans.jsonl file (InputError naming the file and line)."""
+    from .storage import read_input
+
+    label = str(path)
+    lines = read_input(path, "plans", text=True).splitlines()
+    if not lines:
+        raise InputError(f"{label}: empty plans file")
+    try:
+        header = json.loads(lines[0])
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{label}: line 1: invalid JSON: {exc}") from None
+    if not isinstance(header, dict) or header.get("format") != PLANS_FORMAT:
+        raise InputError(f'{label}: line 1: format: expected "{PLANS_FORMAT}"')
+    out = []
+    for n, line in enumerate(lines[1:], start=2):
+        where = f"{label}: line {n}"
+        try:
+            doc = json.loads(line)
+            st = doc["state"]
+            state = FlightState(*(float(st[k]) for k in FlightState._fields))
+            schedule = schedule_from_dict(doc["schedule"], f"{where}: schedule", scenario)
+            cost = math.inf if doc["cost"] is None else float(doc["cost"])
+            out.append(
+                PlanRecord(
+                    int(doc["index"]),
+                    float(doc["issued_h"]),
+                    state,
+                    schedule,
+                    float(doc["horizon_h"]),
+                    cost,
+                    bool(doc["success"]),
+                    str(doc["message"]),
+                    float(doc["wall_s"]),
+                    int(doc["members"]),
+                    str(doc["risk"]),
+                )  # fmt: skip
+            )
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{where}: invalid JSON: {exc}") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{where}: not a plan record ({exc})") from None
+    if len(out) != header.get("plans"):
+        raise InputError(f"{label}: plans: the header says {header.get('plans')}, the file holds {len(out)}")
+    return out
+
+
+class Replanner:
+    """Receding-horizon control (see the module doc): a command source that replans."""
+
+    def __init__(
+        self,
+        scenario,
+        schedule,
+        every_h,
+        horizon_h,
+        members=1,
+        risk="cvar:0.9",
+        truth_seed=0,
+        seed=0,
+        closed_loop=None,
+        planner=optimize_schedule,
+    ):
+        check_replanning(scenario, every_h, horizon_h)
+        self.scenario = scenario
+        self.every_s = every_h * 3600.0
+        self.horizon_h = float(horizon_h)
+        self.members = int(members)
+        self.risk = parse_risk(risk)
+        self.truth_seed = int(truth_seed)
+        self.seed = int(seed)
+        self.closed_loop = closed_loop
+        self.planner = planner
+        self.flight_start_h = scenario.mission.start_time_h
+        self.mission_end_h = self.flight_start_h + scenario.mission.duration_h
+        opt = scenario.optimizer
+        self.iterations, self.refine_rounds = opt.replan_iterations, opt.replan_refine_rounds
+        # the plan made before take-off: the reference whose SoC the terminal cost asks for
+        self.reference = simulate_schedule(
+            scenario, schedule, closed_loop=closed_loop, hours=scenario.mission.duration_h
+        )
+        self.current = ScheduleCommands(
+            schedule, offset_s=(schedule.start_h(self.flight_start_h) - self.flight_start_h) * 3600.0
+        )
+        start = initial_state(scenario)
+        first = PlanRecord(0, self.flight_start_h, start, schedule, schedule.duration_h, math.nan, True,
+                           "plan made before take-off", 0.0, self.members, self.risk.text, self.reference)  # fmt: skip
+        self.records = [first]
+        self.next_s = self.every_s
+        self.on_plan = None  # called with each new PlanRecord (telemetry publishes it)
+
+    @property
+    def schedule(self):
+        return self.current.schedule
+
+    def due(self, t_s):
+        return t_s >= self.next_s - EPS_S and self.flight_start_h + t_s / 3600.0 < self.mission_end_h - 1e-9
+
+    def command(self, t_s, state):
+        """The command at ``t_s`` after the flight's start; replans first when it is time."""
+        if self.due(t_s):
+            self.replan(t_s, state)
+        return self.current.command(t_s, state)
+
+    def _reference_soc(self, time_h):
+        ref = self.reference
+        return float(np.interp(time_h, ref.time_h, ref.soc))
+
+    def _warm_start(self, t_h, n_segments, segment_h):
+        """The current plan's commands at the new segments' starts (its last held beyond it)."""
+        cur = self.current
+        t_s = (t_h - self.flight_start_h) * 3600.0 + np.arange(n_segments) * segment_h * 3600.0
+        idx = np.minimum(((t_s - cur.offset_s) / cur.segment_s).astype(int), len(cur.controls) - 1)
+        return cur.controls[np.maximum(idx, 0)]
+
+    def replan(self, t_s, state):
+        """Re-optimise from ``state`` at ``t_s``; keep the last plan when the step fails."""
+        sc = self.scenario
+        t_h = self.flight_start_h + t_s / 3600.0
+        state = FlightState(t_h, *state[1:])
+        horizon_h = min(self.horizon_h, self.mission_end_h - t_h)
+        seg_h = sc.segment_h
+        # segments stay on the mission's segment clock: the new plan's first segment began at
+        # the last boundary (part of it is flown already), so an unchanged plan is the old one
+        plan_start_h = self.flight_start_h + seg_h * math.floor((t_h - self.flight_start_h) / seg_h + 1e-9)
+        offset_h = t_h - plan_start_h
+        n_seg = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9))
+        terminal = None
+        if t_h + horizon_h < self.mission_end_h - 1e-9:
+            terminal = Terminal(self._reference_soc(t_h + horizon_h), sc.cost.lambda_periodic)
+        weather = sc.weather
+        central = weather.forecast_issued(t_h, self.truth_seed)
+        wind = central if self.members <= 1 else weather.ensemble(self.members, t_h, self.truth_seed)
+        index = len(self.records)
+        wall = time.perf_counter()
+        try:
+            plan = self.planner(
+                sc,
+                seed=self.seed + index,
+                wind=wind,
+                risk=self.risk,
+                start=state,
+                horizon_h=horizon_h,
+                warm_start=self._warm_start(plan_start_h, n_seg, seg_h),
+                terminal=terminal,
+                iterations=self.iterations,
+                refine_rounds=self.refine_rounds,
+                central=central,
+                offset_h=offset_h,
+            )
+            ok = bool(np.isfinite(plan.fun))
+            message = "replanned" if ok else "no plan with a finite cost"
+        except (InputError, ValueError, ArithmeticError) as exc:
+            plan, ok, message = None, False, f"{type(exc).__name__}: {exc}"
+        wall = time.perf_counter() - wall
+        if ok:
+            schedule = Schedule.from_controls(plan.schedule.controls(), seg_h, start_time_h=plan_start_h)
+            self.current = ScheduleCommands(schedule, offset_s=(plan_start_h - self.flight_start_h) * 3600.0)
+            planned = simulate_schedule(
+                sc, schedule, self.closed_loop, horizon_h, wind=central, start=state, offset_h=offset_h
+            )
+            record = PlanRecord(index, t_h, state, schedule, horizon_h, float(plan.fun), True, message, wall,
+                                getattr(wind, "size", 1), self.risk.text, planned)  # fmt: skip
+        else:
+            kept = f"kept the last plan: {message}"
+            record = PlanRecord(index, t_h, state, self.current.schedule, horizon_h, math.inf, False, kept, wall,
+                                getattr(wind, "size", 1), self.risk.text)  # fmt: skip
+        self.records.append(record)
+        self.next_s += self.every_s
+        if self.on_plan is not None:
+            self.on_plan(record)
+        return record
+
+
+def check_replanning(scenario, every_h, horizon_h):
+    """InputError unless the interval and horizon fit the mission and its wind data."""
+    if not every_h > 0:
+        raise InputError(f"--replan-every: must be > 0 (got {every_h:g} h)")
+    if not horizon_h > 0:
+        raise InputError(f"--horizon: must be > 0 (got {horizon_h:g} h)")
+    if horizon_h < every_h:
+        raise InputError(
+            f"--horizon: {horizon_h:g} h is shorter than the replanning interval --replan-every {every_h:g} h"
+        )
+    duration = scenario.mission.duration_h
+    if horizon_h > duration + 1e-9:
+        raise InputError(
+            f"--horizon: {horizon_h:g} h is longer than the wind data, which cover the {duration:g} h mission "
+            "(plan a longer mission with --hours)"
+        )
+    if every_h >= duration:
+        raise InputError(f"--replan-every: {every_h:g} h leaves no replanning in the {duration:g} h mission")
+    steps = every_h * 3600.0 / scenario.mission.time_step_s
+    if abs(steps - round(steps)) > 1e-6:
+        raise InputError(
+            f"--replan-every: {every_h * 60:g} min is not a whole number of the "
+            f"{scenario.mission.time_step_s:g} s time steps"
+        )
+
+
+def fly_replanned(scenario, replanner, wind=None, hours=None, closed_loop=None):
+    """The kinematic model flown with a command source that replans: between replanning
+    times the current plan is flown from the state reached (one swarm-kernel call per
+    interval), the replanner is asked at each replanning time with the state the flight
+    measured. Returns the stitched Trajectory (one row per time step)."""
+    mission = scenario.mission
+    hours = mission.duration_h if hours is None else float(hours)
+    closed_loop = mission.closed_loop if closed_loop is None else bool(closed_loop)
+    wind = scenario.weather.forecast if wind is None else wind
+    dt_s = mission.time_step_s
+    state = initial_state(scenario)
+    chunks, t_s, end_s = [], 0.0, hours * 3600.0
+    while t_s < end_s - EPS_S:
+        if replanner.due(t_s):
+            replanner.replan(t_s, state)
+        source = replanner.current
+        stop_s = min(replanner.next_s, end_s)
+        chunk_h = (stop_s - t_s) / 3600.0
+        _, traj = fly_swarm(
+            scenario, source.controls[None], source.segment_s / 3600.0, closed_loop, True, chunk_h, wind, state,
+            offset_h=(t_s - source.offset_s) / 3600.0,
+        )  # fmt: skip
+        data = traj[0]
+        chunks.append(data[:-1])
+        last = data[-1]
+        state = FlightState(last[CHANNELS.index("time_h")], last[CHANNELS.index("x_m")], last[CHANNELS.index("y_m")],
+                            last[CHANNELS.index("altitude_m")], last[CHANNELS.index("energy_wh")])  # fmt: skip
+        t_s = stop_s
+    data = np.concatenate(chunks + [last[None]])
+    summary = summarize(data, dt_s, scenario.station, scenario.airframe.cl_max)
+    return Trajectory(data, summary, dt_s, closed_loop)
