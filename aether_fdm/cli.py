@@ -71,7 +71,11 @@ def add_common(parser):
     parser.add_argument(
         "--out", metavar="DIR", type=output_folder, help="output folder (default: runs/<scenario>-<kind>-<time>)"
     )
-    parser.add_argument("--force", action="store_true", help="overwrite outputs already in --out")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the run already in --out as a whole (refused where --out also holds files no Aether run writes)",
+    )
     parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     parser.add_argument("--version", action="version", version=f"aether_fdm {__version__}")
@@ -153,9 +157,9 @@ def add_weather_options(parser, planning=False, truth=False, evaluate=True):
         g.add_argument(
             "--eval-truths",
             type=nonnegative_int,
-            default=20,
             metavar="K",
-            help="judge the plan on K truths it never saw (default: 20; 0: none)",
+            help="judge the plan on K truths it never saw (default: 20, or 0 for a replanned flight, where "
+            "each truth is a whole replanned flight; 0: none)",
         )
     if truth:
         g.add_argument(
@@ -183,6 +187,8 @@ def apply_weather_options(scenario, args):
     members = getattr(args, "members", 1)
     if members > 1000:
         raise InputError(f"--members: {members} is more than 1000")
+    if hasattr(args, "eval_truths") and args.eval_truths is None:
+        args.eval_truths = 0 if getattr(args, "replan_every", None) else 20
     if getattr(args, "eval_truths", 0) > 1000:
         raise InputError(f"--eval-truths: {args.eval_truths} is more than 1000")
     return scenario
@@ -345,3 +351,89 @@ def summary_table(scenario, metrics):
             f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
         ]
     )
+
+
+def duration_h(text):
+    """A duration with its unit, as --replan-every and --horizon take it: ``1h``, ``90min``,
+    ``600s`` (a bare number is hours) -> hours."""
+    t = str(text).strip().lower()
+    for suffix, scale in (("min", 1 / 60), ("h", 1.0), ("s", 1 / 3600)):
+        if t.endswith(suffix):
+            t, factor = t[: -len(suffix)].strip(), scale
+            break
+    else:
+        factor = 1.0
+    try:
+        value = float(t) * factor
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a duration such as 1h, 30min or 600s, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a duration > 0, got {text}")
+    return value
+
+
+def add_replan_options(parser):
+    """--replan-every, --horizon and, for robust replanning, --members and --risk."""
+    g = parser.add_argument_group("replanning in flight (receding horizon)")
+    g.add_argument(
+        "--replan-every",
+        type=duration_h,
+        metavar="T",
+        help="re-optimise every T of flight time from the state flown, on the forecast issued then (e.g. 1h)",
+    )
+    g.add_argument(
+        "--horizon",
+        type=duration_h,
+        default=24.0,
+        metavar="T",
+        help="how far each replan looks ahead, cut at the mission's end (default: 24h)",
+    )
+    g.add_argument(
+        "--members", type=positive_int, default=1, metavar="M", help="replan against M forecast members (default: 1)"
+    )
+    g.add_argument(
+        "--risk", default="cvar:0.9", metavar="mean|cvar:A|worst", help="risk over the members (default: cvar:0.9)"
+    )
+
+
+def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
+    """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
+    --replan-every); InputError when they do not fit the mission. Its optimiser seed is the
+    schedule file's ``seed`` (0 when it has none)."""
+    if args.replan_every is None:
+        for flag, value, default in (("--horizon", args.horizon, 24.0), ("--members", args.members, 1)):
+            if value != default:
+                raise InputError(f"{flag}: needs --replan-every")
+        return None
+    from .control import Replanner
+
+    seed = doc.get("seed") if isinstance(doc, dict) else None
+    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else 0
+    return Replanner(
+        scenario,
+        schedule,
+        args.replan_every,
+        args.horizon,
+        members=args.members,
+        risk=args.risk,
+        truth_seed=getattr(args, "truth_seed", 0),
+        seed=seed,
+        closed_loop=closed_loop,
+    )
+
+
+def replanning_report(replanner):
+    """metrics.json's "replanning" object: the plans and what they cost."""
+    records = replanner.records[1:]
+    walls = [r.wall_s for r in records]
+    return {
+        "every_h": replanner.every_s / 3600.0,
+        "horizon_h": replanner.horizon_h,
+        "members": replanner.members,
+        "risk": replanner.risk.text,
+        "plans": len(records),
+        "failed": sum(not r.success for r in records),
+        "wall_s_total": float(sum(walls)),
+        "wall_s_median": float(sorted(walls)[len(walls) // 2]) if walls else 0.0,
+        "wall_s_max": float(max(walls)) if walls else 0.0,
+    }

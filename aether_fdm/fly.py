@@ -5,12 +5,15 @@ import sys
 
 from .cli import (
     add_common,
+    add_replan_options,
     add_weather_options,
     apply_weather_options,
     default_out,
     make_parser,
+    make_replanner,
     nonnegative_int,
     positive_float,
+    replanning_report,
     run,
     schedule_inputs,
     summary_table,
@@ -32,6 +35,7 @@ examples:
   python -m aether_fdm.fly --schedule best.json --rate-hz 60 --turbulence 6 --seed 4
   python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --speed 60
   python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --signing-key gcs.key
+  python -m aether_fdm.fly --schedule best.json --truth-seed 3 --replan-every 1h --horizon 24h
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed. writes metrics.json, trajectory.csv (every --csv-interval s), the
@@ -73,6 +77,7 @@ def parser():
         help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)",
     )
     add_weather_options(p, truth=True, evaluate=False)
+    add_replan_options(p)
     add_mavlink_options(p, "flight")
     return p
 
@@ -151,11 +156,26 @@ def main(argv=None):
     # serves; the replay in the same truth is what the 6-DoF flight is compared with
     planned = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
     has_error = scenario.weather.has_error
-    kinematic = (
-        simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours, wind=truth)
-        if has_error
-        else planned
-    )
+    from .schedule import read_schedule_document
+
+    doc = read_schedule_document(args.schedule)
+    if make_replanner(scenario, schedule, args, doc, closed_loop) is None:  # checks the options first
+        replanner, kinematic = (
+            None,
+            (
+                simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours, wind=truth)
+                if has_error
+                else planned
+            ),
+        )
+    else:  # each model replans on its own flown state: the kinematic flight is flown after the 6-DoF one
+        made = []  # the 6-DoF flight's replanner first, then the kinematic one's
+
+        def replanner():
+            made.append(make_replanner(scenario, schedule, args, doc, closed_loop))
+            return made[-1]
+
+        kinematic = None
     rate_hz = scenario.fdm.rate_hz if args.rate_hz is None else args.rate_hz
     info, mission = flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz)
     vehicle = None
@@ -201,6 +221,7 @@ def main(argv=None):
             kinematic=kinematic,
             finish=finish,
             wind=truth,
+            replanner=replanner,
         )
     finally:
         if bar is not None:
@@ -219,16 +240,26 @@ def main(argv=None):
         **extra,
         "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
         "mavlink": telemetry.report(),
+        **({"replanning": replanning_report(made[0])} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
     }
 
     def comparison_figure():
         from .plots import plot_comparison
 
-        return {"fig5_compare.png": plot_comparison(scenario, report, series)}
+        figs = {"fig5_compare.png": plot_comparison(scenario, report, series)}
+        if replanner is not None:
+            from .plots import plot_replans
+
+            figs["fig7_replans.png"] = plot_replans(scenario, traj, made[0].records)
+        return figs
 
     every = max(1, int(round(args.csv_interval / traj.dt_s)))
     files = {"compare.json": json_text(report), "flight.tlog": telemetry.tlog.getvalue()}
+    if replanner is not None:
+        from .control import plans_jsonl_text
+
+        files["plans.jsonl"] = plans_jsonl_text(made[0].records)
     out = write_outputs(
         out_dir,
         args.force,
@@ -281,6 +312,13 @@ def main(argv=None):
         for e in extra["events"]:
             if e["ends_flight"]:
                 print(f"  LOST at {e['time_h']:.3f} h: {e['detail']}")
+        if replanner is not None:
+            rep = out_metrics["replanning"]
+            print(
+                f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
+                f"({rep['failed']} failed, kept the last plan), {rep['wall_s_median']:.2f} s median per step, "
+                f"{rep['wall_s_total']:.1f} s in all"
+            )
         print(mavlink_summary(out_metrics["mavlink"]))
         print("\n".join("  " + line for line in verdict_table(report["verdict"])))
         print(f"wrote {out}/")

@@ -4,11 +4,14 @@ import sys
 
 from .cli import (
     add_common,
+    add_replan_options,
     add_weather_options,
     apply_weather_options,
     default_out,
     distribution_line,
     make_parser,
+    make_replanner,
+    replanning_report,
     run,
     schedule_inputs,
     summary_table,
@@ -25,6 +28,8 @@ examples:
   python -m aether_fdm.simulate --schedule best.json --open-loop --out runs/open
   python -m aether_fdm.simulate --schedule best.json --scenario my_haps.toml
   python -m aether_fdm.simulate --schedule best.json --truth-seed 7 --eval-truths 50
+  python -m aether_fdm.simulate --schedule best.json --replan-every 1h --horizon 24h
+  python -m aether_fdm.simulate --schedule best.json --replan-every 1h --members 16 --risk cvar:0.9
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed; a schedule planned stall-aware ("planning": {"stall_aware": true})
@@ -32,7 +37,8 @@ is replayed stall-aware, and in the wind it was planned in ("planning": {"wind":
 The flight is in truth --truth-seed (the forecast itself when the scenario has no
 forecast-error model); metrics.json also holds the plan on the central forecast
 ("forecast"), on the planner's members when it had several ("members") and on
---eval-truths held-out truths ("truths").
+--eval-truths held-out truths ("truths"). With --replan-every the flight replans from the
+state it reached on the forecast issued then (plans.jsonl, fig7_replans.png, "replanning").
 writes metrics.json, trajectory.csv, the four figures and fig6_truths.png.
 exit status: 0 done, 2 bad input (nothing written).
 """
@@ -50,6 +56,7 @@ def parser():
     add_common(p)
     p.add_argument("--open-loop", action="store_true", help="fly the commands as they are, without the guidance layer")
     add_weather_options(p, truth=True)
+    add_replan_options(p)
     return p
 
 
@@ -66,10 +73,18 @@ def main(argv=None):
     scenario = apply_weather_options(scenario, args)
     from .schedule import read_schedule_document
 
-    n_members = planned_members(read_schedule_document(args.schedule))
+    doc = read_schedule_document(args.schedule)
+    n_members = planned_members(doc)
     closed_loop = False if args.open_loop else None
+    replanner = make_replanner(scenario, schedule, args, doc, closed_loop)
     weather = scenario.weather
-    traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop, wind=weather.truth(args.truth_seed))
+    truth = weather.truth(args.truth_seed)
+    if replanner is None:
+        traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop, wind=truth)
+    else:
+        from .control import fly_replanned
+
+        traj = fly_replanned(scenario, replanner, wind=truth, hours=schedule.duration_h, closed_loop=closed_loop)
     metrics = compute_metrics(scenario, traj)
     planned = compute_metrics(scenario, simulate_schedule(scenario, schedule, closed_loop=closed_loop))
     members = evaluate_on_members(scenario, schedule, n_members, closed_loop) if n_members > 1 else None
@@ -89,18 +104,29 @@ def main(argv=None):
         "forecast": {k: planned[k] for k in FORECAST_KEYS},
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
+        **({"replanning": replanning_report(replanner)} if replanner else {}),
     }
+    files = {}
+    if replanner is not None:
+        from .control import plans_jsonl_text
+
+        files["plans.jsonl"] = plans_jsonl_text(replanner.records)
 
     def truth_figure():
         from .plots import plot_truths
 
-        return {"fig6_truths.png": plot_truths(scenario, truths, traj)} if truths and scenario.weather.has_error else {}
+        figs = {"fig6_truths.png": plot_truths(scenario, truths, traj)} if truths and scenario.weather.has_error else {}
+        if replanner is not None:
+            from .plots import plot_replans
+
+            figs["fig7_replans.png"] = plot_replans(scenario, traj, replanner.records)
+        return figs
 
     out_dir = args.out or default_out(scenario.name, "sim")
     out = write_outputs(
         out_dir,
         args.force,
-        {},
+        files,
         scenario,
         traj,
         report,
@@ -118,6 +144,12 @@ def main(argv=None):
             print(
                 f"  Planned (forecast)     avg {f['avg_distance_km']:.2f} km, max {f['max_distance_km']:.2f} km, "
                 f"TWR50 {f['time_in_station_pct']:.1f} %, min SoC {f['min_soc_pct']:.1f} %"
+            )
+        if replanner is not None:
+            rep = report["replanning"]
+            print(
+                f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
+                f"({rep['failed']} failed, kept the last plan), {rep['wall_s_median']:.2f} s median per step"
             )
         if members:
             print(distribution_line("Members", members.summary()))

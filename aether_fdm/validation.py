@@ -4,7 +4,8 @@ the verdict (does the schedule survive 6-DoF?). Used by ``fly`` and ``validate``
 from dataclasses import dataclass
 
 from .compare import compare_flights, verdict
-from .flight import fdm_metrics, fly_schedule
+from .control import ScheduleCommands, fly_replanned
+from .flight import fdm_metrics, fly
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 
@@ -33,15 +34,23 @@ def validate_schedule(
     kinematic=None,
     finish=None,
     wind=None,
+    replanner=None,
 ):
     """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare.
 
     Both fly in ``wind`` (default: the scenario's forecast; a truth for a flight in weather
     the planner did not see). ``kinematic`` is the replay when the caller has it already;
-    ``finish(flight)`` runs right after the 6-DoF flight (telemetry closes its log there)."""
-    flight = fly_schedule(
+    ``finish(flight)`` runs right after the 6-DoF flight (telemetry closes its log there).
+    ``replanner()`` makes a fresh Replanner (``control``): each model then replans on its own
+    flown state, and the two replanned flights are compared."""
+    if replanner is None:
+        commands = ScheduleCommands(schedule)
+    else:
+        commands = replanner()
+    hours = schedule.duration_h if hours is None else hours
+    flight = fly(
         scenario,
-        schedule,
+        commands,
         hours=hours,
         rate_hz=rate_hz,
         closed_loop=closed_loop,
@@ -55,7 +64,11 @@ def validate_schedule(
         finish(flight)
     traj = flight.trajectory
     metrics = compute_metrics(scenario, traj)
-    if kinematic is None:
+    if kinematic is None and replanner is not None:
+        kinematic = fly_replanned(
+            scenario, replanner(), wind=wind, hours=flight.planned_h, closed_loop=traj.closed_loop
+        )
+    elif kinematic is None:
         kinematic = simulate_schedule(
             scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h, wind=wind
         )
