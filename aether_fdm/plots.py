@@ -28,7 +28,7 @@ from PIL import Image, PngImagePlugin
 from .metrics import compute_metrics
 
 DPI = 110  # the resolution the figures are laid out for and saved at
-PNG_COMPRESS_LEVEL = 1  # zlib level: as small as matplotlib's default (RGBA, level 6) in a third of the time
+PNG_COMPRESS_LEVEL = 1  # zlib level: files as small as savefig's (RGBA, level 6) in about 60 % of the time
 PAD_IN = 3 / 72  # the suptitle's distance from the top edge [in]
 MAX_3D_POINTS = 1500  # a 3-D line is drawn slowly; decimate to this many vertices
 OK_COLOR, FAIL_COLOR = "#2e8b57", "#c62828"
@@ -72,10 +72,11 @@ def save_figure(fig, path):
     """
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
-    rgb = np.asarray(canvas.buffer_rgba())[..., :3]
+    buffer = np.asarray(canvas.buffer_rgba())  # (height, width, 4), top row first
+    rgba = Image.frombuffer("RGBA", buffer.shape[1::-1], buffer, "raw", "RGBA", 0, 1)
     info = PngImagePlugin.PngInfo()
     info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
-    Image.fromarray(rgb).save(
+    rgba.convert("RGB").save(
         path, format="png", dpi=(fig.dpi, fig.dpi), compress_level=PNG_COMPRESS_LEVEL, pnginfo=info
     )
 
@@ -744,4 +745,64 @@ def plot_truths(scenario, evaluation, planned):
         ax = fig.add_subplot(grid[row, 1])
         _ecdf_panel(ax, [m[key] for m in evaluation.metrics], planned_m[key], label, bad, unit)
     _title(fig, scenario, "the plan in the truths it did not see", planned)
+    return fig
+
+
+# ---------------------------------------------------------------------------- figure 7: replanning
+
+
+@_gc_paused
+def plot_replans(scenario, flown, records):
+    """Figure 7: a replanned flight: the flown track on the map with the planned track of
+    each replan (coloured by issue time), and distance and SoC against time, planned (each
+    plan from the state it started from) against flown.
+
+    ``flown``: the flight's Trajectory; ``records``: its ``control.PlanRecord`` list."""
+    import matplotlib as mpl
+
+    st = scenario.station
+    fig = Figure(figsize=(14, 8.5), dpi=DPI)
+    grid = _gridspec(fig, 2, 2, left=0.83, right=0.2, top=0.55, bottom=0.6, wgap=0.9, hgap=0.75, width_ratios=[1, 1.2])
+    cmap = mpl.colormaps["viridis"]
+    t0, t1 = float(flown.time_h[0]), float(flown.time_h[-1])
+    colour = lambda t_h: cmap((t_h - t0) / max(t1 - t0, 1e-9))  # noqa: E731
+    plans = [r for r in records if r.planned is not None]
+
+    top = fig.add_subplot(grid[:, 0])
+    _station_circle(top, st.radius_m / 1000)
+    for r in plans:
+        p = r.planned
+        k = _decimate(p.n_steps + 1, 300)
+        top.plot(p.y_m[k] / 1000, p.x_m[k] / 1000, color=colour(r.issued_h), lw=0.8, alpha=0.8)
+    k = _decimate(flown.n_steps + 1, 1500)
+    top.plot(flown.y_m[k] / 1000, flown.x_m[k] / 1000, color="k", lw=1.8, label="flown")
+    for r in records[1:]:
+        top.plot(r.state.y_m / 1000, r.state.x_m / 1000, "o" if r.success else "x", color=colour(r.issued_h), ms=4)
+    top.plot(0, 0, "+", color="k", ms=10)
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("East [km]")
+    top.set_ylabel("North [km]")
+    _grid(top)
+    top.legend(loc="upper right", fontsize=9)
+    failed = sum(not r.success for r in records[1:])
+    _set_title(top, f"{len(records) - 1} replans ({failed} failed), planned tracks coloured by issue time")
+
+    for row, (channel, scale, label) in enumerate((("distance_m", 1e-3, "Distance from station [km]"),
+                                                   ("soc", 100.0, "State of charge [%]"))):  # fmt: skip
+        ax = fig.add_subplot(grid[row, 1])
+        for r in plans:
+            ax.plot(r.planned.time_h, getattr(r.planned, channel) * scale, color=colour(r.issued_h), lw=0.8, alpha=0.8)
+        ax.plot(flown.time_h, getattr(flown, channel) * scale, color="k", lw=1.6, label="flown")
+        if channel == "distance_m":
+            ax.axhline(
+                st.radius_m / 1000, color=LIMIT_COLOR, ls="--", lw=1.2, label=f"radius {st.radius_m / 1000:g} km"
+            )
+        else:
+            ax.axhline(100 * scenario.battery.min_soc, color=LIMIT_COLOR, ls="--", lw=1.2, label="SoC floor")
+        ax.set_ylabel(label)
+        _grid(ax)
+        _time_axis(ax, flown.time_h)
+        ax.legend(loc="upper left", fontsize=8)
+        _set_title(ax, f"{label.split(' [')[0]}: each plan (colour) and the flight (black)")
+    _title(fig, scenario, "replanned flight", flown)
     return fig
