@@ -18,6 +18,7 @@ import stat
 import tempfile
 import threading
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -230,7 +231,9 @@ def save_schedule(path, schedule, **extra):
 
 
 STAGING_PREFIX = ".aether-staging-"
-# every file an Aether command writes into its output folder
+MANIFEST = ".aether-run.json"  # every run writes it: the names of its files
+# every file an Aether command writes into its output folder (what a folder of a run made
+# before manifests holds)
 RUN_FILES = (
     "best.json", "metrics.json", "trajectory.csv", "convergence.csv", "compare.json", "flight.tlog",
     "fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png",
@@ -250,17 +253,44 @@ def _nearest_existing(path):
     return path
 
 
-def _run_state(out, names=()):
-    """What of a run ``out`` holds: (name, inode, mtime, size) of each of its files, () when
-    it holds none or does not exist. A run that finds it changed at commit was raced."""
-    state = []
-    for name in sorted(set(RUN_FILES) | set(names)):
+def _manifest_names(out):
+    """The file names the manifest in ``out`` lists (none when it is missing or unreadable)."""
+    try:
+        doc = parse_json(read_input(Path(out) / MANIFEST, text=True), MANIFEST)
+    except InputError:
+        return set()
+    files = doc.get("files") if isinstance(doc, dict) else None
+    if not isinstance(files, list):
+        return set()
+    return {f for f in files if isinstance(f, str) and f and f == os.path.basename(f) and not f.startswith(".")}
+
+
+class FolderState(NamedTuple):
+    """The Aether run an output folder holds, as a run saw it at its check."""
+
+    names: tuple  # the names looked for: RUN_FILES, the manifest's, the run's own, MANIFEST
+    files: tuple  # (name, inode, mtime [ns], size) of those present
+
+    @property
+    def run(self):
+        """Names of the files of the run the folder holds (the manifest aside)."""
+        return [f[0] for f in self.files if f[0] != MANIFEST]
+
+
+def _folder_state(out, names=()):
+    """The run ``out`` holds; a run that finds it changed when it commits was raced."""
+    out = Path(out)
+    look = set(RUN_FILES) | set(names) | {MANIFEST}
+    if out.is_dir():
+        look |= _manifest_names(out)
+    files = []
+    for name in sorted(look):
         try:
-            st = os.stat(Path(out) / name)
+            st = os.lstat(out / name)
         except (FileNotFoundError, NotADirectoryError):
             continue
-        state.append((name, st.st_ino, st.st_mtime_ns, st.st_size))
-    return tuple(state)
+        files.append((name, st.st_ino, st.st_mtime_ns, st.st_size))
+    return FolderState(tuple(sorted(look)), tuple(files))
 
 
 _O_DIRECTORY = getattr(os, "O_DIRECTORY", 0)
@@ -346,10 +376,11 @@ def _signals_held(written):
 
 def check_output_dir(out_dir, names, force):
     """Refuse an output folder that cannot be written (below a file, on a read-only or full
-    filesystem, without permission) or that would overwrite files a user already has,
-    unless ``force``; InputError before anything is computed. Returns the state of the
-    folder (``OutputDir(..., expected=)``): a run that finds it changed when it commits
-    fails instead of overwriting another run's files."""
+    filesystem, without permission) or that holds another run, unless ``force``; InputError
+    before anything is computed. A folder holds one run: ``force`` replaces the run there as
+    a whole, and is refused where the folder also holds files that no Aether run writes (a
+    user's files are never lost). Returns the FolderState for ``OutputDir``: a run that
+    finds the folder changed when it commits fails instead of overwriting another run."""
     out = Path(out_dir)
     if not str(out_dir):
         raise InputError("--out: must name a folder")
@@ -358,16 +389,33 @@ def check_output_dir(out_dir, names, force):
         raise InputError(f"{out}: --out exists and is not a folder")
     if not here.is_dir():
         raise InputError(f"{out}: --out is below {here}, which is not a folder")
-    clashes = [n for n in names if (out / n).exists()]
+    try:
+        state = _folder_state(out, names)
+        others = sorted(set(os.listdir(out)) - set(state.names)) if out.is_dir() else []
+    except OSError as exc:
+        raise InputError(f"{out}: --out: cannot read the folder: {_why(exc)}") from None
+    others = [n for n in others if not n.startswith(STAGING_PREFIX)]
+    clashes = [n for n in state.run if n in names]
     if clashes and not force:
         raise InputError(f"{out}: would overwrite {', '.join(clashes)}; choose another --out or pass --force")
+    if state.run and not force:
+        raise InputError(
+            f"{out}: holds another run ({', '.join(state.run)}), and a folder holds one run; "
+            f"choose another --out or pass --force to replace that run"
+        )
+    if state.run and others:
+        shown_others = ", ".join(others[:3]) + (f" and {len(others) - 3} more" if len(others) > 3 else "")
+        raise InputError(
+            f"{out}: --force replaces the run in a folder, and this one also holds {shown_others}, "
+            f"which no Aether run writes; move that away or choose another --out"
+        )
     try:  # the first folder a run makes is made in ``here``: try it now, not after hours of work
         probe, fd = _new_staging(here)
         os.rmdir(probe)
         os.close(fd)
     except OSError as exc:
         raise InputError(f"{out}: --out: cannot make a folder in {here}: {_why(exc)}") from None
-    return _run_state(out, names)
+    return state
 
 
 class OutputDir:
@@ -376,13 +424,14 @@ class OutputDir:
     The staging folder is on the filesystem of ``path``, so the move is a rename: inside
     ``path`` when it exists (it may be a mount point), beside it when it does not. Any
     OSError (a full disk, a read-only filesystem) becomes an InputError and the staging
-    folder is removed. Concurrent runs into one folder: the first to commit wins; a later
-    one finds the folder changed since ``expected`` (check_output_dir's state; default:
-    the state now) and fails without touching it."""
+    folder is removed. The commit replaces the run ``path`` holds as a whole (``expected``,
+    check_output_dir's FolderState; default: the run there now), and writes MANIFEST.
+    Concurrent runs into one folder: the first to commit wins; a later one finds the folder
+    changed since ``expected`` and fails without touching it."""
 
     def __init__(self, path, expected=None):
         self.path = Path(path)
-        self.expected = _run_state(self.path) if expected is None else expected
+        self.expected = _folder_state(self.path) if expected is None else expected
         self._made = []  # parent folders made for ``path``, removed again if the run fails
         self._fd, self.staging = None, None  # the descriptor holds the staging folder's lock
         try:
@@ -435,6 +484,8 @@ class OutputDir:
         )
 
     def commit(self):
+        names = sorted(n for n in os.listdir(self.staging) if n != MANIFEST)
+        self.write(MANIFEST, json_text({"format": "aether-run/1", "files": names}))
         try:
             with _signals_held(self.path):
                 self._move_in()
@@ -455,10 +506,19 @@ class OutputDir:
             self._release()
             return
         with _locked(self.path):
-            if _run_state(self.path, os.listdir(self.staging)) != self.expected:
+            if _folder_state(self.path, self.expected.names).files != self.expected.files:
                 raise self._raced()
-            for item in sorted(self.staging.iterdir()):
-                os.replace(item, self.path / item.name)
+            old = {f[0] for f in self.expected.files}
+            new = sorted(os.listdir(self.staging), key=lambda n: n == MANIFEST)  # the manifest last
+            for name in new:
+                if name not in old and os.path.lexists(self.path / name):
+                    self.discard()
+                    raise InputError(f"{self.path}: would overwrite {name}, which is not a file of an Aether run")
+            for name in new:
+                os.replace(self.staging / name, self.path / name)
+            for name in sorted(old - set(new)):  # the old run's files this run does not write
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(self.path / name)
             self.staging.rmdir()
         self._release()
 

@@ -334,17 +334,19 @@ def test_out_that_is_a_mount_point_is_written_and_rewritten(tmp_path, tmpfs, cap
     is a rename, not a copy across devices."""
     mnt = tmpfs("mnt")
     assert cli(optimize, ["--out", mnt, "--no-figures", *FAST], capsys)[0] == 0
-    assert entries(mnt) == sorted(["best.json", "convergence.csv", "metrics.json", "trajectory.csv"])
+    plan = [storage.MANIFEST, "best.json", "convergence.csv", "metrics.json", "trajectory.csv"]
+    assert entries(mnt) == plan
     before = (mnt / "best.json").read_bytes()
     assert cli(optimize, ["--out", mnt, "--no-figures", "--seed", "4", "--force", *FAST], capsys)[0] == 0
-    assert (mnt / "best.json").read_bytes() != before and not [n for n in os.listdir(mnt) if n.startswith(".")]
+    assert (mnt / "best.json").read_bytes() != before and entries(mnt) == plan
 
 
 # --- two runs into one folder -----------------------------------------------------------------
 
 
 def hidden(*folders):
-    return [p.name for folder in folders for p in folder.iterdir() if p.name.startswith(".")]
+    """Hidden entries but a run's manifest: staging folders left behind."""
+    return [p.name for f in folders for p in f.iterdir() if p.name.startswith(".") and p.name != storage.MANIFEST]
 
 
 @pytest.mark.parametrize("existing", [False, True])
@@ -477,3 +479,66 @@ def test_staging_folders_of_dead_runs_are_cleared_and_live_ones_kept(tmp_path, c
     finally:
         live.discard()
     assert hidden(out, tmp_path) == []
+
+
+# --- a folder holds one run: --force replaces it whole, and never a user's files ----------------
+
+
+def simulate_into(out, schedule_file, capsys, *extra):
+    return cli(simulate, ["--schedule", schedule_file, "--out", out, "--no-figures", "--quiet", *extra], capsys)
+
+
+@pytest.mark.parametrize("manifest", [True, False])
+def test_force_replaces_a_fuller_run_as_a_whole(tmp_path, capsys, schedule_file, manifest):
+    """A plan with figures, then a replay without them: the folder holds the replay alone
+    (it held the plan's best.json, convergence.csv and figures beside the replay's metrics).
+    Without a manifest (a folder of an older run), the names Aether writes are the run."""
+    out = tmp_path / "run"
+    assert cli(optimize, ["--out", out, *FAST], capsys)[0] == 0
+    assert {"best.json", "convergence.csv", "fig1_convergence.png"} <= set(entries(out))
+    if not manifest:
+        (out / storage.MANIFEST).unlink()
+    status, _, err = simulate_into(out, schedule_file, capsys, "--force")
+    assert status == 0, err
+    assert entries(out) == [storage.MANIFEST, "metrics.json", "trajectory.csv"]
+    assert json.loads((out / storage.MANIFEST).read_text())["files"] == ["metrics.json", "trajectory.csv"]
+
+
+def test_force_is_refused_where_the_folder_also_holds_a_users_files(tmp_path, capsys, schedule_file):
+    out = tmp_path / "run"
+    assert cli(optimize, ["--out", out, "--no-figures", *FAST], capsys)[0] == 0
+    (out / "notes.txt").write_text("mine")
+    before = {name: (out / name).read_bytes() for name in entries(out)}
+    status, _, err = simulate_into(out, schedule_file, capsys, "--force")
+    assert_one_line_error(
+        status, err, f"{out}: --force replaces the run in a folder, and this one also holds notes.txt"
+    )
+    assert {name: (out / name).read_bytes() for name in entries(out)} == before
+
+
+def test_a_folder_with_another_run_needs_force_even_without_a_clash(tmp_path, capsys, schedule_file):
+    out = tmp_path / "run"
+    assert cli(optimize, ["--out", out, "--no-figures", *FAST], capsys)[0] == 0
+    for name in ("metrics.json", "trajectory.csv"):  # what a replay writes: no name in common now
+        (out / name).unlink()
+    status, _, err = simulate_into(out, schedule_file, capsys)
+    assert_one_line_error(status, err, f"{out}: holds another run (best.json, convergence.csv)", "--force")
+
+
+def test_a_run_goes_beside_a_users_files_and_keeps_them(tmp_path, capsys, schedule_file):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert simulate_into(out, schedule_file, capsys)[0] == 0
+    assert entries(out) == [storage.MANIFEST, "metrics.json", "notes.txt", "trajectory.csv"]
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_a_commit_never_overwrites_a_file_that_is_not_a_runs(tmp_path):
+    """The last guard, for a writer whose names the check did not see."""
+    (tmp_path / "notes.txt").write_text("mine")
+    out = storage.OutputDir(tmp_path)
+    out.write("notes.txt", "theirs")
+    with pytest.raises(InputError, match="would overwrite notes.txt, which is not a file of an Aether run"):
+        out.commit()
+    assert entries(tmp_path) == ["notes.txt"] and (tmp_path / "notes.txt").read_text() == "mine"
