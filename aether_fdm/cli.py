@@ -419,6 +419,7 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
         truth_seed=getattr(args, "truth_seed", 0),
         seed=seed,
         closed_loop=closed_loop,
+        hours=getattr(args, "hours", None) or schedule.duration_h,
     )
 
 

@@ -156,7 +156,8 @@ def read_plans(path, scenario=None):
 
 
 class Replanner:
-    """Receding-horizon control (see the module doc): a command source that replans."""
+    """Receding-horizon control (see the module doc): a command source that replans, every
+    ``every_h`` until the flight's end (``hours`` after the start, default the mission's)."""
 
     def __init__(
         self,
@@ -170,6 +171,7 @@ class Replanner:
         seed=0,
         closed_loop=None,
         planner=optimize_schedule,
+        hours=None,
     ):
         check_replanning(scenario, every_h, horizon_h)
         self.scenario = scenario
@@ -183,6 +185,7 @@ class Replanner:
         self.planner = planner
         self.flight_start_h = scenario.mission.start_time_h
         self.mission_end_h = self.flight_start_h + scenario.mission.duration_h
+        self.flight_end_h = self.flight_start_h + (scenario.mission.duration_h if hours is None else float(hours))
         opt = scenario.optimizer
         self.iterations, self.refine_rounds = opt.replan_iterations, opt.replan_refine_rounds
         # the plan made before take-off: the reference whose SoC the terminal cost asks for
@@ -204,7 +207,7 @@ class Replanner:
         return self.current.schedule
 
     def due(self, t_s):
-        return t_s >= self.next_s - EPS_S and self.flight_start_h + t_s / 3600.0 < self.mission_end_h - 1e-9
+        return t_s >= self.next_s - EPS_S and self.flight_start_h + t_s / 3600.0 < self.flight_end_h - 1e-9
 
     def command(self, t_s, state):
         """The command at ``t_s`` after the flight's start; replans first when it is time."""
