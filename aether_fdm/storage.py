@@ -237,7 +237,7 @@ MANIFEST = ".aether-run.json"  # every run writes it: the names of its files
 RUN_FILES = (
     "best.json", "metrics.json", "trajectory.csv", "convergence.csv", "compare.json", "flight.tlog",
     "fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png",
-    "fig5_compare.png", "fig6_truths.png",
+    "fig5_compare.png", "fig6_truths.png", "fig7_replans.png", "plans.jsonl",
 )  # fmt: skip
 
 
@@ -425,13 +425,14 @@ class OutputDir:
     ``path`` when it exists (it may be a mount point), beside it when it does not. Any
     OSError (a full disk, a read-only filesystem) becomes an InputError and the staging
     folder is removed. The commit replaces the run ``path`` holds as a whole (``expected``,
-    check_output_dir's FolderState; default: the run there now), and writes MANIFEST.
+    the FolderState check_output_dir returned; without it, ``path`` must hold no run), and
+    writes MANIFEST.
     Concurrent runs into one folder: the first to commit wins; a later one finds the folder
     changed since ``expected`` and fails without touching it."""
 
     def __init__(self, path, expected=None):
         self.path = Path(path)
-        self.expected = _folder_state(self.path) if expected is None else expected
+        self.expected = check_output_dir(self.path, (), force=False) if expected is None else expected
         self._made = []  # parent folders made for ``path``, removed again if the run fails
         self._fd, self.staging = None, None  # the descriptor holds the staging folder's lock
         try:

@@ -51,7 +51,7 @@ def main(argv=None):
     scenario, schedule = schedule_inputs(args)
     scenario = apply_weather_options(scenario, args)
     out_dir = args.out or default_out(scenario.name, "validate")
-    check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
+    expected = check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
     from .validation import validate_schedule
 
     truth = scenario.weather.truth(args.truth_seed)
@@ -63,7 +63,7 @@ def main(argv=None):
         "kinematic": v.kinematic_metrics,
         "fdm": {**v.metrics, **v.fdm_metrics},
     }
-    with OutputDir(out_dir) as out:
+    with OutputDir(out_dir, expected) as out:
         out.write("compare.json", json_text(v.report))
         out.write("metrics.json", json_text(metrics))
         if not args.no_figures:

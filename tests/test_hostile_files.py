@@ -11,6 +11,7 @@ import pytest
 
 import aether_fdm.optimize as optimize
 import aether_fdm.simulate as simulate
+import aether_fdm.validate as validate
 from aether_fdm import storage
 from aether_fdm.cli import run
 from aether_fdm.errors import InputError
@@ -349,27 +350,40 @@ def hidden(*folders):
     return [p.name for f in folders for p in f.iterdir() if p.name.startswith(".") and p.name != storage.MANIFEST]
 
 
-@pytest.mark.parametrize("existing", [False, True])
-def test_a_run_that_finds_another_runs_files_at_commit_fails_and_keeps_them(tmp_path, capsys, monkeypatch, existing):
+def racer_argv(command, out, seed, schedule):
+    if command is optimize:
+        return ["--out", out, "--seed", seed, "--no-figures", *FAST]
+    return ["--schedule", schedule, "--out", out, "--seed", seed, "--hours", "0.02", "--no-figures", "--quiet"]
+
+
+def contents(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+
+@pytest.mark.parametrize("command", [optimize, validate], ids=["optimize", "validate"])
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
+def test_a_run_that_finds_another_runs_files_at_commit_fails_and_keeps_them(
+    tmp_path, capsys, monkeypatch, schedule_file, command, existing
+):
     """The rival starts and finishes while this run is about to move its files in."""
     out = tmp_path / "run"
     if existing:
         out.mkdir()
     real_commit = storage.OutputDir.commit
-    rivals = []
+    rival = {}
 
     def commit_after_a_rival(self):
-        if not rivals:  # this run's commit: the rival runs first (its own commit is the real one)
-            rivals.append("running")
-            rivals.append(run(optimize.main, ["--out", str(out), "--seed", "7", "--no-figures", *FAST]))
+        if not rival:  # this run's commit: the rival runs first (its own commit is the real one)
+            rival["status"] = "running"
+            rival["status"] = run(command.main, [str(a) for a in racer_argv(command, out, 7, schedule_file)])
+            rival["files"] = contents(out)
         return real_commit(self)
 
     monkeypatch.setattr(storage.OutputDir, "commit", commit_after_a_rival)
-    status, _, err = cli(optimize, ["--out", out, "--seed", "3", "--no-figures", *FAST], capsys)
-    assert rivals == ["running", 0]
+    status, _, err = cli(command, racer_argv(command, out, 3, schedule_file), capsys)
+    assert rival["status"] in (0, 4)  # validate: 4 when the schedule does not survive 6-DoF
     assert_one_line_error(status, err, f"{out}: another run wrote into --out while this one worked")
-    assert json.loads((out / "best.json").read_text())["seed"] == 7
-    assert hidden(out, tmp_path) == []
+    assert contents(out) == rival["files"] and hidden(out, tmp_path) == []
 
 
 def test_two_runs_started_together_into_one_new_folder(tmp_path):
@@ -542,3 +556,27 @@ def test_a_commit_never_overwrites_a_file_that_is_not_a_runs(tmp_path):
     with pytest.raises(InputError, match="would overwrite notes.txt, which is not a file of an Aether run"):
         out.commit()
     assert entries(tmp_path) == ["notes.txt"] and (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_force_replaces_the_run_its_check_saw_not_one_written_since(tmp_path, capsys, monkeypatch, schedule_file):
+    """validate --force over run X; while it flies, another run replaces X with Y: Y is not
+    what --force was given for, so the validation fails and Y is kept."""
+    import aether_fdm.validation as validation
+
+    out = tmp_path / "run"
+    assert cli(optimize, ["--out", out, "--seed", "1", "--no-figures", *FAST], capsys)[0] == 0
+    real_validate, rival = validation.validate_schedule, {}
+
+    def validate_while_a_rival_writes(*args, **kwargs):
+        rival["status"] = run(optimize.main, ["--out", str(out), "--seed", "2", "--force", "--no-figures", *FAST])
+        rival["files"] = contents(out)
+        return real_validate(*args, **kwargs)
+
+    monkeypatch.setattr(validation, "validate_schedule", validate_while_a_rival_writes)
+    status, _, err = cli(validate, [*racer_argv(validate, out, 3, schedule_file), "--force"], capsys)
+    assert rival["status"] == 0
+    assert_one_line_error(status, err, f"{out}: another run wrote into --out while this one worked")
+    assert contents(out) == rival["files"] and json.loads((out / "best.json").read_text())["seed"] == 2
+    monkeypatch.setattr(validation, "validate_schedule", real_validate)
+    assert cli(validate, [*racer_argv(validate, out, 3, schedule_file), "--force"], capsys)[0] in (0, 4)
+    assert entries(out) == [storage.MANIFEST, "compare.json", "metrics.json"]
