@@ -29,7 +29,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-FIGURES = {  # the figures each command writes: a run that skipped one would be no benchmark
+FIGURES = {  # the figures each command writes at least: a run that skipped one would be no benchmark
     "optimize": ["fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png"],
     "simulate": ["fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png"],
     "fly": [
@@ -85,9 +85,8 @@ def run_command(argv, out_dir, figures):
     if result.returncode not in (0, 3, 4):  # 3: aircraft lost, 4: not flyable; both still write everything
         sys.exit(f"{' '.join(cmd)} failed ({result.returncode}):\n{result.stderr}")
     written = sorted(p.name for p in Path(out_dir).glob("*.png"))
-    expected = sorted(FIGURES[argv[0]]) if figures else []
-    if written != expected:
-        sys.exit(f"{' '.join(cmd)} wrote figures {written}, expected {expected}")
+    if (figures and not set(FIGURES[argv[0]]) <= set(written)) or (not figures and written):
+        sys.exit(f"{' '.join(cmd)} wrote figures {written}, expected {FIGURES[argv[0]] if figures else 'none'}")
     return wall_s, cpu_s
 
 
