@@ -297,9 +297,12 @@ def write_outputs(
     figures=True,
     extra_figures=None,
     csv_every=1,
+    expected=None,
 ):
     """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
-    ``extra_figures()`` returns more {name: figure} when figures are drawn."""
+    ``extra_figures()`` returns more {name: figure} when figures are drawn. ``expected`` is
+    what the command's first check_output_dir saw in ``out_dir``: --force replaces that run,
+    and the write fails if another run wrote there since."""
     figs = {}
     if figures:
         from .plots import figures as make_figures  # matplotlib only when figures are drawn
@@ -309,8 +312,8 @@ def write_outputs(
         if extra_figures is not None:
             figs.update(extra_figures())
     names = list(files) + ["trajectory.csv", "metrics.json"]
-    expected = check_output_dir(out_dir, names + list(figs), force)
-    with OutputDir(out_dir, expected) as out:
+    checked = check_output_dir(out_dir, names + list(figs), force)
+    with OutputDir(out_dir, checked if expected is None else expected) as out:
         for name, text in files.items():
             out.write(name, text)
         out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))

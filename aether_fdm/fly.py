@@ -149,7 +149,7 @@ def main(argv=None):
     from .validation import validate_schedule
 
     names = ["metrics.json", "trajectory.csv", "compare.json", "flight.tlog"]
-    check_output_dir(out_dir, names, args.force)
+    expected = check_output_dir(out_dir, names, args.force)
     closed_loop = False if args.open_loop else scenario.mission.closed_loop
     hours = schedule.duration_h if args.hours is None else args.hours
     # the kinematic replays first: the path planned on the forecast is the mission the vehicle
@@ -271,6 +271,7 @@ def main(argv=None):
         figures=not args.no_figures,
         extra_figures=comparison_figure,
         csv_every=every,
+        expected=expected,
     )
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"

@@ -111,7 +111,7 @@ def main(argv=None):
 
     risk = parse_risk(args.risk)
     out_dir = args.out or default_out(scenario.name, "plan")
-    check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
+    expected = check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -181,6 +181,7 @@ def main(argv=None):
         plan=plan,
         figures=not args.no_figures,
         extra_figures=truth_figure,
+        expected=expected,
     )
     if not args.quiet:
         against = f", against {plan.members} members ({plan.risk})" if plan.members > 1 else ""

@@ -558,25 +558,34 @@ def test_a_commit_never_overwrites_a_file_that_is_not_a_runs(tmp_path):
     assert entries(tmp_path) == ["notes.txt"] and (tmp_path / "notes.txt").read_text() == "mine"
 
 
-def test_force_replaces_the_run_its_check_saw_not_one_written_since(tmp_path, capsys, monkeypatch, schedule_file):
-    """validate --force over run X; while it flies, another run replaces X with Y: Y is not
-    what --force was given for, so the validation fails and Y is kept."""
+@pytest.mark.parametrize("command", ["optimize", "fly", "validate"])
+def test_force_replaces_the_run_its_check_saw_not_one_written_since(
+    tmp_path, capsys, monkeypatch, schedule_file, command
+):
+    """--force over run X; while the command computes, another run replaces X with Y: Y is
+    not what --force was given for, so the command fails and Y is kept."""
+    import aether_fdm.fly as fly
     import aether_fdm.validation as validation
 
+    module = {"optimize": optimize, "fly": fly, "validate": validate}[command]
+    where, name = (optimize, "optimize_schedule") if command == "optimize" else (validation, "validate_schedule")
     out = tmp_path / "run"
+    argv = racer_argv(module, out, 3, schedule_file) + ["--force"]
     assert cli(optimize, ["--out", out, "--seed", "1", "--no-figures", *FAST], capsys)[0] == 0
-    real_validate, rival = validation.validate_schedule, {}
+    real, rival = getattr(where, name), {}
 
-    def validate_while_a_rival_writes(*args, **kwargs):
-        rival["status"] = run(optimize.main, ["--out", str(out), "--seed", "2", "--force", "--no-figures", *FAST])
-        rival["files"] = contents(out)
-        return real_validate(*args, **kwargs)
+    def compute_while_a_rival_writes(*args, **kwargs):
+        if not rival:  # the rival's own computing (optimize's) is the real one
+            rival["status"] = "running"
+            rival["status"] = run(optimize.main, ["--out", str(out), "--seed", "2", "--force", "--no-figures", *FAST])
+            rival["files"] = contents(out)
+        return real(*args, **kwargs)
 
-    monkeypatch.setattr(validation, "validate_schedule", validate_while_a_rival_writes)
-    status, _, err = cli(validate, [*racer_argv(validate, out, 3, schedule_file), "--force"], capsys)
+    monkeypatch.setattr(where, name, compute_while_a_rival_writes)
+    status, _, err = cli(module, argv, capsys)
     assert rival["status"] == 0
     assert_one_line_error(status, err, f"{out}: another run wrote into --out while this one worked")
     assert contents(out) == rival["files"] and json.loads((out / "best.json").read_text())["seed"] == 2
-    monkeypatch.setattr(validation, "validate_schedule", real_validate)
-    assert cli(validate, [*racer_argv(validate, out, 3, schedule_file), "--force"], capsys)[0] in (0, 4)
-    assert entries(out) == [storage.MANIFEST, "compare.json", "metrics.json"]
+    monkeypatch.setattr(where, name, real)
+    assert cli(module, argv, capsys)[0] in (0, 4)  # 4: validate's verdict that it does not survive 6-DoF
+    assert "best.json" in entries(out) if command == "optimize" else "best.json" not in entries(out)
