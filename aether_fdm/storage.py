@@ -1,7 +1,11 @@
-"""Files: atomic writes, the output folder, schedule JSON, trajectory and convergence CSV.
+"""Files: the reader of user-named files, atomic writes, the output folder, schedule JSON,
+trajectory and convergence CSV.
 
-An output folder is filled in a hidden staging folder beside it and moved into place
-only when every file is written, so a failed run leaves no half-written outputs.
+An output folder is filled in a hidden staging folder (inside it when it exists, else
+beside it) and moved into place only when every file is written, so a failed, interrupted
+or terminated run leaves no half-written outputs. A folder holds one run, listed in its
+MANIFEST; --force replaces that run as a whole and never touches files that are not a
+run's. Limits on what is read are in INPUT_LIMITS.
 """
 
 import contextlib
@@ -289,7 +293,8 @@ def _folder_state(out, names=()):
             st = os.lstat(out / name)
         except (FileNotFoundError, NotADirectoryError):
             continue
-        files.append((name, st.st_ino, st.st_mtime_ns, st.st_size))
+        if not stat.S_ISDIR(st.st_mode):  # a folder is nobody's output file: never replaced
+            files.append((name, st.st_ino, st.st_mtime_ns, st.st_size))
     return FolderState(tuple(sorted(look)), tuple(files))
 
 
@@ -435,8 +440,9 @@ class OutputDir:
         self.expected = check_output_dir(self.path, (), force=False) if expected is None else expected
         self._made = []  # parent folders made for ``path``, removed again if the run fails
         self._fd, self.staging = None, None  # the descriptor holds the staging folder's lock
+        self._inside = self.path.is_dir()  # staged inside an existing folder, else beside it
         try:
-            if self.path.is_dir():
+            if self._inside:
                 parent = self.path
             else:
                 parent = self.path.parent
@@ -496,7 +502,7 @@ class OutputDir:
         return self.path
 
     def _move_in(self):
-        if self.staging.parent != self.path:  # a new folder: one rename, refused onto another run's
+        if not self._inside:  # a new folder: one rename, refused onto another run's
             try:
                 os.rename(self.staging, self.path)
             except OSError as exc:

@@ -589,3 +589,13 @@ def test_force_replaces_the_run_its_check_saw_not_one_written_since(
     monkeypatch.setattr(where, name, real)
     assert cli(module, argv, capsys)[0] in (0, 4)  # 4: validate's verdict that it does not survive 6-DoF
     assert "best.json" in entries(out) if command == "optimize" else "best.json" not in entries(out)
+
+
+def test_a_folder_named_like_an_output_is_never_replaced(tmp_path, capsys, schedule_file):
+    out = tmp_path / "run"
+    (out / "metrics.json").mkdir(parents=True)
+    (out / "metrics.json" / "mine.txt").write_text("mine")
+    for extra in ((), ("--force",)):
+        status, _, err = simulate_into(out, schedule_file, capsys, *extra)
+        assert_one_line_error(status, err, f"{out}: would overwrite metrics.json, which is not a file of an Aether run")
+    assert entries(out) == ["metrics.json"] and (out / "metrics.json" / "mine.txt").read_text() == "mine"
