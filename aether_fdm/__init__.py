@@ -16,17 +16,15 @@ time in hours from local midnight. Angles inside are radians, degrees only in fi
 
 __version__ = "0.1.0"
 
-import os as _os
-
 import numba as _numba
 
-# Compiled kernels are cached per release: a cache left by another version could name
-# classes that no longer exist, and numba fails while reading such an index. (A cache
-# folder the user chose, NUMBA_CACHE_DIR, is kept.)
+from ._cache import numba_cache_dir as _numba_cache_dir
+
+# Compiled kernels are cached per release and per source (a cache left by other sources could
+# name classes that no longer exist, or hold a kernel built with an old physics function). A
+# cache folder the user chose, NUMBA_CACHE_DIR, is kept.
 if not _numba.config.CACHE_DIR:
-    _numba.config.CACHE_DIR = _os.path.join(
-        _os.environ.get("XDG_CACHE_HOME") or _os.path.expanduser("~/.cache"), "aether_fdm", f"numba-{__version__}"
-    )
+    _numba.config.CACHE_DIR = _numba_cache_dir(__version__)
 
 from .errors import InputError
 from .kinematics import fly_swarm, simulate_schedule

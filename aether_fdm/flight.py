@@ -216,7 +216,7 @@ def fly(
             solar_w = solar_power_w(scenario.sun, t_h)
             motor_w = r[R["motor_w"]]
             out_w = motor_w + air.avionics_power_w
-            energy_next, curt_w, loss_w, unserved_w = battery_step(bat, energy, solar_w, out_w, tick_h)
+            energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(bat, energy, solar_w, out_w, tick_h)
 
             row = record[k]
             row[_DIRECT_COLS] = np.take(r, _DIRECT_READ) * _DIRECT_SCALE
@@ -230,6 +230,7 @@ def fly(
             row[c["solar_w"]], row[c["prop_w"]], row[c["motor_w"]], row[c["out_w"]] = solar_w, motor_w, motor_w, out_w
             row[c["curtailed_w"]], row[c["loss_w"]], row[c["unserved_w"]] = curt_w, loss_w, unserved_w
             row[c["energy_wh"]], row[c["soc"]] = energy, energy / bat.capacity_wh
+            row[c["pack_voltage_v"]], row[c["pack_current_a"]] = volt, amp
             row[c["alpha"]], row[c["beta"]], row[c["segment"]] = alpha, beta, seg
             row[c["airspeed_cmd_mps"]], row[c["heading_cmd_rad"]], row[c["pitch_cmd_rad"]] = v_c, psi_c, th_c
             row[c["power_available"]] = power_available

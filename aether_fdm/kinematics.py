@@ -97,7 +97,7 @@ def _fly(
                 rho, z_last = density_scalar(z), z
             cl, cd, drag, prop_w, out_w = flight_power_cs(airframe, rho, v, cos_theta, sin_theta)
             solar_w = solar[k]
-            energy_next, curt_w, loss_w, unserved_w = battery_step(battery, energy, solar_w, out_w, dt_h)
+            energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(battery, energy, solar_w, out_w, dt_h)
             dist = math.sqrt(x * x + y * y)
             soc = energy / battery.capacity_wh
             dist_max = max(dist_max, dist)
@@ -112,13 +112,8 @@ def _fly(
                 row[tr.C_RHO], row[tr.C_CL], row[tr.C_CD], row[tr.C_DRAG] = rho, cl, cd, drag
                 row[tr.C_SOLAR], row[tr.C_PROP], row[tr.C_OUT] = solar_w, prop_w, out_w
                 row[tr.C_CURT], row[tr.C_LOSS], row[tr.C_UNSERVED] = curt_w, loss_w, unserved_w
-                row[tr.C_ENERGY], row[tr.C_SOC], row[tr.C_ALPHA], row[tr.C_BETA], row[tr.C_SEG] = (
-                    energy,
-                    soc,
-                    alpha,
-                    beta,
-                    seg,
-                )
+                row[tr.C_ENERGY], row[tr.C_SOC], row[tr.C_SEG] = energy, soc, seg
+                row[tr.C_ALPHA], row[tr.C_BETA], row[tr.C_VOLT], row[tr.C_AMP] = alpha, beta, volt, amp
             if k == n_steps:
                 break
             # Time integrals over [t_k, t_k + dt) (left Riemann sums).

@@ -19,7 +19,7 @@ from typing import NamedTuple
 from . import winds
 from .aerodynamics import Airframe, stall_speed_mps
 from .atmosphere import pressure_pa
-from .battery import Battery
+from .battery import OCV_CURVES, Battery, pack
 from .errors import InputError
 from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
@@ -41,6 +41,8 @@ UNITS = {
     "1/s": ("shear", 1.0), "m/s/km": ("shear", 1e-3),
     "rad/m": ("gain", 1.0), "deg/m": ("gain", math.pi / 180),
     "Hz": ("frequency", 1.0),
+    "Ah": ("charge", 1.0), "mAh": ("charge", 1e-3),
+    "ohm": ("resistance", 1.0), "mohm": ("resistance", 1e-3),
 }  # fmt: skip
 
 # Kinds of entry that are not physical quantities.
@@ -52,6 +54,11 @@ OPTIONAL = {
     "description",
     "base",
     "battery.capacity",
+    "battery.chemistry",
+    "battery.cells_series",
+    "battery.cell_capacity",
+    "battery.cell_resistance",
+    "battery.usable_fraction",
     "battery.cell_mass",
     "battery.specific_energy",
     "solar.sunrise",
@@ -84,6 +91,8 @@ SCHEMA = {
         "capacity": ("energy", "Wh"), "cell_mass": ("mass", "kg"), "specific_energy": ("specific_energy", "Wh/kg"),
         "initial_soc": ("fraction", "1"), "min_soc": ("fraction", "1"),
         "charge_efficiency": ("fraction", "1"), "discharge_efficiency": ("fraction", "1"),
+        "chemistry": (TEXT, None), "cells_series": (INTEGER, None), "cell_capacity": ("charge", "Ah"),
+        "cell_resistance": ("resistance", "ohm"), "usable_fraction": ("fraction", "1"),
     },
     "solar": {
         "model": (TEXT, None), "panel_area": ("area", "m2"), "panel_efficiency": ("fraction", "1"),
@@ -698,6 +707,40 @@ def _battery_capacity(label, values):
     raise InputError(f"{label}: battery.capacity: give either capacity, or cell_mass and specific_energy")
 
 
+PACK_KEYS = ("chemistry", "cells_series", "cell_capacity", "cell_resistance")
+
+
+def _battery(label, values, cells_wh):
+    """The [battery] section: an ideal store, or a pack of cells (every PACK_KEYS given) whose
+    usable capacity is usable_fraction of the cells' energy ``cells_wh``."""
+    v = values.get
+    given = [k for k in PACK_KEYS if f"battery.{k}" in values]
+    usable = v("battery.usable_fraction", 1.0)
+    if not 0.3 <= usable <= 1.0:
+        raise InputError(f"{label}: battery.usable_fraction: must be in [30, 100] %")
+    common = (usable * cells_wh, v("battery.initial_soc"), v("battery.min_soc"), v("battery.charge_efficiency"),
+              v("battery.discharge_efficiency"))  # fmt: skip
+    if not given:
+        return Battery(*common, usable_fraction=usable)
+    missing = [k for k in PACK_KEYS if k not in given]
+    if missing:
+        raise InputError(f"{label}: battery.{missing[0]}: missing (a pack needs {', '.join(PACK_KEYS)})")
+    chemistry = v("battery.chemistry")
+    if chemistry not in OCV_CURVES:
+        known = ", ".join(f'"{c}"' for c in OCV_CURVES)
+        raise InputError(f'{label}: battery.chemistry: unknown chemistry "{chemistry}" (known: {known})')
+    checks = [
+        ("cells_series", 1 <= v("battery.cells_series") <= 1000, "must be in [1, 1000]"),
+        ("cell_capacity", 0.01 <= v("battery.cell_capacity") <= 1000, "must be in [0.01, 1000] Ah"),
+        ("cell_resistance", 0 <= v("battery.cell_resistance") <= 1.0, "must be in [0, 1] ohm"),
+    ]
+    for key, ok, why in checks:
+        if not ok:
+            raise InputError(f"{label}: battery.{key}: {why}")
+    return pack(*common, chemistry, v("battery.cells_series"), v("battery.cell_resistance"), v("battery.cell_capacity"),
+                usable)  # fmt: skip
+
+
 def _mass_budget(label, values):
     """The optional [mass] budget: every item, adding up to aircraft.mass, the battery item
     equal to battery.cell_mass, and the panels fitting on the wing."""
@@ -760,13 +803,7 @@ def load_scenario(name_or_path="seed"):
         name=v("name"),
         description=v("description", ""),
         airframe=airframe,
-        battery=Battery(
-            capacity_wh,
-            v("battery.initial_soc"),
-            v("battery.min_soc"),
-            v("battery.charge_efficiency"),
-            v("battery.discharge_efficiency"),
-        ),
+        battery=_battery(label, values, capacity_wh),
         sun=sun,
         wind=wind,
         station=Station(

@@ -42,6 +42,7 @@ TRAJECTORY_COLUMNS = (
     ("p_curtailed_w", "curtailed_w", 1.0), ("p_loss_w", "loss_w", 1.0), ("p_unserved_w", "unserved_w", 1.0),
     ("energy_kwh", "energy_wh", 1e-3), ("soc_pct", "soc", 100.0), ("guidance_alpha", "alpha", 1.0),
     ("guidance_beta", "beta", 1.0), ("segment", "segment", 1.0),
+    ("pack_voltage_v", "pack_voltage_v", 1.0), ("pack_current_a", "pack_current_a", 1.0),
 )  # fmt: skip
 
 

@@ -33,11 +33,11 @@ CHANNELS = (
     "ground_north_mps", "ground_east_mps", "climb_mps", "wind_north_mps", "wind_east_mps",
     "density_kgpm3", "cl", "cd", "drag_n",
     "solar_w", "prop_w", "out_w", "curtailed_w", "loss_w", "unserved_w",
-    "energy_wh", "soc", "alpha", "beta", "segment",
+    "energy_wh", "soc", "alpha", "beta", "segment", "pack_voltage_v", "pack_current_a",
 )  # fmt: skip
 (C_TIME, C_X, C_Y, C_Z, C_DIST, C_V, C_PSI, C_THETA, C_VN, C_VE, C_VZ, C_WN, C_WE,
  C_RHO, C_CL, C_CD, C_DRAG, C_SOLAR, C_PROP, C_OUT, C_CURT, C_LOSS, C_UNSERVED,
- C_ENERGY, C_SOC, C_ALPHA, C_BETA, C_SEG) = range(len(CHANNELS))  # fmt: skip
+ C_ENERGY, C_SOC, C_ALPHA, C_BETA, C_SEG, C_VOLT, C_AMP) = range(len(CHANNELS))  # fmt: skip
 
 # The channels a 6-DoF flight records after CHANNELS.
 FDM_EXTRA = (

@@ -48,7 +48,8 @@ def test_stall_aware_plan_never_flies_below_the_floor(seed):
 def test_zephyr_class_mass_and_energy_budgets_add_up(zephyr):
     masses = dict(zephyr.mass_budget)
     assert sum(masses.values()) == pytest.approx(zephyr.airframe.mass_kg) == pytest.approx(75.0)
-    assert zephyr.battery.capacity_wh == pytest.approx(masses["battery"] * 435.0)
+    # 90 % of the cells' energy is usable (BMS and depth-of-discharge margins)
+    assert zephyr.battery.capacity_wh == pytest.approx(0.9 * masses["battery"] * 435.0)
     assert zephyr.sun.model == GEOMETRIC and zephyr.sun.panel_area_m2 <= zephyr.airframe.wing_area_m2
     assert (zephyr.airframe.mass_kg, zephyr.airframe.wing_area_m2, zephyr.airframe.aspect_ratio) == (75.0, 25.0, 20.0)
     # June at 32.7 N: the day's harvest covers a day of level flight at the stall floor, with margin
