@@ -769,10 +769,19 @@ def _mass_budget(label, values):
     return budget
 
 
-def load_scenario(name_or_path="seed"):
-    """Load a shipped scenario by name (``"seed"``) or a TOML file by path."""
+def load_scenario(name_or_path="seed", overrides=None):
+    """Load a shipped scenario by name (``"seed"``) or a TOML file by path.
+
+    ``overrides`` {"section.key": value} replaces entries as the file would write them
+    (``{"aircraft.cd0": 0.02, "battery.usable_fraction": {"value": 85, "unit": "%"}}``),
+    checked like the file's own; the scenario's name is kept."""
     label, doc = _read_toml(name_or_path)
     tables = _raw_tables(label, doc)
+    for dotted, raw in (overrides or {}).items():
+        section, _, key = str(dotted).rpartition(".")
+        if section not in SCHEMA or key not in SCHEMA[section] or not section:
+            raise InputError(f"{label}: {dotted}: unknown scenario parameter (section.key, e.g. aircraft.cd0)")
+        tables.setdefault(section, {})[key] = raw
     values = {}
     for section, keys in SCHEMA.items():
         for key, (kind, unit) in keys.items():
