@@ -3,7 +3,10 @@
 The replayed vehicle behaves like the live one (docs/mavlink.md): the tlog's latest state
 of every streamed message goes out at the live wall-clock rates, STATUSTEXTs as they come,
 and requests are answered from what the tlog holds (its parameters, mission and fence
-items, AUTOPILOT_VERSION, HOME_POSITION).
+items, AUTOPILOT_VERSION, HOME_POSITION). A replanned flight's tlog announces each new
+mission (a MISSION_COUNT with its opaque id, then its items): the replay serves each from
+the record that announced it, so the mission a ground station downloads is always the one
+the replayed MISSION_CURRENT names, as it was in flight.
 """
 
 import argparse
@@ -40,39 +43,85 @@ def parser():
     return p
 
 
-def vehicle_info(tlog):
-    """VehicleInfo from what a tlog holds (the last value of each parameter, its mission items)."""
+MISSION_KINDS = ("MISSION_COUNT", "MISSION_ITEM_INT")
+
+
+def vehicle_system(tlog):
+    """The system id of the tlog's vehicle (its first heartbeat that is not a ground station's), or None."""
+    from .mavlink.messages import mavlink
+
+    for _, msg in tlog.decode({mavlink.MAVLINK_MSG_ID_HEARTBEAT}):
+        if msg.type != mavlink.MAV_TYPE_GCS:
+            return msg.get_srcSystem()
+    return None
+
+
+def vehicle_info(tlog, system=None):
+    """VehicleInfo of the start of a tlog: the last value of each parameter, the first mission
+    of each type it announced (MISSION_COUNT and items: its opaque id too), or else the items it
+    holds of that type (older tlogs, other tools'); only ``system``'s messages when given."""
     from .mavlink import VehicleInfo, autopilot_version
     from .mavlink.messages import mavlink
-    from .mavlink.vehicle import mission_items
+    from .mavlink.vehicle import MissionLog
 
     ids = {
         mavlink.MAVLINK_MSG_ID_PARAM_VALUE,
+        mavlink.MAVLINK_MSG_ID_MISSION_COUNT,
         mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
         mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
         mavlink.MAVLINK_MSG_ID_HOME_POSITION,
     }
-    params, items, version, home = {}, [], None, None
+    params, version, home = {}, None, None
+    log, missions, mission_ids = MissionLog(), {}, {}
     for _, msg in tlog.decode(ids):
+        if system is not None and msg.get_srcSystem() != system:
+            continue
         kind = msg.get_type()
         if kind == "PARAM_VALUE":
             params[msg.param_id] = (msg.param_index, float(msg.param_value))
-        elif kind == "MISSION_ITEM_INT":
-            items.append(msg)
+        elif kind in MISSION_KINDS:
+            plan = log.add(msg)
+            if plan is not None and plan[0] not in missions:  # the first of its type: the start's
+                mission_type, items, opaque_id = plan
+                missions[mission_type], mission_ids[mission_type] = items, opaque_id
         elif kind == "AUTOPILOT_VERSION":
             version = msg
         elif home is None:
             home = msg
     ordered = tuple((name, value) for name, (_, value) in sorted(params.items(), key=lambda kv: kv[1][0]))
-    return VehicleInfo(ordered, mission_items(items), version or autopilot_version(), home)
+    missions = {**log.loose_missions(), **missions}
+    return VehicleInfo(ordered, missions, version or autopilot_version(), home, mission_ids)
+
+
+class TextChunks:
+    """STATUSTEXTs as whole texts: one with id 0 is whole, the chunks of an id are whole at the
+    first shorter than 50 characters. A few texts wait at once, each of a bounded length."""
+
+    MAX_WAITING, MAX_CHUNKS = 8, 16
+
+    def __init__(self):
+        self.waiting = {}  # id -> [chunk messages]
+
+    def add(self, msg):
+        if not msg.id:
+            return (msg,)
+        chunks = self.waiting.pop(msg.id, [])[: self.MAX_CHUNKS - 1] + [msg]
+        if len(msg.text) < 50:
+            return tuple(chunks)
+        self.waiting[msg.id] = chunks  # the latest last
+        if len(self.waiting) > self.MAX_WAITING:
+            self.waiting.pop(next(iter(self.waiting)))
+        return None
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
     from .fly import mavlink_settings
     from .mavlink import Vehicle, open_links, read_tlog, stream_rates
-    from .mavlink.telemetry import wait_until
+    from .mavlink.messages import with_extensions
+    from .mavlink.telemetry import text_kind, wait_until
     from .mavlink.tlog import MAX_STEP_S
+    from .mavlink.vehicle import MissionLog
 
     if not args.mavlink:
         raise InputError("--mavlink: give at least one ground station to replay to (e.g. udpout:127.0.0.1:14550)")
@@ -83,7 +132,7 @@ def main(argv=None):
 
     if args.high_latency and not any(True for _ in tlog.decode({mavlink.MAVLINK_MSG_ID_HIGH_LATENCY2})):
         raise InputError(f"{args.tlog}: holds no HIGH_LATENCY2; fly with --high-latency to record them")
-    info = vehicle_info(tlog)
+    info = vehicle_info(tlog, vehicle_system(tlog))
     times, jumps = tlog.timeline()
     if jumps:
         print(
@@ -94,6 +143,7 @@ def main(argv=None):
     vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=rates)
     latest = {}
     source = latest.get
+    missions, texts = MissionLog(), TextChunks()
     t0 = time.monotonic()
     replayed = skipped = 0
     status = 0
@@ -110,9 +160,15 @@ def main(argv=None):
                 wait_until(t0 + last_us / 1e6 / speed, vehicle, source)
             kind = msg.get_type()
             if kind == "STATUSTEXT":
-                vehicle.statustext(msg)
+                whole = texts.add(msg)
+                if whole is not None:
+                    vehicle.statustext(whole, kind=text_kind("".join(m.text for m in whole)))
             elif kind in rates or kind == "HOME_POSITION":
-                latest[kind] = msg
+                latest[kind] = with_extensions(msg)  # MISSION_CURRENT with its plan ids
+            elif kind in MISSION_KINDS:
+                plan = missions.add(msg)
+                if plan is not None:  # a mission the flight announced: served from here on
+                    vehicle.set_mission(*plan)
             replayed += 1
             vehicle.service(source)
         vehicle.flush_text()  # the last STATUSTEXT (flight ended / lost) may still be waiting

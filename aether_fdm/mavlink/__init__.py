@@ -4,8 +4,9 @@
   scalings in one place), the mode mapping, the parameter set and the mission;
 - ``links``: connection strings and non-blocking sockets;
 - ``vehicle``: streams at wall-clock rates and the answers ground stations expect;
-- ``tlog``: the tlog writer (simulated time) and reader;
-- ``telemetry``: the flight's ``on_tick`` hook (pacing, tlog decimation, live vehicle).
+- ``tlog``: the tlog writer (simulated time; in memory or streamed to a file) and reader;
+- ``telemetry``: the flight's ``on_tick`` hook (pacing, tlog decimation, live vehicle) and
+  ``on_plan`` (a plan made in flight becomes the mission).
 
 docs/mavlink.md describes what a ground station sees.
 """
@@ -34,13 +35,15 @@ __all__ = [
 
 def flight_info(scenario, schedule, planned, hours, closed_loop, rate_hz):
     """(VehicleInfo, MissionPlan) of a flight: its parameters, the schedule's planned path
-    (``planned``: the kinematic replay over ``hours``) and the station circle."""
+    (``planned``: the kinematic replay over ``hours``) and the station circle, with their
+    opaque ids."""
     mission = mission_plan(scenario, schedule, planned, hours)
     info = VehicleInfo(
         params=scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz),
         missions={mavlink.MAV_MISSION_TYPE_MISSION: mission.items, mavlink.MAV_MISSION_TYPE_FENCE: mission.fence},
         autopilot_version=autopilot_version(),
         home=home_position(scenario.station),
+        mission_ids=mission.ids(),
     )
     return info, mission
 

@@ -20,8 +20,10 @@ What the vehicle is (see docs/mavlink.md):
 
 import bisect
 import math
+import struct
 import zlib
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
@@ -156,6 +158,120 @@ def heartbeat(custom_mode, status):
 
 def statustext(severity, text):
     return mavlink.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50], 0, 0)
+
+
+STATUSTEXT_CHARS = 50  # STATUSTEXT.text
+MAX_TEXT_CHARS = 200  # a long text is cut here (four chunks)
+
+
+def statustext_chunks(severity, text, text_id):
+    """A text as STATUSTEXT messages: one (id 0) when it fits in 50 characters, else chunks of
+    50 with ``text_id`` (1..65535, unique among the long texts of a flight) and chunk_seq 0, 1 ...
+    A receiver takes a chunk shorter than 50 characters for the last one (MAVLink 2 STATUSTEXT;
+    MAVProxy and QGroundControl join them), so an empty chunk ends a text whose length is a
+    multiple of 50."""
+    data = text.encode("ascii", "replace")
+    if len(data) <= STATUSTEXT_CHARS:
+        return (statustext(severity, text),)
+    if len(data) > MAX_TEXT_CHARS:
+        data = data[: MAX_TEXT_CHARS - 3] + b"..."
+    chunks = [data[i : i + STATUSTEXT_CHARS] for i in range(0, len(data), STATUSTEXT_CHARS)]
+    if len(chunks[-1]) == STATUSTEXT_CHARS:
+        chunks.append(b"")
+    return tuple(mavlink.MAVLink_statustext_message(severity, c, text_id, i) for i, c in enumerate(chunks))
+
+
+# ---------------------------------------------------------------- plan ids (MAVLink 2 extensions)
+# The mission protocol's plan ids (mavlink.io, "Mission Protocol: Detecting Mission/Plan Changes";
+# common.xml since mavlink/mavlink#2012, 2023-11): MISSION_COUNT.opaque_id names the plan a
+# download gets, MISSION_CURRENT.mission_id / fence_id / rally_points_id the plans on the vehicle
+# now; a ground station that sees an id other than the one it downloaded fetches that plan again.
+# pymavlink 2.4.50's common dialect predates them, so the messages are built here with those
+# fields appended. Extension fields go on the wire after the others, in declaration order, and are
+# not part of crc_extra: the packets are the current dialect's, and a receiver with an older one
+# (pymavlink's) decodes them without the ids.
+
+
+def _with_extensions(base, fields):
+    """The pymavlink message class ``base`` with the extension ``fields`` ((name, C type, struct
+    code), ...) appended; ``base`` itself when its dialect has them already."""
+    missing = [f for f in fields if f[0] not in base.fieldnames]
+    if not missing:
+        return base
+    names = [name for name, _, _ in missing]
+    fmt = base.native_format.decode("ascii") + "".join(code for _, _, code in missing)
+    n = len(base.fieldnames)
+
+    class Extended(base):
+        fieldnames = base.fieldnames + names
+        ordered_fieldnames = base.ordered_fieldnames + names
+        fieldtypes = base.fieldtypes + [ctype for _, ctype, _ in missing]
+        native_format = bytearray(fmt, "ascii")
+        orders = base.orders + list(range(n, n + len(names)))
+        lengths = base.lengths + [1] * len(names)
+        array_lengths = base.array_lengths + [0] * len(names)
+        unpacker = struct.Struct(fmt)
+
+        def __init__(self, *args, **extensions):
+            base.__init__(self, *args)
+            self._fieldnames = type(self).fieldnames
+            for name in names:
+                setattr(self, name, extensions.get(name, 0))
+
+        def pack(self, mav, force_mavlink1=False):
+            values = [getattr(self, name) for name in self.ordered_fieldnames]
+            return self._pack(mav, self.crc_extra, self.unpacker.pack(*values), force_mavlink1=force_mavlink1)
+
+    Extended.__name__ = Extended.__qualname__ = base.__name__
+    return Extended
+
+
+_U32 = "uint32_t", "I"
+MissionCount = _with_extensions(mavlink.MAVLink_mission_count_message, [("opaque_id", *_U32)])
+MissionCurrent = _with_extensions(
+    mavlink.MAVLink_mission_current_message,
+    [("mission_id", *_U32), ("fence_id", *_U32), ("rally_points_id", *_U32)],
+)
+_EXTENDED = {cls.id: cls for cls in (MissionCount, MissionCurrent)}
+
+
+def mission_count(target_system, target_component, count, mission_type, opaque_id):
+    """MISSION_COUNT with the plan's ``opaque_id`` (0: not known)."""
+    return MissionCount(target_system, target_component, count, mission_type, opaque_id=opaque_id)
+
+
+def mission_current(seq, total, mission_id, fence_id, rally_points_id=0):
+    """MISSION_CURRENT of a vehicle flying its mission (ACTIVE, in mission mode) with the plans' ids
+    (0: no such plan)."""
+    return MissionCurrent(
+        seq,
+        total,
+        mavlink.MISSION_STATE_ACTIVE,
+        1,
+        mission_id=mission_id,
+        fence_id=fence_id,
+        rally_points_id=rally_points_id,
+    )
+
+
+def with_extensions(msg):
+    """A decoded MISSION_COUNT or MISSION_CURRENT with its plan ids, read from the packet (0 where
+    the sender left them out); any other message as it is."""
+    cls = _EXTENDED.get(msg.get_msgId())
+    if cls is None or isinstance(msg, cls):
+        return msg
+    buf = msg.get_msgbuf()
+    start = mavlink.HEADER_LEN_V2 if buf[0] == mavlink.PROTOCOL_MARKER_V2 else mavlink.HEADER_LEN_V1
+    size = cls.unpacker.size
+    values = dict(
+        zip(cls.ordered_fieldnames, cls.unpacker.unpack(bytes(buf[start : start + buf[1]]).ljust(size, b"\0")[:size]))
+    )
+    base = type(msg)
+    out = cls(
+        *(values[name] for name in base.fieldnames), **{k: values[k] for k in cls.fieldnames[len(base.fieldnames) :]}
+    )
+    out.__dict__.update((k, v) for k, v in vars(msg).items() if k.startswith("_") and k != "_fieldnames")
+    return out
 
 
 def version_number(version=__version__):
@@ -377,29 +493,54 @@ class MissionPlan:
             return self.fence
         return ()
 
-    def opaque_id(self):
-        return zlib.crc32(repr((self.items, self.fence)).encode()) or 1
+    @cached_property
+    def mission_id(self):
+        return plan_id(self.items)
+
+    @cached_property
+    def fence_id(self):
+        return plan_id(self.fence)
+
+    def ids(self):
+        """{mission_type: opaque id} of the mission and the fence."""
+        return {mavlink.MAV_MISSION_TYPE_MISSION: self.mission_id, mavlink.MAV_MISSION_TYPE_FENCE: self.fence_id}
+
+
+def plan_id(items):
+    """The opaque id of a plan (MISSION_COUNT.opaque_id, MISSION_CURRENT.mission_id/fence_id): a
+    CRC-32 of its items, so the same items always have the same id and other items (almost
+    surely) another; never 0, which means "no plan"; 0 for no items."""
+    return (zlib.crc32(repr(tuple(items)).encode()) or 1) if items else 0
 
 
 MISSION_SPACING_S = 900.0  # planned-path waypoints every 15 min of the plan ...
 MISSION_MAX_WAYPOINTS = 400  # ... widened for long flights to keep the mission this short
 
 
-def mission_plan(scenario, schedule, planned, hours):
-    """MissionPlan from the schedule and its kinematic replay ``planned`` (a Trajectory over
-    ``hours``, the same closed loop as the flight)."""
+def mission_plan(scenario, schedule, planned, hours=None):
+    """MissionPlan from a schedule and its kinematic replay ``planned`` (a Trajectory, the same
+    closed loop as the flight) over ``hours`` (default: all of ``planned``), from where
+    ``planned`` starts: the flight's start for the plan made before take-off, the state a plan
+    made in flight started from for a replanned one. Times are the flight's (s after its start),
+    waypoints lie on its clock (every spacing from the start; segments start on it too), and a
+    plan that starts mid-segment begins with that segment's airspeed."""
     st = scenario.station
-    horizon_s = hours * 3600.0
+    flight_start_h = scenario.mission.start_time_h
+    t0_s = (float(planned.time_h[0]) - flight_start_h) * 3600.0
+    horizon_s = planned.n_steps * planned.dt_s if hours is None else hours * 3600.0
+    end_s = t0_s + horizon_s
     segment_s = schedule.segment_h * 3600.0
+    schedule_s = (schedule.start_h(flight_start_h) - flight_start_h) * 3600.0  # when its segment 0 starts
     per_segment = max(1, int(round(segment_s / MISSION_SPACING_S)))
     spacing_s = segment_s / per_segment
     if horizon_s / spacing_s > MISSION_MAX_WAYPOINTS:
         spacing_s = horizon_s / MISSION_MAX_WAYPOINTS
-    n_wp = max(1, int(math.ceil(horizon_s / spacing_s - 1e-9)))
-    times = [min(horizon_s, j * spacing_s) for j in range(n_wp + 1)]
+    first = math.floor((t0_s + 1e-6) / spacing_s) + 1  # the first point of the clock's grid after t0
+    last = math.ceil((end_s - 1e-6) / spacing_s)  # ... and the first at or after the end
+    times = [t0_s] + [j * spacing_s for j in range(first, last)] + [end_s]
 
     def waypoint(t_s):
-        k = min(planned.n_steps, max(0, int(round(t_s / planned.dt_s))))
+        k = min(planned.n_steps, max(0, int(round((t_s - t0_s) / planned.dt_s))))
         lat, lon = geodetic_from_local(planned.x_m[k], planned.y_m[k], st.latitude_deg, st.longitude_deg)
         return MissionItem(
             mavlink.MAV_FRAME_GLOBAL,
@@ -413,10 +554,10 @@ def mission_plan(scenario, schedule, planned, hours):
             float(planned.altitude_m[k]),
         )
 
-    items, wp_times, wp_seqs = [waypoint(0.0)._replace(current=1)], [0.0], [0]
+    items, wp_times, wp_seqs = [waypoint(t0_s)._replace(current=1)], [t0_s], [0]
     speed_segment = -1
     for j in range(1, len(times)):
-        seg = min(int(times[j - 1] / segment_s + 1e-9), schedule.n_segments - 1)
+        seg = min(max(0, int((times[j - 1] - schedule_s) / segment_s + 1e-9)), schedule.n_segments - 1)
         if seg != speed_segment:  # a new segment starts before this waypoint: its airspeed first
             speed_segment = seg
             items.append(
@@ -460,6 +601,8 @@ class MessageBuilder:
     ``epoch_us``: Unix time [us] of t_s = 0 (time_usec fields, SYSTEM_TIME, the tlog);
     ``prev``: the row before, for the attitude rates (Euler-angle rates over the last
     guidance tick: the record holds no body rates). Missing ``prev`` gives zero rates.
+    ``mission``: the MissionPlan on the vehicle (MISSION_CURRENT, HIGH_LATENCY2.wp_num); a new
+    plan in flight replaces it.
     """
 
     NAMES = (
@@ -613,11 +756,10 @@ class MessageBuilder:
         )
 
     def _mission_current(self, t_s, row, prev):
-        if self.mission is None or not self.mission.items:
+        m = self.mission
+        if m is None or not m.items:
             return None
-        return mavlink.MAVLink_mission_current_message(
-            self.mission.current_seq(t_s), len(self.mission.items), mavlink.MISSION_STATE_ACTIVE, 1
-        )
+        return mission_current(m.current_seq(t_s), len(m.items), m.mission_id, m.fence_id)  # no rally points: 0
 
     def _high_latency2(self, t_s, row, prev):
         lat, lon = self._lat_lon_e7(row)

@@ -5,15 +5,19 @@ the ground stations while it waits, (2) records the tlog in simulated time and (
 the live vehicle send whatever is due at its wall-clock rates.
 
 tlog contents (simulated time, see docs/mavlink.md): at t = 0 AUTOPILOT_VERSION, the
-parameters, the mission and fence items and HOME_POSITION; every TLOG_FAST_S the FAST
-messages (and HIGH_LATENCY2 with ``high_latency``), every TLOG_SLOW_S the SLOW ones; on
-a change of flight mode, system status or battery charge state a HEARTBEAT, a
-BATTERY_STATUS and, for mode and status, a STATUSTEXT; at the end the whole set, a
-STATUSTEXT and the last HEARTBEAT (POWEROFF, or EMERGENCY when the aircraft was lost).
+parameters, the fence and the mission (each a MISSION_COUNT with its opaque id, then its
+items) and HOME_POSITION; every TLOG_FAST_S the FAST messages (and HIGH_LATENCY2 with
+``high_latency``), every TLOG_SLOW_S the SLOW ones; on a change of flight mode, system
+status or battery charge state a HEARTBEAT, a BATTERY_STATUS and, for mode and status, a
+STATUSTEXT; on a new plan in flight (``on_plan``) its mission (MISSION_COUNT and items), a
+MISSION_CURRENT with its id and a STATUSTEXT, on a failed replanning step a STATUSTEXT; at
+the end the whole set, a STATUSTEXT and the last HEARTBEAT (POWEROFF, or EMERGENCY when the
+aircraft was lost).
 """
 
 import math
 import time
+from dataclasses import replace
 
 from .messages import (
     MODE_BATTERY_EMPTY,
@@ -24,11 +28,14 @@ from .messages import (
     heartbeat,
     home_position,
     mavlink,
+    mission_count,
+    mission_plan,
     param_value,
     statustext,
+    statustext_chunks,
     vehicle_state,
 )
-from .tlog import TlogWriter
+from .tlog import BUFFER_BYTES, TlogWriter
 
 TLOG_FAST_S = 5.0
 TLOG_SLOW_S = 30.0
@@ -63,6 +70,21 @@ def parse_speed(text):
     return value
 
 
+def _clock_text(time_h):
+    """Model time as "05:00" (day 0) or "day 3 05:00" [h after local solar midnight of day 0]."""
+    day, minute = divmod(math.floor(time_h * 60.0 + 1e-6), 1440)  # the minute it is in
+    hh_mm = f"{minute // 60:02d}:{minute % 60:02d}"
+    return hh_mm if day == 0 else f"day {day} {hh_mm}"
+
+
+PLAN_TEXTS = ("replanned at ", "replanning at ")  # how the texts of on_plan begin
+
+
+def text_kind(text):
+    """The kind of a STATUSTEXT of ours (Vehicle.statustext): "plan" for a plan's, else "state"."""
+    return "plan" if text.startswith(PLAN_TEXTS) else "state"
+
+
 def wait_until(target, vehicle, source, clock=time.monotonic, sleep=time.sleep):
     """Sleep until clock() >= target, serving ``vehicle`` (if any) meanwhile."""
     while True:
@@ -80,7 +102,11 @@ class FlightTelemetry:
     """tlog recorder, pacing and live vehicle for one flight.
 
     ``info``: the VehicleInfo the vehicle serves (also written at the head of the tlog);
-    ``vehicle``: a Vehicle or None (tlog only); ``speed``: x real time, None = unpaced.
+    ``mission``: its MissionPlan (MISSION_CURRENT); ``vehicle``: a Vehicle or None (tlog only);
+    ``speed``: x real time, None = unpaced. ``tlog_file``: None keeps the tlog in memory
+    (``self.tlog.getvalue()``); a binary file object open for writing, or a path, streams it
+    there through a buffer of ``tlog_buffer_bytes`` (``finish`` flushes it, ``close`` also
+    closes a file opened from a path).
     """
 
     def __init__(
@@ -94,6 +120,8 @@ class FlightTelemetry:
         epoch_us=None,
         clock=time.monotonic,
         sleep=time.sleep,
+        tlog_file=None,
+        tlog_buffer_bytes=BUFFER_BYTES,
     ):
         self.scenario = scenario
         self.battery = scenario.battery
@@ -103,7 +131,8 @@ class FlightTelemetry:
         self.clock, self.sleep = clock, sleep
         epoch_us = int(time.time() * 1e6) if epoch_us is None else int(epoch_us)
         self.builder = MessageBuilder(scenario, epoch_us, mission)
-        self.tlog = TlogWriter(epoch_us)
+        self.tlog = TlogWriter(epoch_us, tlog_file, tlog_buffer_bytes)
+        self._text_id = 0  # the last id given to a long (chunked) STATUSTEXT
         self.fast = FAST + (("HIGH_LATENCY2",) if high_latency else ())
         self.t_s, self.row, self.prev = 0.0, None, None
         self.state = None
@@ -121,9 +150,15 @@ class FlightTelemetry:
             rec(0.0, param_value(self.info.params, i))
         # the mission last: tools that ignore mission_type (mavmission.py) then keep its items
         for mission_type, items in sorted(self.info.missions.items(), reverse=True):
-            for seq, item in enumerate(items):
-                rec(0.0, item.message(seq, mission_type))
+            self._record_mission(0.0, mission_type, items, info.mission_ids.get(mission_type, 0))
         rec(0.0, info.home if info.home is not None else home_position(self.scenario.station))
+
+    def _record_mission(self, t_s, mission_type, items, opaque_id):
+        """A plan in the tlog: its MISSION_COUNT (the opaque id; the replay serves the plan from
+        here on), then its items."""
+        self.tlog.record(t_s, mission_count(0, 0, len(items), mission_type, opaque_id))
+        for seq, item in enumerate(items):
+            self.tlog.record(t_s, item.message(seq, mission_type))
 
     def source(self, name):
         """The latest state's message ``name`` (what the vehicle streams and serves)."""
@@ -181,6 +216,45 @@ class FlightTelemetry:
             if self.vehicle is not None:
                 self.vehicle.statustext(msg)
 
+    def on_plan(self, record, t_s=None):
+        """Publish a plan made in flight (``control.PlanRecord``; the replanner's ``on_plan``) at
+        ``t_s`` (default: its issue time) after the flight's start. A new plan's mission (its
+        kinematic path, ``record.planned``, from the state it was made from) becomes the one the
+        vehicle serves, under a new opaque id that MISSION_CURRENT streams (ground stations that
+        compare it fetch the mission again); the tlog gets the mission, a MISSION_CURRENT and a
+        STATUSTEXT, ground stations the STATUSTEXT (INFO). A failed step (``success`` False, no
+        path) keeps the mission and its id, and says so (WARNING), as does a plan without a path."""
+        start_h = self.scenario.mission.start_time_h
+        t_s = (record.issued_h - start_h) * 3600.0 if t_s is None else float(t_s)
+        at = _clock_text(record.issued_h)
+        ahead = f"plan {record.index}, {record.horizon_h:g} h ahead"
+        if record.success and record.planned is not None:
+            mission = mission_plan(self.scenario, record.schedule, record.planned, record.horizon_h)
+            kind = mavlink.MAV_MISSION_TYPE_MISSION
+            self.builder.mission = mission
+            self.info = replace(
+                self.info,
+                missions={**self.info.missions, kind: mission.items},
+                mission_ids={**self.info.mission_ids, kind: mission.mission_id},
+            )
+            if self.vehicle is not None:
+                self.vehicle.set_mission(kind, mission.items, mission.mission_id)
+            self._record_mission(t_s, kind, mission.items, mission.mission_id)
+            self.tlog.record(t_s, self.builder.build("MISSION_CURRENT", t_s, self.row, self.prev))
+            severity, text = mavlink.MAV_SEVERITY_INFO, f"{PLAN_TEXTS[0]}{at} ({ahead})"
+        elif record.success:  # a plan without its path: nothing to show as a mission
+            severity, text = mavlink.MAV_SEVERITY_INFO, f"{PLAN_TEXTS[0]}{at} ({ahead}); no path: mission unchanged"
+        else:
+            severity = mavlink.MAV_SEVERITY_WARNING
+            reason = record.message.removeprefix("kept the last plan: ")
+            text = f"{PLAN_TEXTS[1]}{at} failed: kept the last plan ({reason})"
+        self._text_id = self._text_id % 65535 + 1
+        chunks = statustext_chunks(severity, text, self._text_id)
+        for msg in chunks:
+            self.tlog.record(t_s, msg)
+        if self.vehicle is not None:
+            self.vehicle.statustext(chunks, kind="plan")
+
     def _pace(self, t_s):
         now = self.clock()
         if self._t0 is None:
@@ -195,6 +269,7 @@ class FlightTelemetry:
         """The last records and packets: the whole set at the final state, a STATUSTEXT and
         the last HEARTBEAT (POWEROFF, or EMERGENCY for a lost aircraft)."""
         if self.row is None:
+            self.tlog.flush()
             return
         t_s, row, build = self.t_s, self.row, self.builder.build
         names = (self.fast if self._fast_at != t_s else ()) + (SLOW if self._slow_at != t_s else ())
@@ -211,10 +286,16 @@ class FlightTelemetry:
             last = heartbeat(self.state[0], mavlink.MAV_STATE_POWEROFF)
         self.tlog.record(t_s, text)
         self.tlog.record(t_s, last)
+        self.tlog.flush()
         if self.vehicle is not None:
             self.vehicle.flush_text()
             self.vehicle.send_all(text)
             self.vehicle.send_all(last)
+
+    def close(self):
+        """Flush the tlog and close its file if it was opened from a path (after ``finish``, or
+        instead of it when the flight never started)."""
+        self.tlog.close()
 
     def report(self):
         out = {"tlog": self.tlog.report(), "speed": self.speed}

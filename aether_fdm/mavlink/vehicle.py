@@ -15,8 +15,10 @@ Inbound (see docs/mavlink.md): COMMAND_LONG/COMMAND_INT (REQUEST_MESSAGE for
 AUTOPILOT_VERSION, HOME_POSITION and every streamed message, GET_HOME_POSITION,
 REQUEST_AUTOPILOT_CAPABILITIES; anything else: COMMAND_ACK UNSUPPORTED), the parameter
 protocol (read-only: PARAM_SET is answered with the unchanged value), mission download
-(MISSION and FENCE; uploads and clears are DENIED), PING, and MAVLink FTP (NAKed: no
-files). With a signing key, unsigned and wrongly signed packets are dropped and counted.
+(MISSION and FENCE, each MISSION_COUNT with the plan's opaque id; a plan replaced in flight,
+``set_mission``, does not change a download under way; uploads and clears are DENIED), PING,
+and MAVLink FTP (NAKed: no files). With a signing key, unsigned and wrongly signed packets are
+dropped and counted.
 """
 
 import hashlib
@@ -25,9 +27,18 @@ import math
 import struct
 import time
 from collections import OrderedDict, deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
-from .messages import COMPONENT_ID, SYSTEM_ID, MissionItem, autopilot_version, mavlink, param_value
+from .messages import (
+    COMPONENT_ID,
+    SYSTEM_ID,
+    MissionItem,
+    autopilot_version,
+    mavlink,
+    mission_count,
+    param_value,
+    with_extensions,
+)
 
 LIVE_RATES_HZ = {
     "HEARTBEAT": 1.0,
@@ -147,12 +158,15 @@ class InboundSigning:
 @dataclass(frozen=True)
 class VehicleInfo:
     """What the vehicle serves on request: parameters ((name, value), ...), missions
-    {MAV_MISSION_TYPE: (MissionItem, ...)}, AUTOPILOT_VERSION and HOME_POSITION messages."""
+    {MAV_MISSION_TYPE: (MissionItem, ...)}, AUTOPILOT_VERSION and HOME_POSITION messages, and
+    the missions' opaque ids {MAV_MISSION_TYPE: id} (MISSION_COUNT.opaque_id; 0 or absent: not
+    known)."""
 
     params: tuple = ()
     missions: dict = field(default_factory=dict)
     autopilot_version: object = None
     home: object = None
+    mission_ids: dict = field(default_factory=dict)
 
 
 class _Output:
@@ -169,6 +183,7 @@ class _Output:
             s.secret_key, s.sign_outgoing, s.link_id, s.timestamp = key, True, link_id, _signing_now()
         self.replies = deque()
         self.param_next = None  # index of the next PARAM_VALUE of a PARAM_REQUEST_LIST
+        self.downloads = {}  # mission_type -> the items its last MISSION_COUNT counted, until its MISSION_ACK
         self.credit = 0  # bytes it may still be sent while unproven (link.proven)
 
     def pending(self):
@@ -225,7 +240,7 @@ class Vehicle:
         self._due = {name: now for name in self.rates}  # everything at once on the first call
         self._next_stream = now
         self._next_poll = now
-        self._text = None  # the STATUSTEXT waiting for its turn
+        self._texts = OrderedDict()  # kind -> the STATUSTEXT(s) waiting for their turn, longest waiting first
         self._next_text = now
         self._source = lambda name: None
         self.accepted = self.unsigned = self.bad_signature = self.malformed = 0
@@ -265,15 +280,31 @@ class Vehicle:
         for ch in self.channels:
             self._broadcast(ch, msg)
 
-    def statustext(self, msg):
-        """Queue a STATUSTEXT; sent at most every STATUSTEXT_INTERVAL_S (the latest wins)."""
-        self._text = msg
+    def statustext(self, msg, kind="state"):
+        """Queue a STATUSTEXT, or the chunks of one long text (a sequence); a text goes out at most
+        every STATUSTEXT_INTERVAL_S, the kind waiting longest first, and a newer text of the same
+        ``kind`` ("state": modes and battery, "plan": the plans) replaces one still waiting."""
+        self._texts.pop(kind, None)
+        self._texts[kind] = (msg,) if isinstance(msg, mavlink.MAVLink_message) else tuple(msg)
+
+    def _send_text(self):
+        for msg in self._texts.popitem(last=False)[1]:
+            self.send_all(msg)
 
     def flush_text(self):
-        """Send a waiting STATUSTEXT now (at the end: nothing comes after it)."""
-        if self._text is not None:
-            self.send_all(self._text)
-            self._text = None
+        """Send the waiting STATUSTEXTs now (at the end: nothing comes after them)."""
+        while self._texts:
+            self._send_text()
+
+    def set_mission(self, mission_type, items, opaque_id):
+        """Serve ``items`` as the ``mission_type`` plan from now on, named ``opaque_id`` (a new
+        plan in flight). A download that began before (its MISSION_COUNT sent) goes on with the
+        items it counted, so every download is the plan its MISSION_COUNT.opaque_id names."""
+        self.info = replace(
+            self.info,
+            missions={**self.info.missions, mission_type: tuple(items)},
+            mission_ids={**self.info.mission_ids, mission_type: int(opaque_id)},
+        )
 
     def _sync_signing(self):
         now = self.inbound.now()  # the wall clock, or a newer accepted timestamp (the signing rules)
@@ -285,7 +316,7 @@ class Vehicle:
     def next_deadline(self):
         """Clock time by which ``service`` should run again."""
         deadline = min(self._next_stream, self._next_poll)
-        return min(deadline, self._next_text) if self._text is not None else deadline
+        return min(deadline, self._next_text) if self._texts else deadline
 
     def service(self, source, now=None):
         """Send due streams from ``source(name) -> message or None``, read inbound, send replies."""
@@ -307,9 +338,9 @@ class Vehicle:
                     self._due[name] = due
                 nearest = min(nearest, due)
             self._next_stream = nearest
-        if self._text is not None and now >= self._next_text:
-            self.send_all(self._text)
-            self._text, self._next_text = None, now + STATUSTEXT_INTERVAL_S
+        if self._texts and now >= self._next_text:
+            self._send_text()
+            self._next_text = now + STATUSTEXT_INTERVAL_S
         if now >= self._next_poll:
             self._next_poll = now + POLL_INTERVAL_S
             for ch in self.channels:
@@ -416,10 +447,16 @@ class Vehicle:
         elif kind in ("PARAM_REQUEST_READ", "PARAM_SET"):
             self._param(out, msg, kind, src)
         elif kind == "MISSION_REQUEST_LIST":
-            items = self.info.missions.get(msg.mission_type, ())
-            self._reply(out, mavlink.MAVLink_mission_count_message(*src, len(items), msg.mission_type))
+            mission_type = msg.mission_type
+            items = self.info.missions.get(mission_type, ())
+            if mission_type in self.info.missions:
+                out.downloads[mission_type] = items
+            opaque_id = self.info.mission_ids.get(mission_type, 0)
+            self._reply(out, mission_count(*src, len(items), mission_type, opaque_id))
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            items = self.info.missions.get(msg.mission_type, ())
+            items = out.downloads.get(msg.mission_type)
+            if items is None:
+                items = self.info.missions.get(msg.mission_type, ())
             if 0 <= msg.seq < len(items):
                 item = items[msg.seq]
                 build = item.message if kind == "MISSION_REQUEST_INT" else item.float_message
@@ -429,8 +466,12 @@ class Vehicle:
                     out,
                     mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type),
                 )
+        elif kind == "MISSION_ACK":  # the end of a download
+            out.downloads.pop(msg.mission_type, None)
         elif kind in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM_INT", "MISSION_ITEM"):
-            # the mission is the schedule's: read-only
+            # the mission is the schedule's: read-only (the ACK's opaque_id stays 0: it would name
+            # the plan an accepted upload made, and a ground station would take its refused plan
+            # for the vehicle's)
             self._reply(out, mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED, msg.mission_type))
         elif kind == "FILE_TRANSFER_PROTOCOL":
             self._ftp_nak(out, msg, src)
@@ -541,9 +582,37 @@ class Vehicle:
         }
 
 
-def mission_items(messages):
-    """{mission_type: (MissionItem, ...)} from MISSION_ITEM_INT messages (a tlog's)."""
-    by_type = {}
-    for msg in messages:
-        by_type.setdefault(msg.mission_type, {})[msg.seq] = MissionItem.from_message(msg)
-    return {t: tuple(items[s] for s in sorted(items)) for t, items in by_type.items()}
+class MissionLog:
+    """The plans a vehicle announced in a log, in order: a MISSION_COUNT (with its opaque id) and
+    the items it counts make one, and ``add(msg)`` returns (mission_type, items, opaque id) when its
+    last item arrives. Items that no MISSION_COUNT announced (tlogs of older versions, other tools'
+    logs) are kept by sequence number in ``loose`` {mission_type: {seq: MissionItem}}."""
+
+    def __init__(self):
+        self.pending = {}  # mission_type -> (count, opaque id, {seq: MissionItem})
+        self.loose = {}
+
+    def add(self, msg):
+        kind, mission_type = msg.get_type(), msg.mission_type
+        if kind == "MISSION_COUNT":
+            msg = with_extensions(msg)
+            if msg.count == 0:
+                self.pending.pop(mission_type, None)
+                return mission_type, (), msg.opaque_id
+            self.pending[mission_type] = (msg.count, msg.opaque_id, {})
+            return None
+        pending = self.pending.get(mission_type)
+        if pending is None:
+            self.loose.setdefault(mission_type, {})[msg.seq] = MissionItem.from_message(msg)
+            return None
+        count, opaque_id, items = pending
+        if msg.seq < count:
+            items[msg.seq] = MissionItem.from_message(msg)
+        if len(items) < count:
+            return None
+        del self.pending[mission_type]
+        return mission_type, tuple(items[seq] for seq in range(count)), opaque_id
+
+    def loose_missions(self):
+        """{mission_type: (MissionItem, ...)} of the loose items, in sequence order."""
+        return {t: tuple(items[s] for s in sorted(items)) for t, items in self.loose.items()}
