@@ -2,10 +2,12 @@
 
 ``TlogWriter`` records in simulated time (no socket, no clock): the timestamp of a packet
 is the flight's epoch plus its simulated time, so a 24 h flight computed in a minute
-replays as 24 h. ``read_tlog`` frames a tlog (ours or another tool's) for the replay, and
-``Tlog.timeline`` gives the clock it is replayed by.
+replays as 24 h. It keeps the log in memory, or streams it to a file through a bounded
+buffer (a 744 h flight's log is about 120 MB). ``read_tlog`` frames a tlog (ours or another
+tool's) for the replay, and ``Tlog.timeline`` gives the clock it is replayed by.
 """
 
+import os
 import struct
 from collections import Counter
 
@@ -15,18 +17,37 @@ from .messages import COMPONENT_ID, SYSTEM_ID, mavlink
 
 _TIME = struct.Struct(">Q")
 MAX_STEP_S = 3600.0  # a tlog's clock jumping further ahead between two records is not waited for
+BUFFER_BYTES = 1 << 16  # a streamed tlog is written out in blocks of about this size
 
 
 class TlogWriter:
-    """Packets in memory (bytes at the end); unsigned (the file is local; replay signs)."""
+    """A tlog in simulated time; unsigned (the file is local; replay signs).
 
-    def __init__(self, epoch_us):
+    ``out``: None keeps the packets in memory (``getvalue()``); a binary file object open for
+    writing, or a path (created or truncated, closed by ``close()``), streams them: they wait
+    in a buffer that is written out whenever it holds ``buffer_bytes``, and by ``flush()`` and
+    ``close()``. A failed write (a full disk) never reaches the flight: it is kept in ``error``
+    (and the report), and nothing more is written. ``packets`` and ``bytes`` count what was
+    recorded either way.
+    """
+
+    def __init__(self, epoch_us, out=None, buffer_bytes=BUFFER_BYTES):
         self.epoch_us = int(epoch_us)
         self.buf = bytearray()
         self.encoder = mavlink.MAVLink(None, SYSTEM_ID, COMPONENT_ID)
         self.counts = Counter()
         self.encode_errors = 0
+        self.bytes = 0  # recorded, buffered or written
+        self.error = None  # the first failed write, as text
         self._last_us = 0
+        self.buffer_bytes = max(1, int(buffer_bytes))
+        self._owned = isinstance(out, (str, os.PathLike))
+        self.file = open(out, "wb") if self._owned else out  # closed by close()
+        self.path = os.fspath(out) if self._owned else getattr(out, "name", None)
+
+    @property
+    def packets(self):
+        return sum(self.counts.values())
 
     def record(self, t_s, msg):
         try:
@@ -39,18 +60,50 @@ class TlogWriter:
         self._last_us = us
         self.buf += _TIME.pack(us)
         self.buf += packet
+        self.bytes += _TIME.size + len(packet)
         self.counts[msg.get_type()] += 1
+        if self.file is not None and len(self.buf) >= self.buffer_bytes:
+            self.flush()
+
+    def flush(self):
+        """Write the buffer out (streamed; nothing in memory mode)."""
+        if self.file is None or not self.buf:
+            return
+        if self.error is None:
+            try:
+                self.file.write(self.buf)
+                self.file.flush()
+            except (OSError, ValueError) as exc:  # a full disk, a closed file
+                self.error = f"{type(exc).__name__}: {exc}"
+        self.buf.clear()
+
+    def close(self):
+        """Flush, and close the file if it was opened from a path (a file object given stays open)."""
+        if self.file is None:
+            return
+        self.flush()
+        if self._owned and not self.file.closed:
+            try:
+                self.file.close()
+            except OSError as exc:
+                self.error = self.error or f"{type(exc).__name__}: {exc}"
 
     def getvalue(self):
+        """The whole tlog (memory mode only)."""
+        if self.file is not None:
+            raise ValueError(f"the tlog was streamed to {self.path or 'a file'}: read it there")
         return bytes(self.buf)
 
     def report(self):
-        return {
-            "packets": sum(self.counts.values()),
-            "bytes": len(self.buf),
+        out = {
+            "packets": self.packets,
+            "bytes": self.bytes,
             "messages": dict(sorted(self.counts.items())),
             "encode_errors": self.encode_errors,
         }
+        if self.file is not None:
+            out.update(path=self.path, write_error=self.error)
+        return out
 
 
 def _packet_size(data, i):
