@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .errors import InputError
+from .errors import InputError, Terminated
 from .storage import OutputDir, check_output_dir, json_text, trajectory_csv_text
 
 EXIT_INPUT = 2  # bad input: one-line error, nothing written
@@ -244,11 +244,6 @@ def default_out(scenario_name, kind):
         n += 1
         out = base.with_name(f"{base.name}-{n}")
     return out
-
-
-class Terminated(BaseException):
-    """SIGTERM, raised where the program is, as Ctrl-C raises KeyboardInterrupt: the same
-    clean-up runs (the staging folder is removed) and nothing is left half-written."""
 
 
 def _terminate(signum, frame):

@@ -31,6 +31,7 @@ from . import jsbsim_model as jm
 from .aerodynamics import drag_coefficient, stall_speed_mps
 from .atmosphere import density_scalar
 from .battery import battery_step, motor_power_limit
+from .errors import Terminated
 from .geodesy import local_from_geodetic
 from .guidance import guidance
 from .solar import solar_power_w
@@ -66,7 +67,7 @@ class FlightResult:
     rate_hz: float
     guidance_rate_hz: float
     trim_airspeed_mps: float
-    interrupted: bool = False  # Ctrl-C or SIGTERM ended it early
+    interrupted: str = ""  # "SIGINT" (Ctrl-C) or "SIGTERM" when a signal ended it early
     plans: tuple = ()  # the PlanRecords of a replanned flight
 
     @property
@@ -165,8 +166,9 @@ def fly(
     after every guidance tick with the record row just written (``FDM_CHANNELS`` order;
     telemetry hooks in there). Raises InputError (TrimError) when the start cannot be
     trimmed; everything after the trim is a result. ``wind`` is the field the aircraft
-    flies in (default: the scenario's forecast). Ctrl-C (KeyboardInterrupt) ends the flight
-    early with what was flown so far (``FlightResult.interrupted``).
+    flies in (default: the scenario's forecast). Ctrl-C (KeyboardInterrupt) or SIGTERM
+    (``errors.Terminated``) ends the flight early with what was flown so far
+    (``FlightResult.interrupted`` names the signal).
     """
     wind = scenario.weather.forecast if wind is None else wind
     f, st, bat, air = scenario.fdm, scenario.station, scenario.battery, scenario.airframe
@@ -193,7 +195,7 @@ def fly(
     power_available = 1.0
     start = time.perf_counter()
     done = -1  # the last complete row
-    interrupted = False
+    interrupted = ""
     try:
         for k in range(n_ticks + 1):
             r = model.read()
@@ -253,7 +255,9 @@ def fly(
             if progress is not None and (k + 1) % max(1, int(60 / tick_s)) == 0:
                 progress((k + 1) * tick_s, time.perf_counter() - start)
     except KeyboardInterrupt:
-        interrupted = True
+        interrupted = "SIGINT"
+    except Terminated:
+        interrupted = "SIGTERM"
     wall = time.perf_counter() - start
     data = record[: done + 1]
     traj = Trajectory(

@@ -1,6 +1,7 @@
 """``python -m aether_fdm.fly``: fly a schedule in JSBSim's 6-DoF dynamics and compare it with the plan."""
 
 import math
+import signal
 import sys
 
 from .cli import (
@@ -44,7 +45,8 @@ flight.tlog (MAVLink telemetry in simulated time: python -m aether_fdm.replay st
 ground stations). --mavlink mirrors the flight to ground stations while it flies
 (QGroundControl listens on udp 14550); see docs/mavlink.md.
 exit status: 0 flown to the end, 3 aircraft lost before the end (all data up to then is
-written), 2 bad input or a start that cannot be trimmed (nothing written).
+written), 2 bad input or a start that cannot be trimmed (nothing written), 130 / 143 Ctrl-C /
+SIGTERM during the flight (what was flown so far is written, "interrupted" in metrics.json).
 """
 
 
@@ -239,6 +241,8 @@ def main(argv=None):
         **metrics,
         **extra,
         "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
+        "interrupted": bool(flight.interrupted),
+        "interrupted_by": flight.interrupted or None,
         "mavlink": telemetry.report(),
         **({"replanning": replanning_report(made[0])} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
@@ -323,6 +327,12 @@ def main(argv=None):
         print(mavlink_summary(out_metrics["mavlink"]))
         print("\n".join("  " + line for line in verdict_table(report["verdict"])))
         print(f"wrote {out}/")
+    if flight.interrupted:
+        print(
+            f"interrupted ({flight.interrupted}) at {flight.flown_h:.2f} h: what was flown is in {out}/",
+            file=sys.stderr,
+        )
+        return 128 + (signal.SIGINT if flight.interrupted == "SIGINT" else signal.SIGTERM)
     return EXIT_LOST if flight.lost else 0
 
 

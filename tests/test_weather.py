@@ -193,6 +193,8 @@ def test_uneven_profile_rows_are_exact_on_the_rows(tmp_path):
         ("a.toml", "altitude_km = [18, 20]\nwind_north_mps = [1]\nwind_east_mps = [1, 2]\n", "wind_north_mps"),
         ("a.toml", "altitude_km = [20, 18]\nwind_north_mps = [1, 2]\nwind_east_mps = [1, 2]\n", "ascending"),
         ("a.toml", "altitude_km = [18, 20\n", "invalid TOML"),
+        ("a.toml", "altitude_km = " + "[" * 100000 + "]" * 100000 + "\n", "nested too deeply"),
+        ("a.toml", "altitude_km = [" + "9" * 5000 + ", 2]\n", "invalid TOML"),
         ("a.txt", "hello", ".csv or .toml"),
     ],
 )

@@ -36,7 +36,7 @@ import tomllib
 import numpy as np
 
 from ..errors import InputError
-from ..storage import read_input
+from ..storage import parse_error, read_input
 from .fields import GridAxes, GridWind
 
 ALTITUDE = {"altitude_m": 1.0, "altitude_km": 1000.0}
@@ -123,8 +123,8 @@ def _read_csv(label, text):
 def _read_toml(label, text):
     try:
         doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{label}: invalid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # TOMLDecodeError is a ValueError; deep nesting, huge numbers
+        raise parse_error(label, "TOML", exc) from None
     alt_key = _pick(label, list(doc), ALTITUDE, "altitude")
     n_key = _pick(label, list(doc), NORTH, "wind north")
     e_key = _pick(label, list(doc), EAST, "wind east")

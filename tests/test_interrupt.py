@@ -1,0 +1,47 @@
+"""Ctrl-C or SIGTERM during a 6-DoF flight writes what was flown, marked as interrupted."""
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "p"
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--out", str(out), "--no-figures", "--quiet",
+                        "--eval-truths", "0"], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return out / "best.json"
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_the_flight_writes_what_was_flown(plan, tmp_path, sig, status):
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.bind(("127.0.0.1", 0))
+    listener.settimeout(60.0)
+    port = listener.getsockname()[1]
+    out = tmp_path / "fly"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "aether_fdm.fly", "--schedule", str(plan), "--out", str(out), "--no-figures",
+         "--quiet", "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "max"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        for _ in range(50):  # the flight is under way once its telemetry arrives
+            listener.recvfrom(4096)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        listener.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status, err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["interrupted"] is True and metrics["interrupted_by"] == sig.name
+    assert 0 < metrics["flown_h"] < metrics["planned_h"]
+    assert (out / "trajectory.csv").exists() and (out / "flight.tlog").stat().st_size > 0
+    assert "interrupted" in err and "Traceback" not in err
