@@ -78,7 +78,7 @@ class FlightResult:
 def _first_command(scenario, commands, closed_loop):
     v, psi, theta, _ = commands.command(0.0, None)
     if closed_loop:
-        v, psi, theta, _, _ = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, scenario.station.initial_altitude_m)
+        v, psi, theta = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, scenario.station.initial_altitude_m)[:3]
     return v, psi, theta
 
 
@@ -193,6 +193,7 @@ def fly(
     energy = bat.initial_soc * bat.capacity_wh
     watch = _EventWatch(scenario)
     power_available = 1.0
+    side = 0.0  # the guidance's turn side, carried from tick to tick
     start = time.perf_counter()
     done = -1  # the last complete row
     interrupted = ""
@@ -208,7 +209,7 @@ def fly(
             # the command source sees the state the 6-DoF model is in (a replanner plans from it)
             v_c, psi_c, th_c, seg = commands.command(t_s, FlightState(t_h, x, y, z, energy))
             if closed_loop:
-                v_c, psi_c, th_c, alpha, beta = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z)
+                v_c, psi_c, th_c, alpha, beta, side = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z, side)
             else:
                 alpha = beta = 0.0
             w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x, y, z, t_h)

@@ -6,7 +6,11 @@ swarm simulator and by the 6-DoF wrapper alike.
 Heading: psi_eff = psi_cmd + alpha(d) wrap(psi_target - psi_cmd), the blend
 (1 - alpha) psi_cmd + alpha psi_target taken on the circle, with psi_target = atan2(-y, -x)
 the compass bearing to the station and alpha ramping 0 -> 1 between ``alpha_start_m`` and
-``alpha_full_m`` of horizontal distance (30 and 45 km in the seed).
+``alpha_full_m`` of horizontal distance (30 and 45 km in the seed). The document's blend is
+undefined where the bearing home is opposite the command: taken the short way round it flips
+between turning left and right as the bearing crosses the opposite. The turn therefore keeps
+its side (hysteresis) until the bearing is ``turn_hysteresis_rad`` past the opposite (30 deg
+in the shipped scenarios); outside that band the blend is the document's, bit for bit.
 
 Pitch (flight-path angle): theta_eff = (1 - beta) theta_cmd + beta Kp (z_target - z),
 clamped to the pitch bounds, with beta ramping 0 -> 1 as the altitude error |z_target - z|
@@ -44,6 +48,7 @@ class GuidanceParams(NamedTuple):
     pitch_max_rad: float  # upper pitch bound [rad]
     stall_margin: float = 0.0  # airspeed floor / stall speed; 0 = no floor [-]
     stall_speed_eas_mps: float = 0.0  # level-flight stall speed, equivalent airspeed [m/s]
+    turn_hysteresis_rad: float = 0.0  # the turn keeps its side until the way home is this far past the other [rad]
 
 
 @njit(cache=True)
@@ -85,18 +90,28 @@ def blend_heading(heading_a_rad, heading_b_rad, weight_b):
 
 
 @njit(cache=True)
-def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m, altitude_m):
-    """Effective (airspeed [m/s], heading [rad], pitch [rad], alpha, beta) for a state.
+def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m, altitude_m, side=0.0):
+    """Effective (airspeed [m/s], heading [rad], pitch [rad], alpha, beta, side) for a state.
 
     Airspeed passes through (above the stall floor when it is on); heading and pitch are
-    blended as the module describes.
+    blended as the module describes. ``side`` is the way the heading blend turned at the
+    previous call (+1 clockwise, -1 anticlockwise, 0 none): when the way home is nearly
+    opposite the command, the blend keeps turning that way until the bearing has moved
+    ``turn_hysteresis_rad`` past the opposite, instead of flipping from one call to the next.
     """
     alpha = ramp(math.sqrt(x_m * x_m + y_m * y_m), params.alpha_start_m, params.alpha_full_m)
     heading = heading_cmd_rad
     if not 0.0 <= heading < TWO_PI:
         heading = wrap_2pi(heading)
     if alpha > 0.0:
-        heading = blend_heading(heading, math.atan2(-y_m, -x_m), alpha)
+        turn = wrap_pi(math.atan2(-y_m, -x_m) - heading)  # the short way to the bearing home
+        if side * turn < 0.0 and abs(turn) > math.pi - params.turn_hysteresis_rad:
+            turn += TWO_PI * side  # the way it was turning: the long way round, by less than the band
+        heading = wrap_2pi(heading + alpha * turn)
+        if turn != 0.0:
+            side = 1.0 if turn > 0.0 else -1.0
+    else:
+        side = 0.0
     error_m = params.target_altitude_m - altitude_m
     beta = ramp(abs(error_m), params.beta_start_m, params.beta_full_m)
     pitch = (1.0 - beta) * pitch_cmd_rad + beta * params.kp_rad_per_m * error_m
@@ -104,4 +119,4 @@ def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m,
     airspeed = airspeed_cmd_mps
     if params.stall_margin > 0.0:
         airspeed = max(airspeed, stall_floor_mps(params, altitude_m))
-    return airspeed, heading, pitch, alpha, beta
+    return airspeed, heading, pitch, alpha, beta, side

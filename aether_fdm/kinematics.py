@@ -72,13 +72,14 @@ def _fly(
         soc_min = energy / battery.capacity_wh
         z_min = z_max = z
         psi_last = theta_last = z_last = math.nan  # trigonometry and density are reused while they hold
+        side = 0.0  # the guidance's turn side, carried from step to step
         cos_psi = sin_psi = cos_theta = sin_theta = rho = 0.0
         for k in range(n_steps + 1):
             t_h = start_h + k * dt_h
             seg = min(int((k * dt_s + segment_offset_s) / segment_s), n_segments - 1)
             v_cmd, psi_cmd, theta_cmd = controls[p, seg, 0], controls[p, seg, 1], controls[p, seg, 2]
             if closed_loop:
-                v, psi, theta, alpha, beta = guidance(guide, v_cmd, psi_cmd, theta_cmd, x, y, z)
+                v, psi, theta, alpha, beta, side = guidance(guide, v_cmd, psi_cmd, theta_cmd, x, y, z, side)
             else:
                 v, psi, theta, alpha, beta = v_cmd, psi_cmd, theta_cmd, 0.0, 0.0
             if psi != psi_last:

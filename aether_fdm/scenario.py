@@ -71,6 +71,7 @@ OPTIONAL = {
     "mass.avionics_payload",
     "mass.other",
     "mission.start_utc",
+    "guidance.turn_hysteresis",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
     *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
@@ -121,6 +122,7 @@ SCHEMA = {
     "guidance": {
         "enabled": (BOOL, None), "alpha_start": ("length", "m"), "alpha_full": ("length", "m"),
         "kp": ("gain", "rad/m"), "beta_start": ("length", "m"), "beta_full": ("length", "m"),
+        "turn_hysteresis": ("angle", "rad"),
     },
     "mission": {
         "start_utc": (TEXT, None), "start_time": ("time", "h"), "duration": ("time", "h"), "segments": (INTEGER, None),
@@ -410,6 +412,7 @@ class Scenario:
             ("guidance.alpha_full", 0 <= g.alpha_start_m < g.alpha_full_m, "needs 0 <= alpha_start < alpha_full"),
             ("guidance.beta_full", 0 <= g.beta_start_m < g.beta_full_m, "needs 0 <= beta_start < beta_full"),
             ("guidance.kp", g.kp_rad_per_m >= 0, "must be >= 0"),
+            ("guidance.turn_hysteresis", 0 <= g.turn_hysteresis_rad <= math.pi / 2, "must be in [0, 90] deg"),
             ("mission.duration", 0 < m.duration_h <= 24 * 31, "must be in (0, 744] h"),
             ("mission.segments", 1 <= m.n_segments <= 1000, "must be in [1, 1000]"),
             ("mission.time_step", 1 <= m.time_step_s <= 3600, "must be in [1, 3600] s"),
@@ -842,6 +845,7 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("bounds.pitch_max"),
             v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
             stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3),
+            v("guidance.turn_hysteresis", 0.0),
         ),
         mission=Mission(
             start_time_h,

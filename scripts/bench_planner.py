@@ -81,11 +81,11 @@ def python_loop(scenario, controls, segment_h):
     results = []
     for c in controls:
         x, y, z, e = 0.0, 0.0, st.initial_altitude_m, b.initial_soc * b.capacity_wh
-        dist_int = 0.0
+        dist_int, side = 0.0, 0.0
         for k in range(n_steps):
             t_h = m.start_time_h + k * dt_s / 3600.0
             seg = min(int(k * dt_s / (segment_h * 3600.0)), len(c) - 1)
-            v, psi, theta, _, _ = guide(scenario.guidance, c[seg, 0], c[seg, 1], c[seg, 2], x, y, z)
+            v, psi, theta, _, _, side = guide(scenario.guidance, c[seg, 0], c[seg, 1], c[seg, 2], x, y, z, side)
             w = scenario.weather.forecast
             w_n, w_e = wind(w.kind, w.params, w.axes, w.grid, x, y, z, t_h)
             out_w = power(scenario.airframe, dens(z), v, theta)[4]

@@ -54,14 +54,14 @@ def test_heading_blend_across_north():
 
 def test_guidance_ignores_position_inside_30_km_and_heads_home_beyond_45_km(seed):
     g = seed.guidance
-    v, psi, theta, alpha, beta = guidance(g, 25.0, math.radians(90.0), 0.0, 20e3, 5e3, 20000.0)
+    v, psi, theta, alpha, beta, _ = guidance(g, 25.0, math.radians(90.0), 0.0, 20e3, 5e3, 20000.0)
     assert (v, psi, theta, alpha, beta) == (25.0, pytest.approx(math.radians(90.0)), 0.0, 0.0, 0.0)
     # 46 km north-east of the station: fly the bearing home, south-west (225 deg)
     d = 46e3 / math.sqrt(2)
-    _, psi, _, alpha, _ = guidance(g, 25.0, math.radians(45.0), 0.0, d, d, 20000.0)
+    _, psi, _, alpha, _, _ = guidance(g, 25.0, math.radians(45.0), 0.0, d, d, 20000.0)
     assert alpha == 1.0 and math.degrees(psi) == pytest.approx(225.0)
     # halfway through the ramp (37.5 km due north, command east): halfway between 090 and 180
-    _, psi, _, alpha, _ = guidance(g, 25.0, math.radians(90.0), 0.0, 37.5e3, 0.0, 20000.0)
+    _, psi, _, alpha, _, _ = guidance(g, 25.0, math.radians(90.0), 0.0, 37.5e3, 0.0, 20000.0)
     assert alpha == pytest.approx(0.5) and math.degrees(psi) == pytest.approx(135.0)
 
 
@@ -69,7 +69,33 @@ def test_altitude_hold_takes_over_near_the_band_edges(seed):
     g = seed.guidance
     cmd = math.radians(4.0)
     assert guidance(g, 25.0, 0.0, cmd, 0.0, 0.0, 20500.0)[2] == pytest.approx(cmd)  # beta = 0
-    _, _, theta, _, beta = guidance(g, 25.0, 0.0, cmd, 0.0, 0.0, 21900.0)
+    _, _, theta, _, beta, _ = guidance(g, 25.0, 0.0, cmd, 0.0, 0.0, 21900.0)
     assert beta == 1.0 and theta == pytest.approx(g.pitch_min_rad)  # Kp (-1900 m) clamped to -5 deg
-    _, _, theta, _, beta = guidance(g, 25.0, 0.0, 0.0, 0.0, 0.0, 20000.0 - 1500.0)
+    _, _, theta, _, beta, _ = guidance(g, 25.0, 0.0, 0.0, 0.0, 0.0, 20000.0 - 1500.0)
     assert beta == pytest.approx(0.5) and theta == pytest.approx(min(0.5 * 0.001 * 1500.0, g.pitch_max_rad))
+
+
+def test_the_turn_keeps_its_side_near_the_opposite_bearing(seed):
+    g = seed.guidance._replace(turn_hysteresis_rad=math.radians(30.0))
+    d = 40e3  # north of the station, commanded north: home is (nearly) behind
+
+    def at(bearing_home_deg):
+        b = math.radians(bearing_home_deg)
+        return -d * math.cos(b), -d * math.sin(b)  # the position from which home bears so
+
+    for bearing, short_way in ((181.0, -1.0), (179.0, +1.0)):  # no history: the short way round
+        _, _, _, alpha, _, side = guidance(g, 25.0, 0.0, 0.0, *at(bearing), 20000.0)
+        assert 0 < alpha < 1 and side == short_way
+    # having turned clockwise, a bearing 10 deg past the opposite keeps it clockwise
+    short = guidance(g, 25.0, 0.0, 0.0, *at(190.0), 20000.0, 0.0)
+    kept = guidance(g, 25.0, 0.0, 0.0, *at(190.0), 20000.0, 1.0)
+    assert short[5] == -1.0 and kept[5] == 1.0
+    alpha = kept[3]
+    assert kept[1] == pytest.approx(alpha * math.radians(190.0))  # heading + alpha x (+190 deg)
+    assert short[1] == pytest.approx(2 * math.pi - alpha * math.radians(170.0))  # the document's: -170 deg
+    # 40 deg past the opposite (outside the 30 deg band) it turns the short way again
+    assert guidance(g, 25.0, 0.0, 0.0, *at(220.0), 20000.0, 1.0)[5] == -1.0
+    # with no band the blend is the document's whatever the history
+    g0 = seed.guidance._replace(turn_hysteresis_rad=0.0)
+    for side in (-1.0, 0.0, 1.0):
+        assert guidance(g0, 25.0, 0.0, 0.0, *at(190.0), 20000.0, side)[1] == short[1]
