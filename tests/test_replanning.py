@@ -105,7 +105,7 @@ def test_a_replanned_flight_continues_the_state_across_replans(seed):
     traj = fly_replanned(sc, rp, wind=sc.weather.truth(1))
     assert traj.n_steps == 1440 and np.all(np.diff(traj.time_h) > 0)
     steps = np.hypot(np.diff(traj.x_m), np.diff(traj.y_m))
-    assert steps.max() < 40.0 * 60.0  # no jump at the replanning times: at most 40 m/s for a minute
+    assert steps.max() < 70.0 * 60.0  # no jump at the replanning times: 35 m/s airspeed + wind, for a minute
     for r in rp.records[1:]:
         k = int(round((r.issued_h - sc.mission.start_time_h) * 60))
         assert (r.state.x_m, r.state.energy_wh) == pytest.approx((traj.x_m[k], traj.energy_wh[k]))
