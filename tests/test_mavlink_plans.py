@@ -4,6 +4,7 @@ station that watches the id fetches it again, a failed step keeps mission and id
 tlog records it all and the replay serves each mission from where the tlog announced it. And the
 tlog streamed to a file, byte for byte the in-memory one."""
 
+import dataclasses
 import math
 import os
 import struct
@@ -387,3 +388,15 @@ def test_a_full_disk_never_stops_the_flight_and_is_reported(seed, plans):
     report = tel.report()["tlog"]
     assert report["packets"] > 100 and "No space left" in report["write_error"]
     assert len(tel.tlog.buf) == 0  # nothing piles up once writing has failed
+
+
+def test_a_plan_without_its_path_keeps_the_mission_and_says_so(tmp_path, seed, plans):
+    info, mission, first, new, _ = plans
+    tel = FlightTelemetry(seed, info, mission, epoch_us=EPOCH_US)
+    tel.on_tick(0.0, pad(first.data[0]))
+    tel.on_plan(dataclasses.replace(new, planned=None))
+    assert tel.info.mission_ids == info.mission_ids and tel.builder.mission is mission
+    log = read_tlog_bytes(tmp_path, tel.tlog.getvalue())
+    texts = whole_texts(m for _, m in log.decode({mav.MAVLINK_MSG_ID_STATUSTEXT}))
+    assert texts[-1] == (mav.MAV_SEVERITY_INFO, "replanned at 00:15 (plan 1, 0.25 h ahead); no path: mission unchanged")
+    assert [m.count for _, m in log.decode({mav.MAVLINK_MSG_ID_MISSION_COUNT})] == [1, len(mission.items)]
