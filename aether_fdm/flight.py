@@ -34,7 +34,7 @@ from .battery import battery_step, motor_power_limit
 from .errors import Terminated
 from .geodesy import local_from_geodetic
 from .guidance import guidance
-from .solar import solar_power_w
+from .solar import solar_power_tilted_w
 from .trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
 from .winds.fields import wind_velocity
 
@@ -216,7 +216,8 @@ def fly(
             rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
             cl = r[R["cl"]]
             cd = drag_coefficient(air, cl)
-            solar_w = solar_power_w(scenario.sun, t_h)
+            # the panels tilt with the aircraft's actual attitude (level panels when the sun says so)
+            solar_w = solar_power_tilted_w(scenario.sun, t_h, r[R["roll_rad"]], r[R["pitch_rad"]], r[R["heading_rad"]])
             motor_w = r[R["motor_w"]]
             out_w = motor_w + air.avionics_power_w
             energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(bat, energy, solar_w, out_w, tick_h)

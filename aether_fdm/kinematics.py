@@ -4,7 +4,9 @@ State: position x north, y east, z up [m] and stored energy E [Wh]. Per step of 
 1. the schedule segment gives the command (V, psi, theta); the guidance layer blends it;
 2. ground velocity = air velocity + wind:
    v_n = V cos(theta) cos(psi) + W_n,  v_e = V cos(theta) sin(psi) + W_e,  v_z = V sin(theta);
-3. the drag polar at the ISA density of z gives P_out; the sun gives P_in;
+3. the drag polar at the ISA density of z gives P_out; the sun gives P_in (with tilting
+   panels, at the commanded flight-path angle along the heading with the wings level: the
+   kinematic model has no attitude, and its heading changes without a turn);
 4. the battery integrates P_in - P_out (saturating, with curtailed and unserved power);
 5. explicit Euler: x += v_n dt, y += v_e dt, z += v_z dt.
 The swarm is P schedules, each flown in each of M wind fields (an ensemble of forecasts,
@@ -23,7 +25,7 @@ from .aerodynamics import flight_power_cs
 from .atmosphere import density_scalar
 from .battery import battery_step
 from .guidance import guidance
-from .solar import solar_power_w
+from .solar import GEOMETRIC, solar_power_w, sun_beam
 from .trajectory import CHANNELS, SUMMARY, FlightState, Trajectory
 from .winds.fields import WindSet, wind_velocity
 
@@ -62,8 +64,13 @@ def _fly(
     record = trajectory.shape[0] == n_particles * n_members
     dt_h = dt_s / 3600.0
     solar = np.empty(n_steps + 1)  # the sun depends on time only: once for the swarm
+    beam = np.empty(n_steps + 1)  # tilting panels: eta A DNI and the sun's direction (north, east, up)
+    sun_n, sun_e, sun_u = np.empty(n_steps + 1), np.empty(n_steps + 1), np.empty(n_steps + 1)
+    tilting = sun.model == GEOMETRIC and sun.tilting
     for k in range(n_steps + 1):
         solar[k] = solar_power_w(sun, start_h + k * dt_h)
+        if tilting:
+            beam[k], sun_n[k], sun_e[k], sun_u[k] = sun_beam(sun, start_h + k * dt_h)
     for i in prange(n_particles * n_members):  # trajectory i: schedule p in wind member m
         p, m = i // n_members, i % n_members
         grid = wind_grids[m]
@@ -97,7 +104,11 @@ def _fly(
             if z != z_last:
                 rho, z_last = density_scalar(z), z
             cl, cd, drag, prop_w, out_w = flight_power_cs(airframe, rho, v, cos_theta, sin_theta)
-            solar_w = solar[k]
+            if tilting:  # panels at the flight-path angle along the heading, wings level (module doc)
+                cos_i = cos_theta * sun_u[k] - sin_theta * (cos_psi * sun_n[k] + sin_psi * sun_e[k])
+                solar_w = beam[k] * max(0.0, cos_i)
+            else:
+                solar_w = solar[k]
             energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(battery, energy, solar_w, out_w, dt_h)
             dist = math.sqrt(x * x + y * y)
             soc = energy / battery.capacity_wh

@@ -72,6 +72,7 @@ OPTIONAL = {
     "mass.other",
     "mission.start_utc",
     "guidance.turn_hysteresis",
+    "solar.tilting",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
     *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
@@ -98,7 +99,7 @@ SCHEMA = {
     "solar": {
         "model": (TEXT, None), "panel_area": ("area", "m2"), "panel_efficiency": ("fraction", "1"),
         "irradiance": ("irradiance", "W/m2"), "sunrise": ("time", "h"), "sunset": ("time", "h"),
-        "day_of_year": (NUMBER, None),
+        "day_of_year": (NUMBER, None), "tilting": (BOOL, None),
     },
     "wind": {
         "kind": (TEXT, None), "model": (TEXT, None), "path": (TEXT, None), "wind_seed": (INTEGER, None),
@@ -681,6 +682,8 @@ def _sun(label, values):
                 raise InputError(f"{label}: solar.{key}: not used by the {model} model")
     area, eff, irradiance = values["solar.panel_area"], values["solar.panel_efficiency"], values["solar.irradiance"]
     if model == "half-sine":
+        if "solar.tilting" in values:
+            raise InputError(f"{label}: solar.tilting: the half-sine day has no sun direction to tilt against")
         return half_sine_sun(area, eff, irradiance, values["solar.sunrise"], values["solar.sunset"])
     day = values["solar.day_of_year"]
     if not 1 <= day < 367:
@@ -692,6 +695,7 @@ def _sun(label, values):
         day,
         _pressure_ratio(values["station.target_altitude"]),
         irradiance,
+        values.get("solar.tilting", True),
     )
 
 

@@ -43,6 +43,7 @@ class Sun(NamedTuple):
     latitude_rad: float = 0.0  # geometric: latitude of the station [rad]
     day_of_year: float = 172.0  # geometric: day of year at t = 0 (1 = 1 January) [d]
     pressure_ratio: float = 0.0  # geometric: p / p0 at the planning altitude, for the transmittance [-]
+    tilting: bool = False  # geometric: the panels tilt with the aircraft (False: level panels)
 
 
 def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.0, sunset_h=18.0):
@@ -50,10 +51,15 @@ def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.
     return Sun(HALF_SINE, panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h, sunset_h)
 
 
-def geometric_sun(panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio, solar_constant_wpm2=None):
-    """Level panels under the real sun at a latitude and date (see the geometry below)."""
+def geometric_sun(
+    panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio, solar_constant_wpm2=None, tilting=False
+):
+    """Panels under the real sun at a latitude and date (see the geometry below): level, or
+    ``tilting`` with the aircraft's attitude (``solar_power_tilted_w``)."""
     s0 = SOLAR_CONSTANT_WPM2 if solar_constant_wpm2 is None else solar_constant_wpm2
-    return Sun(GEOMETRIC, panel_area_m2, panel_efficiency, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio)
+    return Sun(
+        GEOMETRIC, panel_area_m2, panel_efficiency, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio, tilting
+    )
 
 
 @njit(cache=True)
@@ -75,6 +81,38 @@ def solar_power_w(sun, time_h):
     if tod < sun.sunrise_h or tod > sun.sunset_h:
         return 0.0
     return peak_power_w(sun) * math.sin(math.pi * (tod - sun.sunrise_h) / (sun.sunset_h - sun.sunrise_h))
+
+
+@njit(cache=True)
+def sun_beam(sun, time_h):
+    """(eta A DNI [W], sun unit vector north, east, up) at ``time_h``: the electrical power a
+    panel facing the sun would give, and where the sun is (zeros at night and for the
+    half-sine day, which has no sun direction)."""
+    if sun.model != GEOMETRIC:
+        return 0.0, 0.0, 0.0, 0.0
+    el = sun_elevation_rad(sun.latitude_rad, sun.day_of_year, time_h)
+    if el <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    az = sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, time_h)
+    d = day_of_year_at(sun.day_of_year, time_h)
+    dni = direct_normal_irradiance_wpm2(el, d, sun.pressure_ratio, sun.irradiance_wpm2)
+    ce = math.cos(el)
+    return sun.panel_efficiency * sun.panel_area_m2 * dni, ce * math.cos(az), ce * math.sin(az), math.sin(el)
+
+
+@njit(cache=True)
+def solar_power_tilted_w(sun, time_h, roll_rad, pitch_rad, heading_rad):
+    """Electrical power from the panels [W] when they tilt with the aircraft (roll, pitch
+    attitude, compass heading [rad]): eta A DNI x ``incidence_factor``. Level panels, and
+    the half-sine day, are ``solar_power_w``."""
+    if sun.model != GEOMETRIC or not sun.tilting:
+        return solar_power_w(sun, time_h)
+    beam, _, _, _ = sun_beam(sun, time_h)
+    if beam == 0.0:
+        return 0.0
+    el = sun_elevation_rad(sun.latitude_rad, sun.day_of_year, time_h)
+    az = sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, time_h)
+    return beam * incidence_factor(el, az, roll_rad, pitch_rad, heading_rad)
 
 
 def daily_energy_wh(sun):

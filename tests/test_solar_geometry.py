@@ -339,3 +339,56 @@ def test_tilted_panel_power_uses_the_direct_normal_beam():
 def test_compiled_and_python_calls_agree(name, args):
     function = getattr(solar, name)
     assert function(*args) == pytest.approx(function.py_func(*args), rel=1e-12, abs=1e-15)
+
+
+# ---------------------------------------------------------------------------- tilting panels
+
+
+def test_tilting_panels_in_level_flight_harvest_what_level_panels_do():
+    from dataclasses import replace
+
+    import aether_fdm as ae
+
+    sc = ae.load_scenario("zephyr-class")
+    assert sc.sun.tilting
+    schedule = ae.upwind_schedule(sc)  # level: pitch 0 throughout
+    tilted = ae.simulate_schedule(sc, schedule, closed_loop=False)
+    level = ae.simulate_schedule(replace(sc, sun=sc.sun._replace(tilting=False)), schedule, closed_loop=False)
+    np.testing.assert_allclose(tilted.solar_w, level.solar_w, rtol=1e-12, atol=1e-9)
+
+
+def test_a_nose_up_panel_gains_facing_the_low_sun_and_loses_facing_away():
+    import aether_fdm as ae
+    from aether_fdm.schedule import Schedule
+    from aether_fdm.solar import sun_azimuth_rad
+
+    sc = ae.load_scenario("zephyr-class")
+    t = 7.0  # morning: the sun is low in the east
+    az = sun_azimuth_rad(sc.sun.latitude_rad, sc.sun.day_of_year, t)
+    powers = {}
+    for name, heading in (("away", az), ("toward", az + math.pi)):  # nose up tilts the panel toward the tail
+        s = Schedule(1.0, np.array([28.0]), np.array([heading % (2 * math.pi)]), np.array([math.radians(4.0)]),
+                     start_time_h=t)  # fmt: skip
+        traj = ae.simulate_schedule(sc, s, closed_loop=False, hours=0.1, start=ae.FlightState(t, 0, 0, 20000, 5000))
+        powers[name] = traj.solar_w[0]
+    level = solar.solar_power_w(sc.sun, t)
+    assert powers["toward"] > level > powers["away"] > 0  # the tail toward the sun tips the panel to it
+
+
+def test_the_6dof_harvest_uses_the_aircrafts_attitude():
+    import aether_fdm as ae
+    from aether_fdm.flight import fly_schedule
+    from aether_fdm.solar import sun_beam, sun_elevation_rad
+
+    sc = ae.load_scenario("zephyr-class", {"mission.start_time": {"value": 9.0, "unit": "h"}})  # the sun is up
+    traj = fly_schedule(sc, ae.upwind_schedule(sc), hours=0.2).trajectory
+    assert np.ptp(traj.roll_rad) > 0 or np.ptp(traj.pitch_attitude_rad) > 0
+    for k in (60, 300, 600):
+        t = traj.time_h[k]
+        el = sun_elevation_rad(sc.sun.latitude_rad, sc.sun.day_of_year, t)
+        az = sun_azimuth_rad(sc.sun.latitude_rad, sc.sun.day_of_year, t)
+        beam = sun_beam(sc.sun, t)[0]
+        roll, pitch, heading = traj.roll_rad[k], traj.pitch_attitude_rad[k], traj.heading_rad[k]
+        assert traj.solar_w[k] == pytest.approx(
+            beam * incidence_factor(el, az, roll, pitch, heading), rel=1e-9, abs=1e-9
+        )
