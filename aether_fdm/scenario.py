@@ -178,7 +178,7 @@ class OptimizerSettings(NamedTuple):
     guided_spread: float  # their standard deviation, fraction of each range
     refine_rounds: int
     replan_iterations: int = 30  # PSO iterations of a replanning step (warm started)
-    replan_refine_rounds: int = 8  # its compass-search rounds
+    replan_refine_rounds: int = 3  # its compass-search rounds
 
 
 class Station(NamedTuple):
@@ -882,7 +882,7 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("optimizer.guided_spread"),
             v("optimizer.refine_rounds"),
             v("optimizer.replan_iterations", 30),
-            v("optimizer.replan_refine_rounds", 8),
+            v("optimizer.replan_refine_rounds", 3),
         ),
         fdm=FdmSettings(
             v("fdm.aircraft"),

@@ -7,8 +7,14 @@ Prints, in one run:
   (c) wall time of the default optimisation and of the whole default command;
   (d) best seed-scenario cost at an equal budget of evaluations for this planner, a plain
       PSO (same update rule, random start, no refinement), pyswarms' GlobalBestPSO and
-      scipy's differential_evolution: median over 5 seeds.
-Needs the bench extra: pip install ".[bench]".   Usage: python scripts/bench_planner.py [--quick]
+      scipy's differential_evolution: median over 5 seeds;
+  (e) weather: the ensemble kernel's throughput per trajectory-step (48 particles x 16
+      members) against the single-member kernel, a gridded wind against the analytic one,
+      and the default robust optimisation (48 x 16, cvar:0.9) beside the nominal one;
+  (f) replanning: one replanning step (warm start, 24 h horizon at 1-minute steps, the
+      default swarm and the replanning budget) on the seed and zephyr-class scenarios.
+Needs the bench extra: pip install ".[bench]".
+Usage: python scripts/bench_planner.py [--quick] [--only a,b,c,d,e,f]
 """
 
 import argparse
@@ -241,19 +247,90 @@ def bench_quality(scenario, plans, seeds):
     )
 
 
+def bench_weather(repeats, seeds):
+    """(e): the ensemble kernel, gridded winds and the robust optimisation."""
+    sc = load_scenario("seed").with_wind(error_model="lead-time")
+    weather = sc.weather
+    rng = np.random.default_rng(0)
+    lower, upper, circular = search_box(sc, 12)
+    x = lower + rng.random((48, lower.size)) * (upper - lower)
+    guided = initial_swarm(sc, 12, rng)
+    x[: len(guided)] = project(guided, lower, upper, circular)
+    controls = x.reshape(48, 12, 3)
+    steps = kin.step_count(24.0, sc.mission.time_step_s) + 1
+    cases = {
+        "analytic forecast, 1 member": weather.forecast,
+        "gridded truth, 1 member": weather.truth(0),
+        "gridded ensemble, 16 members": weather.ensemble(16),
+    }
+    rates = {}
+    for name, wind in cases.items():
+        kin.fly_swarm(sc, controls, 2.0, wind=wind)
+        t = median_time(lambda w=wind: kin.fly_swarm(sc, controls, 2.0, wind=w), repeats)
+        rates[name] = 48 * getattr(wind, "size", 1) * steps / t
+    print(f"(e) weather: the optimiser's initial swarm (48 particles) x 1441 steps, median of {repeats}")
+    for name, rate in rates.items():
+        print(f"    {name:<32s} {rate / 1e6:6.1f} M trajectory-steps/s")
+    a, g, e = rates.values()
+    print(f"    gridded / analytic cost per step {a / g:.2f}x; ensemble / single-member throughput {e / a:.2f}x")
+    walls = {"nominal (1 member)": [], "robust (16 members, cvar:0.9)": []}
+    for seed in seeds:
+        for name, members in zip(walls, (1, 16)):
+            t = time.perf_counter()
+            optimize_schedule(sc, seed=seed, members=members, risk="cvar:0.9")
+            walls[name].append(time.perf_counter() - t)
+    for name, w in walls.items():
+        print(f"    default optimisation, {name:<30s} median {statistics.median(w):6.2f} s over seeds {list(seeds)}")
+    nom, rob = (statistics.median(w) for w in walls.values())
+    print(f"    robust / nominal wall time {rob / nom:.1f}x (16x the trajectories)")
+
+
+def bench_replanning(repeats):
+    """(f): one replanning step, as a flight makes it at 01:00 with a 24 h horizon."""
+    from aether_fdm.control import Replanner
+
+    print(f"(f) one replanning step: warm start, 24 h horizon, 1-minute steps, median of {repeats}")
+    for name in ("seed", "zephyr-class"):
+        sc = load_scenario(name).with_options(hours=25.0)
+        plan = optimize_schedule(sc, seed=0)
+        rp = Replanner(sc, plan.schedule, 1.0, 24.0)
+        traj = kin.simulate_schedule(sc, plan.schedule)
+        k = 60  # the state at 01:00 as the fixed plan reaches it
+        state = tr.FlightState(traj.time_h[k], traj.x_m[k], traj.y_m[k], traj.altitude_m[k], traj.energy_wh[k])
+        walls = []
+        for _ in range(repeats):
+            rp.next_s = 3600.0
+            walls.append(rp.replan(3600.0, state).wall_s)
+        o = sc.optimizer
+        print(
+            f"    {name:<14s} {sc.mission.n_segments} segments: median {statistics.median(walls):.3f} s "
+            f"(min {min(walls):.3f}, max {max(walls):.3f}); {o.n_particles} particles x {o.replan_iterations} "
+            f"iterations + {o.replan_refine_rounds} refinement rounds"
+        )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="fewer repeats and seeds (a smoke run)")
+    ap.add_argument("--only", default="a,b,c,d,e,f", help="the sections to run, e.g. e,f")
     args = ap.parse_args()
+    only = set(args.only.split(","))
     scenario = load_scenario("seed")
     seeds = range(2) if args.quick else range(5)
     print(
         f"aether_fdm planner benchmark; numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} cores; "
         f"machine probe {machine_probe()}"
     )
-    bench_simulator(scenario, 5 if args.quick else 30)
-    plans = bench_optimisation(scenario, seeds)
-    bench_quality(scenario, plans, seeds)
+    if only & {"a", "b"}:
+        bench_simulator(scenario, 5 if args.quick else 30)
+    if only & {"c", "d"}:
+        plans = bench_optimisation(scenario, seeds)
+        if "d" in only:
+            bench_quality(scenario, plans, seeds)
+    if "e" in only:
+        bench_weather(5 if args.quick else 15, range(1) if args.quick else range(3))
+    if "f" in only:
+        bench_replanning(3 if args.quick else 7)
     print(f"machine probe at the end: {machine_probe()}")
 
 
