@@ -421,15 +421,16 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
     )
 
 
-def replanning_report(replanner):
-    """metrics.json's "replanning" object: the plans and what they cost."""
-    records = replanner.records[1:]
+def replanning_report(records, args):
+    """metrics.json's "replanning" object: the plans (``control.PlanRecord``, the first made
+    before take-off) of the command's --replan-every / --horizon / --members / --risk."""
+    records = list(records)[1:]
     walls = [r.wall_s for r in records]
     return {
-        "every_h": replanner.every_s / 3600.0,
-        "horizon_h": replanner.horizon_h,
-        "members": replanner.members,
-        "risk": replanner.risk.text,
+        "every_h": args.replan_every,
+        "horizon_h": args.horizon,
+        "members": args.members,
+        "risk": args.risk,
         "plans": len(records),
         "failed": sum(not r.success for r in records),
         "wall_s_total": float(sum(walls)),

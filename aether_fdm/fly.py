@@ -244,7 +244,7 @@ def main(argv=None):
         "interrupted": bool(flight.interrupted),
         "interrupted_by": flight.interrupted or None,
         "mavlink": telemetry.report(),
-        **({"replanning": replanning_report(made[0])} if replanner else {}),
+        **({"replanning": replanning_report(made[0].records, args)} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
     }
 

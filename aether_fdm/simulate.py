@@ -104,7 +104,7 @@ def main(argv=None):
         "forecast": {k: planned[k] for k in FORECAST_KEYS},
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
-        **({"replanning": replanning_report(replanner)} if replanner else {}),
+        **({"replanning": replanning_report(replanner.records, args)} if replanner else {}),
     }
     files = {}
     if replanner is not None:

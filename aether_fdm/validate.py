@@ -4,12 +4,15 @@ import sys
 
 from .cli import (
     add_common,
+    add_replan_options,
     add_weather_options,
     apply_weather_options,
     default_out,
     make_parser,
+    make_replanner,
     nonnegative_int,
     positive_float,
+    replanning_report,
     run,
     schedule_inputs,
     wind_record,
@@ -23,6 +26,7 @@ EXAMPLES = """
 examples:
   python -m aether_fdm.validate --schedule runs/z/best.json
   python -m aether_fdm.validate --schedule best.json --hours 6 --quiet
+  python -m aether_fdm.validate --schedule best.json --truth-seed 2 --replan-every 1h
 
 flies the schedule in the kinematic model and in JSBSim's 6-DoF dynamics over the same
 horizon, prints the verdict table and writes compare.json (with the verdict),
@@ -43,6 +47,7 @@ def parser():
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed (default: 0)")
     add_weather_options(p, truth=True, evaluate=False)
+    add_replan_options(p)
     return p
 
 
@@ -55,11 +60,23 @@ def main(argv=None):
     from .validation import validate_schedule
 
     truth = scenario.weather.truth(args.truth_seed)
-    v = validate_schedule(scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed, wind=truth)
+    from .schedule import read_schedule_document
+
+    doc = read_schedule_document(args.schedule)
+    replanner = None
+    if make_replanner(scenario, schedule, args, doc) is not None:  # each model replans on its own state
+
+        def replanner():
+            return make_replanner(scenario, schedule, args, doc)
+
+    v = validate_schedule(
+        scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed, wind=truth, replanner=replanner
+    )
     metrics = {
         "scenario": scenario.name,
         "schedule": str(args.schedule),
         "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed},
+        **({"replanning": replanning_report(v.flight.plans, args)} if replanner else {}),
         "kinematic": v.kinematic_metrics,
         "fdm": {**v.metrics, **v.fdm_metrics},
     }
