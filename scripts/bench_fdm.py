@@ -10,8 +10,9 @@ Prints, in one run, at the scenario's physics rate (30 Hz):
   and with ``--mavlink udpout:127.0.0.1:<free port>`` at unlimited speed (tlog + live
   stream, nobody listening), median of 3 interleaved runs, their ratios (also in process
   CPU time), and, less sensitive to a busy machine, the share of the flight's time spent
-  inside the telemetry hook.
-Usage: python scripts/bench_fdm.py [--hours-per-run H] [--no-24h] [--only-mavlink]
+  inside the telemetry hook; (e) a 24 h zephyr-class flight with hourly replanning (24 h
+  horizon) against the same flight with its fixed plan, side by side, in wall and CPU time.
+Usage: python scripts/bench_fdm.py [--hours-per-run H] [--no-24h] [--only-mavlink] [--only-replanning]
 """
 
 import argparse
@@ -96,12 +97,44 @@ def bare_and_full(scenario, schedule, h, no_24h):
         )
 
 
+def replanning_cost(runs=2):
+    """(e): wall and CPU time of a 24 h 6-DoF flight with hourly replanning, and without."""
+    from aether_fdm.control import Replanner, ScheduleCommands
+    from aether_fdm.flight import fly
+
+    sc = load_scenario("zephyr-class")
+    schedule = optimize_schedule(sc, seed=0).schedule
+    walls, cpus = {"fixed": [], "replanning": []}, {"fixed": [], "replanning": []}
+    steps = []
+    for _ in range(runs):
+        for name in walls:
+            source = ScheduleCommands(schedule) if name == "fixed" else Replanner(sc, schedule, 1.0, 24.0)
+            t, c = time.perf_counter(), time.process_time()
+            fly(sc, source, hours=24.0)
+            walls[name].append(time.perf_counter() - t)
+            cpus[name].append(time.process_time() - c)
+            if name == "replanning":
+                steps += [r.wall_s for r in source.records[1:]]
+    w = {k: statistics.median(v) for k, v in walls.items()}
+    c = {k: statistics.median(v) for k, v in cpus.items()}
+    print(f"(e) 24 h zephyr-class 6-DoF flight, median of {runs} interleaved runs")
+    print(f"    fixed plan                    : {w['fixed']:7.1f} s wall, {c['fixed']:7.1f} s CPU")
+    print(f"    hourly replanning (24 h ahead) : {w['replanning']:7.1f} s wall, {c['replanning']:7.1f} s CPU")
+    print(f"    replanning / fixed             : {w['replanning'] / w['fixed']:7.2f}x wall, "
+          f"{c['replanning'] / c['fixed']:.2f}x CPU (the issue asks <= 1.3x); replanning steps median "
+          f"{statistics.median(steps):.2f} s")  # fmt: skip
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hours-per-run", type=float, default=2.0, help="simulated hours per timed run (default: 2)")
     ap.add_argument("--no-24h", action="store_true", help="skip the whole 24 h flight")
     ap.add_argument("--only-mavlink", action="store_true", help="run (d) only")
+    ap.add_argument("--only-replanning", action="store_true", help="run (e) only")
     args = ap.parse_args()
+    if args.only_replanning:
+        replanning_cost()
+        return
     scenario = load_scenario("seed")
     schedule = optimize_schedule(scenario, seed=0).schedule
     h = args.hours_per_run
@@ -125,6 +158,7 @@ def main():
     )
     for key, label in (("tlog", "time in the hook, tlog only"), ("live", "time in the hook, tlog + live")):
         print(f"    {label:<38}: {statistics.median(hook[key]):8.2f} % of the flight's wall time")
+    replanning_cost()
 
 
 if __name__ == "__main__":
