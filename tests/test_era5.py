@@ -608,3 +608,73 @@ def test_bad_station(new_file, station, field):
 def test_without_xarray_the_error_says_what_to_install(new_file, monkeypatch):
     monkeypatch.setitem(sys.modules, "xarray", None)  # import xarray now raises ImportError
     assert 'pip install "aether_fdm[era5]"' in refused(new_file, *STATION)
+
+
+# --- the era5 kind in a scenario ------------------------------------------------------------------
+
+
+def era5_scenario(tmp_path, extra=""):
+    (tmp_path / "winds").mkdir(exist_ok=True)
+    write_new(era5_dataset("new"), tmp_path / "winds" / "jan.nc")
+    f = tmp_path / "era5.toml"
+    f.write_text(
+        'base = "zephyr-class"\nname = "era5-test"\n'
+        '[wind]\nkind = "era5"\npath = "winds/jan.nc"\n'
+        '[station]\nlatitude = { value = 45.0, unit = "deg" }\nlongitude = { value = 0.0, unit = "deg" }\n'
+        "[optimizer]\nparticles = 8\niterations = 3\nrefine_rounds = 1\n" + extra
+    )
+    return f
+
+
+def test_an_era5_scenario_starts_at_the_files_first_hour_on_the_solar_clock(tmp_path):
+    from aether_fdm.scenario import load_scenario
+    from aether_fdm.solar import equation_of_time_min
+
+    sc = load_scenario(era5_scenario(tmp_path))
+    assert sc.wind.kind == "era5" and sc.wind.path.endswith("winds/jan.nc")  # relative to the scenario file
+    assert sc.mission.start_utc == "2024-01-01T00:00:00Z"
+    # 00:00 UTC on the Greenwich meridian is local mean midnight; apparent time is EoT earlier
+    eot_h = equation_of_time_min(1.0) / 60.0
+    assert eot_h < 0 and sc.mission.start_time_h == pytest.approx(24.0 + eot_h, abs=1e-3)
+    assert sc.sun.day_of_year == 365.0  # still 31 December in apparent solar time
+    assert sc.forecast_error_model == "lead-time"  # a forecast, not the truth
+
+
+def test_an_era5_scenarios_forecast_is_the_files_wind_at_the_station(tmp_path):
+    from aether_fdm.scenario import load_scenario
+
+    sc = load_scenario(era5_scenario(tmp_path, '[mission]\nstart_utc = "2024-01-01T06:00:00Z"\n'))
+    cut = read_era5(tmp_path / "winds" / "jan.nc", 45.0, 0.0, np.datetime64("2024-01-01T06:00:00"), 24.0)
+    i, j = int(np.argmin(np.abs(cut.north_m))), int(np.argmin(np.abs(cut.east_m)))
+    t0 = int(np.argmin(np.abs(cut.time_h)))
+    for z in (18500.0, 20000.0, 21250.0):  # on the 250 m nodes the resampling is the file's own interpolation
+        north = np.interp(z, cut.altitude_m[t0, :, i, j], cut.north_mps[t0, :, i, j])
+        east = np.interp(z, cut.altitude_m[t0, :, i, j], cut.east_mps[t0, :, i, j])
+        got = sc.weather.forecast.velocity_mps(cut.north_m[i], cut.east_m[j], z, sc.mission.start_time_h)
+        assert got == pytest.approx((north, east), abs=1e-4)
+
+
+def test_optimize_with_an_era5_wind_end_to_end(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "plan"
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--scenario", str(era5_scenario(tmp_path)),
+                        "--hours", "6", "--eval-truths", "2", "--out", str(out), "--no-figures", "--quiet"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    best = json.loads((out / "best.json").read_text())
+    assert best["planning"]["wind"]["kind"] == "era5" and best["planning"]["wind"]["path"].endswith("jan.nc")
+    assert json.loads((out / "metrics.json").read_text())["truths"]["count"] == 2
+
+
+def test_a_wind_file_without_the_plans_period_is_refused_by_the_command(tmp_path):
+    import subprocess
+    import sys
+
+    f = era5_scenario(tmp_path, '[mission]\nstart_utc = "2024-03-01T00:00:00Z"\n')
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--scenario", str(f), "--out", str(tmp_path / "o"),
+                        "--no-figures"], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2 and "jan.nc" in r.stderr and "not the plan" in r.stderr and r.stderr.count("\n") == 1
+    assert not (tmp_path / "o").exists()
