@@ -1,0 +1,348 @@
+"""One case of a campaign: its scenario, its plan, its flight and the verdict, as one row.
+
+``run_case(case)`` is what a Dask task runs (and what a test or a debugging session calls
+directly): it builds the case's scenario from plain data, plans with the case's controller,
+flies in the case's truth with the case's model (the JSBSim FDM is built inside, by
+``validate_schedule``), and returns the results-table row as plain Python values. Nothing
+raised inside a case escapes: an exception becomes the row's ``error``, as does an aircraft
+lost in 6-DoF (its flown part is measured).
+
+Controllers:
+- ``nominal``: the plan made before take-off on the central forecast (one member), flown fixed;
+- ``robust``: the plan made against ``robust_members`` forecast members under
+  ``robust_risk`` (16, cvar:0.9 by default), flown fixed;
+- ``replanning``: the nominal plan, re-optimised every ``replan_every_h`` of flight from
+  the state flown, on the forecast issued then (``control.Replanner``).
+
+The verdict, as ``scripts/sweep_season.py`` judged a day: feasible when the battery never
+falls below its floor and never runs empty, a periodic day ends with at least the SoC it
+began with (within REPEAT_TOLERANCE_PP), the aircraft stays within the station radius and
+the altitude band, never stalls, and (6-DoF) is not lost. The minimum-SoC margin [pp] is
+the energy part of that verdict as one number: the dawn margin, min SoC - floor, when the
+day repeats; for a periodic day that ends more than REPEAT_TOLERANCE_PP below its start,
+minus that shortfall (or the dawn margin when it is lower still):
+    margin = min SoC - floor                       if final SoC >= initial SoC - 0.5 pp
+    margin = min(min SoC - floor, -shortfall)      otherwise, shortfall = initial - 0.5 pp - final
+It is >= 0 exactly when the energy checks pass. (The end SoC of a day that repeats is no
+margin: a periodic plan spends the energy beyond its start's SoC on holding station closer,
+so it ends at its start's SoC whatever the surplus.)
+"""
+
+import math
+import os
+import resource
+import socket
+import threading
+import time
+
+from .. import __version__
+from .._cache import source_digest
+from ..errors import InputError
+
+CODE = source_digest(__version__)  # the package's sources this process runs (recorded in every row)
+# A periodic day "repeats" when it ends at most this far below its starting SoC: the periodic
+# penalty (lambda_periodic, 1e3 per pp^2 in zephyr-class) lets the optimiser trade a few tenths
+# of a point against tracking, as scripts/sweep_season.py allowed.
+REPEAT_TOLERANCE_PP = 0.5
+ERROR_CHARS = 400  # an error cell holds one line of at most this many characters
+# One case at a time per process: JSBSim is not thread-safe and numba's default threading
+# layer cannot run parallel kernels from two threads at once, so a worker started with more
+# than one thread still runs its cases one after another.
+_ONE_AT_A_TIME = threading.Lock()
+
+
+def build_scenario(case):
+    """The case's Scenario: the scenario with the case's parameter overrides, its options
+    (hours, periodic, stall-aware, day, latitude) and its wind."""
+    from ..scenario import load_scenario
+
+    axes, s = case["axes"], case["settings"]
+    units = case.get("units", {})
+    overrides = {
+        name: {"value": v, "unit": units[name]} if units.get(name) else v
+        for name, v in case.get("parameters", {}).items()
+        if v is not None
+    }
+    scenario = load_scenario(case["source"], overrides=overrides or None)
+    scenario = scenario.with_options(
+        hours=s.get("hours"),
+        periodic=s.get("periodic"),
+        stall_aware=s.get("stall_aware"),
+        day_of_year=axes.get("day_of_year"),
+        latitude_deg=axes.get("latitude_deg"),
+    )
+    if axes.get("wind_seed") is not None:
+        scenario = scenario.with_wind("generative", axes["wind_seed"], s.get("error_model"))
+    elif s.get("error_model") is not None:
+        scenario = scenario.with_wind(None, None, s["error_model"])
+    return scenario
+
+
+def replan_horizon_h(scenario, settings):
+    """The replanning horizon: the setting, else the mission's length."""
+    h = settings.get("replan_horizon_h")
+    return scenario.mission.duration_h if h is None else h
+
+
+def check_spec(spec):
+    """Build, once, every scenario the spec's cases need and check the controllers'
+    settings against it; InputError naming the axis (or setting) at fault. Each parameter
+    value is tried alone first, so that the message names it."""
+    from ..control import check_replanning
+
+    label = spec.label
+    cases = spec.cases()
+    first = cases[0]
+    for axis in spec.parameters:
+        for v in axis.values:
+            probe = {**first, "axes": {**first["axes"], "latitude_deg": None, "day_of_year": None, "wind_seed": None},
+                     "parameters": {axis.name: v}, "units": {axis.name: axis.unit} if axis.unit else {}}  # fmt: skip
+            _try(probe, f"{label}: axes.{axis.name} = {_shown(v, axis.unit)}")
+    bases, dates = {}, set()
+    for case in cases:
+        a = case["axes"]
+        key = (case["source"], tuple(sorted((k, repr(v)) for k, v in case["parameters"].items())))
+        if key not in bases:
+            probe = {**case, "axes": {**a, "latitude_deg": None, "day_of_year": None, "wind_seed": None}}
+            bases[key] = _try(probe, f"{label}: axes.scenario = {a['scenario']!r}")
+        date = (key, a["latitude_deg"], a["day_of_year"])
+        if date[1:] != (None, None) and date not in dates:
+            dates.add(date)
+            try:
+                bases[key].with_options(day_of_year=a["day_of_year"], latitude_deg=a["latitude_deg"])
+            except InputError as exc:
+                where = f"{label}: axes.latitude_deg = {a['latitude_deg']}, day_of_year = {a['day_of_year']}"
+                raise InputError(f"{where}: {exc}") from None
+    scenarios = list(bases.values())
+    controllers = spec.axis("controller").values
+    s = spec.settings
+    for sc in scenarios:
+        if "replanning" in controllers:
+            try:
+                check_replanning(sc, s["replan_every_h"], replan_horizon_h(sc, s))
+            except InputError as exc:
+                raise InputError(f"{label}: settings: the replanning controller: {exc}") from None
+    wind_seeds = [w for w in spec.axis("wind_seed").values if w is not None]
+    if wind_seeds:  # decode one weather situation now: the VAE's weights must be there
+        try:
+            _ = scenarios[0].with_wind("generative", wind_seeds[0], s["error_model"]).weather.forecast
+        except InputError as exc:
+            raise InputError(f"{label}: axes.wind_seed: {exc}") from None
+    elif s["error_model"] is not None:
+        for sc in scenarios:
+            try:
+                sc.with_wind(None, None, s["error_model"])
+            except InputError as exc:
+                raise InputError(f"{label}: settings.error_model: {exc}") from None
+
+
+def _shown(value, unit):
+    return f"{value!r}" + (f" {unit}" if unit else "")
+
+
+def _try(case, where):
+    try:
+        return build_scenario(case)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def case_columns(case):
+    """The row's axis columns as the case defines them (None: the scenario's own)."""
+    return {"case_id": case["case_id"], **case["axes"], **case.get("parameters", {})}
+
+
+def error_text(exc):
+    """One line for the error column."""
+    text = str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+    text = " ".join(text.split())
+    return text if len(text) <= ERROR_CHARS else text[: ERROR_CHARS - 3] + "..."
+
+
+def plan(scenario, controller, seed, settings):
+    """The PlanResult flown (fixed) or started from (replanning)."""
+    from ..planner import optimize_schedule
+
+    if controller == "robust":
+        return optimize_schedule(scenario, seed=seed, members=settings["robust_members"], risk=settings["robust_risk"])
+    return optimize_schedule(scenario, seed=seed, members=1)
+
+
+def _replanner_factory(scenario, schedule, case):
+    from ..control import Replanner
+
+    s, a = case["settings"], case["axes"]
+    return lambda: Replanner(
+        scenario,
+        schedule,
+        every_h=s["replan_every_h"],
+        horizon_h=replan_horizon_h(scenario, s),
+        members=s["replan_members"],
+        risk=s["replan_risk"],
+        truth_seed=a["truth_seed"],
+        seed=a["seed"],
+    )
+
+
+def judge(scenario, metrics, lost=False):
+    """The verdict columns of a flight's metrics (see the module doc)."""
+    m = metrics
+    floor_pct = 100.0 * scenario.battery.min_soc
+    initial_pct = 100.0 * scenario.battery.initial_soc
+    periodic = bool(scenario.cost.periodic)
+    dawn = m["min_soc_pct"] - floor_pct
+    end = m["final_soc_pct"] - initial_pct
+    shortfall = max(0.0, -(end + REPEAT_TOLERANCE_PP)) if periodic else 0.0
+    margin = dawn if shortfall == 0.0 else min(dawn, -shortfall)
+    from ..evaluation import survived
+
+    alive = survived(m) and not lost
+    why = [
+        reason
+        for reason, bad in (
+            ("SoC below floor", not m["battery_ok"]),
+            ("ends lower", shortfall > 0.0),
+            ("off station", not m["station_ok"]),
+            ("off band", not m["altitude_ok"]),
+            ("stall", m["stall_time_pct"] > 0),
+            ("lost", lost),
+        )
+        if bad
+    ]
+    return {
+        "margin_pp": margin,
+        "dawn_margin_pp": dawn,
+        "end_margin_pp": end,
+        "feasible": not why,
+        "verdict": "feasible" if not why else ", ".join(why),
+        "survived": alive,
+        "initial_soc_pct": initial_pct,
+        "floor_soc_pct": floor_pct,
+        "periodic": periodic,
+    }
+
+
+METRIC_COLUMNS = (
+    "time_in_station_pct", "avg_distance_km", "max_distance_km", "min_soc_pct", "final_soc_pct",
+    "battery_ok", "station_ok", "altitude_ok", "stall_time_pct", "solar_energy_kwh", "consumed_energy_kwh",
+    "unserved_energy_kwh",
+)  # fmt: skip
+
+
+def _sun_columns(scenario):
+    from ..solar import GEOMETRIC, daily_energy_wh, day_length_h
+
+    sun = scenario.sun
+    if sun.model == GEOMETRIC:
+        daylight_h = day_length_h(sun.latitude_rad, sun.day_of_year)
+    else:
+        daylight_h = sun.sunset_h - sun.sunrise_h
+    return {"daylight_h": daylight_h, "harvest_kwh": daily_energy_wh(sun) / 1000.0}
+
+
+def _fdm_outcome(validation, planned_h):
+    """The 6-DoF columns of a Validation: lost (TWR50 then counts the time after the loss
+    as outside the station), the kinematic replay's headline metrics, the verdict."""
+    flight, m = validation.flight, dict(validation.metrics)
+    out = {"lost": bool(flight.lost), "flown_h": float(flight.flown_h), "fdm_s": float(flight.wall_s)}
+    if flight.lost:
+        m["time_in_station_pct"] *= flight.flown_h / planned_h
+        ends = [e for e in flight.events if e.ends_flight]
+        why = ends[0].detail if ends else "lost"
+        out["error"] = error_text(f"aircraft lost at {flight.flown_h:.2f} h: {why}")
+    k = validation.kinematic_metrics
+    out.update(
+        kin_time_in_station_pct=k["time_in_station_pct"],
+        kin_avg_distance_km=k["avg_distance_km"],
+        kin_min_soc_pct=k["min_soc_pct"],
+        flyable=bool(validation.report["verdict"]["flyable"]),
+    )
+    return m, out
+
+
+def _fly(scenario, schedule, case, truth):
+    """(metrics, extra columns, lost) of the case's flight."""
+    from ..control import fly_replanned
+    from ..kinematics import simulate_schedule
+    from ..metrics import compute_metrics
+
+    a, s = case["axes"], case["settings"]
+    replanner = _replanner_factory(scenario, schedule, case) if a["controller"] == "replanning" else None
+    if a["model"] == "kinematic":
+        if replanner is None:
+            traj = simulate_schedule(scenario, schedule, wind=truth)
+            return compute_metrics(scenario, traj), {}, False
+        r = replanner()
+        traj = fly_replanned(scenario, r, wind=truth)
+        return compute_metrics(scenario, traj), _replan_columns(r.records), False
+    from ..validation import validate_schedule
+
+    v = validate_schedule(scenario, schedule, wind=truth, rate_hz=s.get("rate_hz"), replanner=replanner)
+    metrics, extra = _fdm_outcome(v, schedule.duration_h)
+    if replanner is not None:
+        extra.update(_replan_columns(v.flight.plans))
+    return metrics, extra, v.flight.lost
+
+
+def _replan_columns(records):
+    steps = list(records)[1:]  # the first is the plan made before take-off
+    return {
+        "replans": len(steps),
+        "replans_failed": sum(not r.success for r in steps),
+        "replan_s": float(sum(r.wall_s for r in steps)),
+    }
+
+
+def run_case(case):
+    """Plan and fly one case; the results-table row (plain values; see ``results.COLUMNS``)."""
+    t0, started = time.perf_counter(), time.time()
+    row = {**case_columns(case), "code": CODE, "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    row["started_unix"] = started
+    try:
+        scenario = build_scenario(case)
+        row.update(latitude_deg=scenario.station.latitude_deg, **_sun_columns(scenario))
+        if scenario.sun.model == "geometric":
+            row["day_of_year"] = scenario.sun.day_of_year
+        row["wind_seed"] = scenario.wind.wind_seed if scenario.wind.kind == "generative" else None
+        truth = scenario.weather.truth(case["axes"]["truth_seed"])
+        t = time.perf_counter()
+        result = plan(scenario, case["axes"]["controller"], case["axes"]["seed"], case["settings"])
+        row.update(plan_s=time.perf_counter() - t, plan_cost=float(result.fun))
+        t = time.perf_counter()
+        metrics, extra, lost = _fly(scenario, result.schedule, case, truth)
+        row["fly_s"] = time.perf_counter() - t
+        row.update({k: metrics[k] for k in METRIC_COLUMNS})
+        row.update(judge(scenario, metrics, lost))
+        row.update(extra)
+    except Exception as exc:  # a failed case is a row, never the end of the campaign
+        row["error"] = error_text(exc)
+        row["survived"] = False
+        row["feasible"] = False
+    row.setdefault("error", "")
+    row["wall_s"] = time.perf_counter() - t0
+    row["finished_unix"] = time.time()
+    row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
+    return _plain(row)
+
+
+def execute(case, numba_threads=1):
+    """A worker's task: ``run_case`` with ``numba_threads`` threads for the compiled kernels
+    (one per worker process keeps N processes on N cores from oversubscribing them), one
+    case at a time per process."""
+    import numba
+
+    with _ONE_AT_A_TIME:
+        numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))  # per thread
+        return run_case(case)
+
+
+def _plain(row):
+    """Python scalars only (numpy's floats and bools become Python's)."""
+    out = {}
+    for k, v in row.items():
+        if hasattr(v, "item"):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None if math.isnan(v) else v
+        out[k] = v
+    return out
