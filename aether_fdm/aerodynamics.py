@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 from numba import njit
 
-G_MPS2 = 9.80665  # gravitational acceleration used by the model [m/s^2]
+from .atmosphere import G0_MPS2 as G_MPS2  # gravitational acceleration used by the model [m/s^2]
 
 
 class Airframe(NamedTuple):

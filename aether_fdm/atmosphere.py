@@ -15,6 +15,7 @@ from numba import njit
 
 R_AIR_JPKGK = 287.05287  # specific gas constant of dry air, US76 (R* / M0) [J/(kg K)]
 G0_MPS2 = 9.80665  # standard gravity [m/s^2]
+RHO0_KGPM3 = 1.225  # sea-level density, the reference of equivalent airspeed [kg/m^3]
 EARTH_RADIUS_M = 6356766.0  # US76 effective Earth radius for geopotential altitude [m]
 
 # Layer bases: geopotential altitude [m], temperature [K], lapse rate [K/m].

@@ -29,10 +29,9 @@ from typing import NamedTuple
 
 from numba import njit
 
-from .atmosphere import density_scalar
+from .atmosphere import RHO0_KGPM3, density_scalar
 
 TWO_PI = 2.0 * math.pi
-RHO_SEA_LEVEL_KGPM3 = 1.225  # ISA 1976 sea-level density, the reference of equivalent airspeed
 
 
 class GuidanceParams(NamedTuple):
@@ -56,9 +55,7 @@ def stall_floor_mps(params, altitude_m):
     """Lowest true airspeed the guidance flies at ``altitude_m`` (0 when the floor is off)."""
     if params.stall_margin <= 0.0:
         return 0.0
-    return (
-        params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO_SEA_LEVEL_KGPM3 / density_scalar(altitude_m))
-    )
+    return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO0_KGPM3 / density_scalar(altitude_m))
 
 
 @njit(cache=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 os.environ.setdefault("JSBSIM_DEBUG", "0")  # no start-up banner on stdout
 import jsbsim  # noqa: E402
 
+from .atmosphere import G0_MPS2  # noqa: E402
 from .errors import InputError  # noqa: E402
 
 FT_M = 0.3048  # [m/ft]
@@ -167,7 +168,7 @@ class HapsFDM:
         a, fdm = scenario.airframe, self.fdm
         area_m2 = fdm["metrics/Sw-sqft"] * FT_M**2
         model = {
-            "mass": (fdm["inertia/weight-lbs"] * 4.4482216 / 9.80665, a.mass_kg, "kg", 0.01),
+            "mass": (fdm["inertia/weight-lbs"] * 4.4482216 / G0_MPS2, a.mass_kg, "kg", 0.01),
             "wing_area": (area_m2, a.wing_area_m2, "m2", 0.01),
             "aspect_ratio": ((fdm["metrics/bw-ft"] * FT_M) ** 2 / area_m2, a.aspect_ratio, "", 0.01),
             "cl_max": (fdm["ap/const/cl-max"], a.cl_max, "", 0.01),  # the lift table's peak

@@ -18,10 +18,10 @@ from typing import NamedTuple
 
 from . import winds
 from .aerodynamics import Airframe, stall_speed_mps
-from .atmosphere import pressure_pa
+from .atmosphere import RHO0_KGPM3, pressure_pa
 from .battery import OCV_CURVES, Battery, pack
 from .errors import InputError
-from .guidance import RHO_SEA_LEVEL_KGPM3, GuidanceParams
+from .guidance import GuidanceParams
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
 from .storage import parse_error, read_input, shown
 
@@ -848,7 +848,7 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("bounds.pitch_min"),
             v("bounds.pitch_max"),
             v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
-            stall_speed_mps(airframe, RHO_SEA_LEVEL_KGPM3),
+            stall_speed_mps(airframe, RHO0_KGPM3),
             v("guidance.turn_hysteresis", 0.0),
         ),
         mission=Mission(
