@@ -293,11 +293,13 @@ def write_outputs(
     extra_figures=None,
     csv_every=1,
     expected=None,
+    output=None,
 ):
     """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
     ``extra_figures()`` returns more {name: figure} when figures are drawn. ``expected`` is
     what the command's first check_output_dir saw in ``out_dir``: --force replaces that run,
-    and the write fails if another run wrote there since."""
+    and the write fails if another run wrote there since. ``output``: an OutputDir the
+    command opened already (files streamed into it while it ran), committed here."""
     figs = {}
     if figures:
         from .plots import figures as make_figures  # matplotlib only when figures are drawn
@@ -307,8 +309,10 @@ def write_outputs(
         if extra_figures is not None:
             figs.update(extra_figures())
     names = list(files) + ["trajectory.csv", "metrics.json"]
-    checked = check_output_dir(out_dir, names + list(figs), force)
-    with OutputDir(out_dir, checked if expected is None else expected) as out:
+    if output is None:
+        checked = check_output_dir(out_dir, names + list(figs), force)
+        output = OutputDir(out_dir, checked if expected is None else expected)
+    with output as out:
         for name, text in files.items():
             out.write(name, text)
         out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))

@@ -148,7 +148,6 @@ def main(argv=None):
     out_dir = args.out or default_out(scenario.name, "fly")
     from .mavlink import FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
     from .storage import check_output_dir
-    from .validation import validate_schedule
 
     names = ["metrics.json", "trajectory.csv", "compare.json", "flight.tlog"]
     expected = check_output_dir(out_dir, names, args.force)
@@ -175,6 +174,8 @@ def main(argv=None):
 
         def replanner():
             made.append(make_replanner(scenario, schedule, args, doc, closed_loop))
+            if len(made) == 1:  # the 6-DoF flight's plans go to the ground stations as new missions
+                made[0].on_plan = telemetry.on_plan
             return made[-1]
 
         kinematic = None
@@ -183,9 +184,43 @@ def main(argv=None):
     vehicle = None
     if endpoints:
         vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=stream_rates(args.high_latency))
-    telemetry = FlightTelemetry(
-        scenario, info, mission, vehicle=vehicle, speed=speed, high_latency=args.high_latency is not None
-    )
+    from .storage import OutputDir
+
+    # the output folder is staged before the flight: the tlog streams into it as the flight goes
+    staging = OutputDir(out_dir, expected)
+    try:
+        telemetry = FlightTelemetry(
+            scenario,
+            info,
+            mission,
+            vehicle=vehicle,
+            speed=speed,
+            high_latency=args.high_latency is not None,
+            tlog_file=staging.file("flight.tlog"),
+        )
+    except BaseException:
+        staging.discard()
+        if vehicle is not None:
+            vehicle.close()
+        raise
+    try:
+        plans = made if replanner else None
+        return _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanner, plans, telemetry,
+                              vehicle, closed_loop, hours, has_error, expected, staging)  # fmt: skip
+    except BaseException:
+        staging.discard()
+        raise
+    finally:
+        telemetry.close()
+        if vehicle is not None:
+            vehicle.close()
+
+
+def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanner, made, telemetry, vehicle,
+                   closed_loop, hours, has_error, expected, staging):  # fmt: skip
+    """The flight, its comparison and its outputs, into the ``staging`` folder the tlog streams to."""
+    from .validation import validate_schedule
+
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -228,8 +263,6 @@ def main(argv=None):
     finally:
         if bar is not None:
             bar.close()
-        if vehicle is not None:
-            vehicle.close()
     flight, metrics, extra, report, series = v.flight, v.metrics, v.fdm_metrics, v.report, v.series
     traj = flight.trajectory
     out_metrics = {
@@ -259,13 +292,14 @@ def main(argv=None):
         return figs
 
     every = max(1, int(round(args.csv_interval / traj.dt_s)))
-    files = {"compare.json": json_text(report), "flight.tlog": telemetry.tlog.getvalue()}
+    telemetry.close()
+    files = {"compare.json": json_text(report)}
     if replanner is not None:
         from .control import plans_jsonl_text
 
         files["plans.jsonl"] = plans_jsonl_text(made[0].records)
     out = write_outputs(
-        out_dir,
+        staging.path,
         args.force,
         files,
         scenario,
@@ -276,6 +310,7 @@ def main(argv=None):
         extra_figures=comparison_figure,
         csv_every=every,
         expected=expected,
+        output=staging,
     )
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
