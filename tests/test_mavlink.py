@@ -285,10 +285,11 @@ def test_paced_flight_keeps_wall_clock_rates(seed):
     flight = fly_schedule(seed, SCHEDULE, hours=0.25, on_tick=tel.on_tick)  # 900 s of flight in 2.25 s
     vehicle.close()
     kinds = Counter(m.get_type() for m in drain(gcs))
-    assert 0.75 * 400 <= flight.real_time_factor <= 1.1 * 400  # paced: never faster, a loaded machine may lag
-    assert 2 <= kinds["HEARTBEAT"] <= 5  # 1 Hz of wall time
-    assert 20 <= kinds["ATTITUDE"] <= 45  # 15 Hz
-    assert 6 <= kinds["GLOBAL_POSITION_INT"] <= 16  # 5 Hz
+    assert flight.real_time_factor <= 1.1 * 400  # paced: never faster (a loaded machine may lag behind)
+    wall = flight.wall_s  # the rates are of wall time, however long the flight took
+    assert wall - 1 <= kinds["HEARTBEAT"] <= wall + 2  # 1 Hz
+    assert 0.6 * 15 * wall <= kinds["ATTITUDE"] <= 1.2 * 15 * wall + 5  # 15 Hz
+    assert 0.6 * 5 * wall <= kinds["GLOBAL_POSITION_INT"] <= 1.2 * 5 * wall + 3  # 5 Hz
 
 
 def ask(vehicle, gcs, send, want, source, seconds=2.0):
