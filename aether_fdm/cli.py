@@ -441,3 +441,83 @@ def replanning_report(records, args):
         "wall_s_median": float(sorted(walls)[len(walls) // 2]) if walls else 0.0,
         "wall_s_max": float(max(walls)) if walls else 0.0,
     }
+
+
+def add_mavlink_options(p, what):
+    """The live-telemetry options of fly and replay."""
+    g = p.add_argument_group("MAVLink telemetry (docs/mavlink.md)")
+    g.add_argument(
+        "--mavlink",
+        action="append",
+        metavar="URL",
+        help=f"stream the {what} to a ground station: udpout:HOST:PORT (QGroundControl on this "
+        "machine: udpout:127.0.0.1:14550), udpin:HOST:PORT, udpbcast:ADDR:PORT, tcp:HOST:PORT or "
+        "tcpin:HOST:PORT; repeatable",
+    )
+    unpaced = "; without --mavlink the flight runs as fast as it can" if what == "flight" else ""
+    g.add_argument(
+        "--speed",
+        type=_parse_speed,
+        metavar="X|max",
+        help=f"with --mavlink: X times real time (default: 1, real time; max: as fast as it can{unpaced})",
+    )
+    g.add_argument(
+        "--high-latency",
+        nargs="?",
+        const="also",
+        choices=("also", "only"),
+        help="with --mavlink: send HIGH_LATENCY2 every 5 s of wall time besides the full stream "
+        "(only: instead of it, as over a satellite link)",
+    )
+    g.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="with --mavlink: sign every packet (MAVLink 2) and drop inbound packets that are unsigned "
+        "or signed with another key; FILE holds 64 hex digits, a passphrase (hashed with SHA-256, "
+        "as QGroundControl and MAVProxy do) or 32 raw bytes",
+    )
+
+
+def mavlink_settings(args):
+    """(endpoints, signing key or None, speed or None for unpaced) of the telemetry options;
+    InputError when they are unusable, before anything is flown or written."""
+    from .mavlink import load_signing_key, parse_endpoint
+
+    if not args.mavlink:
+        for flag, value in (
+            ("--speed", args.speed),
+            ("--high-latency", args.high_latency),
+            ("--signing-key", args.signing_key),
+        ):
+            if value is not None:
+                raise InputError(f"{flag} needs --mavlink (without it the flight runs as fast as it can)")
+        return (), None, None
+    endpoints = [parse_endpoint(url) for url in args.mavlink]
+    key = load_signing_key(args.signing_key) if args.signing_key else None
+    speed = 1.0 if args.speed is None else args.speed
+    return endpoints, key, (None if math.isinf(speed) else speed)
+
+
+def mavlink_summary(report, tlog_label="flight.tlog"):
+    """The MAVLink report as text lines (tlog, then every live output and the inbound counts)."""
+    t = report["tlog"]
+    lines = [f"  MAVLink                {tlog_label} {t['packets']} packets, {t['bytes'] / 1e6:.2f} MB"]
+    for o in report.get("outputs", ()):
+        lines.append(
+            f"  {o['url']:<22} {o['packets_sent']} packets sent, {o['send_errors']} send errors, "
+            f"{o['send_dropped']} dropped" + (f" (last error: {o['last_error']})" if o["last_error"] else "")
+        )
+    if "outputs" in report:
+        r = report["inbound_rejected"]
+        lines.append(
+            f"  {'inbound':<22} {report['inbound_accepted']} accepted, {sum(r.values())} rejected "
+            f"({r['unsigned']} unsigned, {r['bad_signature']} bad signature, {r['malformed']} malformed); "
+            f"{report['replies_sent']} replies" + (", signed" if report["signing"] else "")
+        )
+    return "\n".join(lines)
+
+
+def _parse_speed(text):
+    from .mavlink.telemetry import parse_speed  # MAVLink only when it is asked for
+
+    return parse_speed(text)
