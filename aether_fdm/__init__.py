@@ -10,6 +10,15 @@ Notebook use, one or two calls a step::
     ae.save_schedule("best.json", plan.schedule)
     fig = ae.plot_energy(scenario, traj)
 
+Weather the planner did not see, and replanning::
+
+    sc = ae.load_scenario("zephyr-class").with_wind("generative", wind_seed=3)
+    sc.weather.forecast, sc.weather.truth(0), sc.weather.ensemble(16)   # fields, a WindSet
+    robust = ae.optimize_schedule(sc, members=16, risk="cvar:0.9")
+    ae.evaluate_on_truths(sc, robust.schedule, count=20).summary()       # median / p10 / worst
+    flown = ae.fly_replanned(sc, ae.Replanner(sc, robust.schedule, every_h=1.0, horizon_h=24.0),
+                             wind=sc.weather.truth(0))
+
 Frame: x north, y east, z up; heading is the compass heading (clockwise from north);
 time in hours from local midnight. Angles inside are radians, degrees only in files.
 """
@@ -26,7 +35,9 @@ from ._cache import numba_cache_dir as _numba_cache_dir
 if not _numba.config.CACHE_DIR:
     _numba.config.CACHE_DIR = _numba_cache_dir(__version__)
 
+from .control import Replanner, fly_replanned
 from .errors import InputError
+from .evaluation import evaluate_on_members, evaluate_on_truths
 from .kinematics import fly_swarm, simulate_schedule
 from .metrics import compute_metrics
 from .planner import PlanResult, optimize_schedule, upwind_schedule
@@ -35,9 +46,16 @@ from .scenario import Scenario, load_scenario, shipped_scenarios
 from .schedule import Schedule, load_schedule
 from .storage import save_schedule
 from .trajectory import CHANNELS, FlightState, Trajectory
+from .winds import Weather, load_wind
 
 __all__ = [
     "CHANNELS",
+    "Replanner",
+    "Weather",
+    "evaluate_on_members",
+    "evaluate_on_truths",
+    "fly_replanned",
+    "load_wind",
     "FlightState",
     "InputError",
     "PlanResult",
