@@ -42,6 +42,7 @@ def parser():
                        "(default: one per core)")  # fmt: skip
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask cluster's scheduler, e.g. tcp://host:8786 "
                        "(default: DASK_SCHEDULER_ADDRESS, else a local cluster)")  # fmt: skip
+    p.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard (needs bokeh)")
     p.add_argument("--retry-failed", action="store_true", help="run the cases whose row has an error again")
     p.add_argument("--dry-run", action="store_true", help="list the cases and exit (nothing run or written)")
     p.add_argument("--no-report", action="store_true", help="write no report after the campaign")
@@ -71,6 +72,7 @@ def main(argv=None):
             retry_failed=args.retry_failed,
             progress=not args.quiet,
             spec_text=text,
+            dashboard=args.dashboard,
         )
     except (KeyboardInterrupt, Terminated) as exc:
         return _interrupted(out, exc)

@@ -153,8 +153,8 @@ def case_columns(case):
 
 
 def error_text(exc):
-    """One line for the error column."""
-    text = str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+    """One line for the error column, of an exception or a text."""
+    text = str(exc) if isinstance(exc, (InputError, str)) else f"{type(exc).__name__}: {exc}"
     text = " ".join(text.split())
     return text if len(text) <= ERROR_CHARS else text[: ERROR_CHARS - 3] + "..."
 
@@ -218,6 +218,7 @@ def judge(scenario, metrics, lost=False):
         "survived": alive,
         "initial_soc_pct": initial_pct,
         "floor_soc_pct": floor_pct,
+        "capacity_kwh": scenario.battery.capacity_wh / 1000.0,
         "periodic": periodic,
     }
 

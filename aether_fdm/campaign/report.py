@@ -443,11 +443,20 @@ def _varying(rows, names):
     return [n for n in names if len({r.get(n) for r in rows}) > 1]
 
 
+def _dawn_text(row):
+    """min SoC - floor, in pp and (with the battery's capacity) kWh."""
+    pp = row["min_soc_pct"] - row["floor_soc_pct"] if row.get("floor_soc_pct") is not None else None
+    if pp is None:
+        return "-"
+    kwh = f" ({pp / 100 * row['capacity_kwh']:+.2f} kWh)" if row.get("capacity_kwh") is not None else ""
+    return f"{pp:+.1f} pp{kwh}"
+
+
 def _case_lines(rows, parameters, units):
     axes = _varying(rows, ["scenario", "latitude_deg", "day_of_year", "seed", "wind_seed", "truth_seed",
                            "controller", "model", *parameters])  # fmt: skip
     head = ["case", *[f"{a} [{units[a]}]" if units.get(a) else a for a in axes], "daylight", "harvest",
-            "consumed", "min SoC", "margin", "end SoC", "TWR50", "avg distance", "verdict"]  # fmt: skip
+            "consumed", "min SoC", "dawn margin", "margin", "end SoC", "TWR50", "avg distance", "verdict"]  # fmt: skip
     body = []
     for r in rows:
         cells = [r["case_id"][:8]]
@@ -463,6 +472,7 @@ def _case_lines(rows, parameters, units):
                 f"{r['harvest_kwh']:.1f} kWh",
                 f"{r['consumed_energy_kwh']:.1f} kWh",
                 f"{r['min_soc_pct']:.1f} %",
+                _dawn_text(r),
                 f"{r['margin_pp']:+.2f} pp",
                 f"{r['final_soc_pct']:.1f} %",
                 f"{r['time_in_station_pct']:.1f} %",
@@ -470,7 +480,7 @@ def _case_lines(rows, parameters, units):
                 r["verdict"] if not r.get("error") else f"{r['verdict']} ({r['error']})",
             ]
         else:
-            cells += ["-"] * 8 + [f"failed: {r.get('error', '')}"]
+            cells += ["-"] * 9 + [f"failed: {r.get('error', '')}"]
         body.append(cells)
     return _table(head, body, True)
 

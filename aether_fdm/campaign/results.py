@@ -45,7 +45,7 @@ OUTCOMES = (
     ("time_in_station_pct", "float"), ("avg_distance_km", "float"), ("max_distance_km", "float"),
     ("min_soc_pct", "float"), ("final_soc_pct", "float"), ("margin_pp", "float"), ("dawn_margin_pp", "float"),
     ("end_margin_pp", "float"), ("feasible", "bool"), ("verdict", "str"), ("survived", "bool"),
-    ("initial_soc_pct", "float"), ("floor_soc_pct", "float"), ("periodic", "bool"),
+    ("initial_soc_pct", "float"), ("floor_soc_pct", "float"), ("capacity_kwh", "float"), ("periodic", "bool"),
     ("battery_ok", "bool"), ("station_ok", "bool"), ("altitude_ok", "bool"), ("stall_time_pct", "float"),
     ("solar_energy_kwh", "float"), ("consumed_energy_kwh", "float"), ("unserved_energy_kwh", "float"),
     ("daylight_h", "float"), ("harvest_kwh", "float"), ("plan_cost", "float"),
@@ -57,7 +57,11 @@ OUTCOMES = (
     ("worker", "str"), ("peak_rss_mb", "float"),
     ("code", "str"), ("error", "str"),
 )  # fmt: skip
-REQUIRED = tuple(name for name, _ in _AXES + OUTCOMES)
+# what a table must have to be read (a table written by an earlier version may lack later columns: empty)
+REQUIRED = tuple(name for name, _ in _AXES) + (
+    "time_in_station_pct", "avg_distance_km", "max_distance_km", "min_soc_pct", "margin_pp", "feasible", "survived",
+    "wall_s", "error",
+)  # fmt: skip
 
 
 def _arrow_type(kind):
@@ -117,7 +121,12 @@ def read_results(path):
     missing = [c for c in REQUIRED if c not in table.column_names]
     if missing:
         raise InputError(f"{label}: column {missing[0]} is missing")
-    return table.to_pylist(), meta
+    rows = table.to_pylist()
+    for name, _ in _AXES + OUTCOMES:
+        if name not in table.column_names:
+            for r in rows:
+                r[name] = None
+    return rows, meta
 
 
 class CampaignFolder:

@@ -53,10 +53,12 @@ def scheduler_address(scheduler=None):
 
 
 @contextlib.contextmanager
-def dask_client(scheduler=None, workers=None):
+def dask_client(scheduler=None, workers=None, dashboard=False):
     """A ``distributed.Client``: of the cluster at ``scheduler`` (or DASK_SCHEDULER_ADDRESS),
     else of a new LocalCluster with ``workers`` single-threaded worker processes (default:
-    one per core), closed at the end. InputError when the cluster cannot be reached."""
+    one per core), closed at the end; its dashboard on port 8787 with ``dashboard`` (needs
+    bokeh), else its HTTP server on a free port. InputError when the cluster cannot be
+    reached or the dashboard cannot be served."""
     from distributed import Client, LocalCluster
 
     address = scheduler_address(scheduler)
@@ -70,12 +72,14 @@ def dask_client(scheduler=None, workers=None):
             raise InputError(f"--scheduler {address}: cannot connect: {' '.join(str(exc).split())[:200]}") from None
     else:
         n = local_cores() if workers is None else int(workers)
+        if dashboard and not _has_bokeh():
+            raise InputError('--dashboard: needs bokeh (pip install "bokeh>=3.1")')
         with _interrupts_ignored():
             cluster = LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=":8787" if _has_bokeh() else None,
+                dashboard_address=":8787" if dashboard else ":0",
                 silence_logs=logging.ERROR,
                 env=WORKER_ENV,
             )
@@ -167,7 +171,12 @@ def run_cases(client, cases, on_rows, task=execute):
             rows = []
             for future, result in batch:
                 case = by_key[future.key]
-                row = result if isinstance(result, dict) else failed_row(case, result)
+                if future.status == "error":  # result is then (type, exception, traceback)
+                    row = failed_row(case, future.exception())
+                elif isinstance(result, dict):
+                    row = result
+                else:
+                    row = failed_row(case, TypeError(f"the task returned {type(result).__name__}, not a row"))
                 row.update(submitted_unix=submitted, received_unix=received)
                 rows.append(row)
             on_rows(rows)
@@ -200,6 +209,7 @@ def run_campaign(
     progress=False,
     spec_text=None,
     warn=None,
+    dashboard=False,
 ):
     """Run the spec's pending cases into ``out_dir`` (see the module doc) and return a
     CampaignRun. ``client`` is an existing Dask client to use; else one is made from
@@ -212,9 +222,11 @@ def run_campaign(
         pending = [c for c in cases if c["case_id"] not in done]
         run = CampaignRun(len(cases), len(cases) - len(pending), results=str(folder.results_path))
         if pending:
-            owned = contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers)
+            owned = contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers, dashboard)
             with owned as c:
                 run.workers = len(check_workers(c, warn))
+                if dashboard:
+                    warn(f"dashboard: {c.dashboard_link}")
                 bar = _progress_bar(spec, run) if progress else None
 
                 def arrived(rows):
