@@ -183,6 +183,8 @@ def test_units_and_scalings_of_every_message(seed):
         "energy_wh": 21150.0,
         "solar_w": 100.0,
         "out_w": 600.0,
+        "pack_voltage_v": 350.0,  # the seed's ideal 96s pack: V = OCV, 500 W drawn
+        "pack_current_a": 500.0 / 350.0,
         "roll_rad": math.radians(-10),
         "pitch_attitude_rad": math.radians(3.0),
         "throttle": 0.456,
@@ -214,7 +216,8 @@ def test_units_and_scalings_of_every_message(seed):
     assert bat.battery_remaining == 42 and bat.charge_state == mav.MAV_BATTERY_CHARGE_STATE_OK  # floor 10 %, low < 20 %
     assert bat.energy_consumed == round((0.5 * 50000 - 21150) * 36)  # hJ since the start
     assert bat.time_remaining == round(21150 * 3600 / 500)  # s at the 500 W net draw
-    assert bat.voltages[0] == 65535 and bat.current_battery == -1  # no voltage model: "not sent"
+    assert bat.voltages[:6] == [65534] * 5 + [350_000 - 5 * 65534] and bat.voltages[6] == 65535  # 96 cells: the total
+    assert bat.current_battery == 143 and bat.type == mav.MAV_BATTERY_TYPE_LION  # cA
     w = build("WIND_COV")
     assert (w.wind_x, w.wind_y, w.wind_z) == (12.0, 5.0, 0.0) and math.isnan(w.var_horiz)
     s = build("SYSTEM_TIME")

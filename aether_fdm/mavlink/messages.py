@@ -16,6 +16,12 @@ What the vehicle is (see docs/mavlink.md):
   CIRCLE, STABILIZE, TRAINING, ACRO; 100-104 show as Mode(100) ...;
 - system_status ACTIVE, CRITICAL while the state of charge is below the scenario's floor;
   the last heartbeat of a flight says POWEROFF, or EMERGENCY when the aircraft was lost.
+
+The battery (SYS_STATUS, BATTERY_STATUS) is the scenario's pack as the record has it: terminal
+voltage and current (positive discharging), the state of charge, and the charge that has flowed
+out of it since the start (``MessageBuilder.count_charge``, the one thing kept from tick to
+tick). A store without cells (``cells_series`` 0) has no voltage or current: the spec's
+"unknown" values.
 """
 
 import bisect
@@ -26,10 +32,12 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import NamedTuple
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
 from .. import __version__
 from ..atmosphere import temperature_pressure_scalar
+from ..battery import pack
 from ..geodesy import geodetic_from_local
 from ..trajectory import FDM_INDEX as _COL
 
@@ -78,6 +86,11 @@ CAPABILITIES = (
 
 UINT16_MAX = 65535
 INT16_MAX = 32767
+INT32_MAX = 2**31 - 1
+MV_MAX = UINT16_MAX - 1  # the largest voltage a uint16 voltage field carries [mV]
+CELL_FIELDS = 10  # BATTERY_STATUS.voltages: cells 1-10 ...
+CELL_EXT_FIELDS = 4  # ... voltages_ext: cells 11-14
+BATTERY_TYPES = {"nmc": mavlink.MAV_BATTERY_TYPE_LION, "lfp": mavlink.MAV_BATTERY_TYPE_LIFE}  # by OCV curve
 
 # record columns
 _T_H, _X, _Y, _Z, _DIST = _COL["time_h"], _COL["x_m"], _COL["y_m"], _COL["altitude_m"], _COL["distance_m"]
@@ -91,6 +104,7 @@ _ALPHA, _BETA, _SEG, _ROLL, _PITCH = (_COL[c] for c in ("alpha", "beta", "segmen
 _THROTTLE, _STALL_PROT, _AS_CMD, _HDG_CMD = (
     _COL[c] for c in ("throttle", "stall_protection", "airspeed_cmd_mps", "heading_cmd_rad")
 )
+_VOLT, _AMP = _COL["pack_voltage_v"], _COL["pack_current_a"]
 
 
 def _int(value, lo, hi, invalid):
@@ -111,6 +125,67 @@ def _deg360(angle_rad):
 def _cdeg(angle_rad):
     """Compass angle [cdeg] in 0..35999; UINT16_MAX (unknown) when not finite."""
     return int(round(100.0 * _deg360(angle_rad))) % 36000 if math.isfinite(angle_rad) else UINT16_MAX
+
+
+def _measured(value, lo, hi, unknown):
+    """A measurement rounded and clamped to [lo, hi] (not rolled over): ``unknown`` (the field's
+    "not provided") when not finite, and one that rounds to ``unknown`` sent one less (a measured
+    -1 cA as -2: the spec's own way for voltages_ext, where a measured 0 is sent as 1)."""
+    if not math.isfinite(value):
+        return unknown
+    v = min(hi, max(lo, int(round(value))))
+    return v - 1 if v == unknown else v
+
+
+def battery_type(battery):
+    """MAV_BATTERY_TYPE of a scenario's battery: the chemistry whose OCV curve its pack's table is
+    (LION for NMC, LIFE for LiFePO4, built by ``battery.pack`` as the scenario builds it);
+    UNKNOWN for a store without cells or a table of no known curve."""
+    n = battery.cells_series
+    if n <= 0:
+        return mavlink.MAV_BATTERY_TYPE_UNKNOWN
+    for chemistry, mav_type in BATTERY_TYPES.items():
+        ocv_v = pack(1.0, 0.5, 0.0, 1.0, 1.0, chemistry, n, 0.0, 1.0, battery.usable_fraction).ocv_v
+        if ocv_v.shape == battery.ocv_v.shape and np.allclose(ocv_v, battery.ocv_v, rtol=1e-9, atol=0.0):
+            return mav_type
+    return mavlink.MAV_BATTERY_TYPE_UNKNOWN
+
+
+def cell_voltages_mv(cells_series, voltage_v):
+    """BATTERY_STATUS (voltages [10], voltages_ext [4]) [mV] of a pack of ``cells_series`` cells at
+    the terminal voltage ``voltage_v`` [V], as common.xml asks:
+
+    - up to 14 cells: each at voltage_v / cells_series (the cells of a series string share the
+      pack's voltage evenly: the model has one OCV curve and one resistance for them all);
+    - more cells than the message has fields (the seed's 96): their voltages cannot be sent one by
+      one, so the pack's, in the form for cells not measured one by one: in cell 0, and when above
+      UINT16_MAX - 1 mV, that much in cell 0, 1, ... and the rest in the next cell (to 917 V with
+      voltages_ext, which receivers add up as they do voltages);
+    - no cells, a voltage not finite or beyond that: unknown.
+
+    Unused cells are UINT16_MAX in ``voltages`` and 0 ("not present") in ``voltages_ext``, where a
+    measured 0 is sent as 1."""
+    unknown = [UINT16_MAX] * CELL_FIELDS, [0] * CELL_EXT_FIELDS
+    if cells_series <= 0 or not math.isfinite(voltage_v) or voltage_v < 0.0:
+        return unknown
+    if cells_series <= CELL_FIELDS + CELL_EXT_FIELDS:
+        cells = [min(MV_MAX, int(round(1e3 * voltage_v / cells_series)))] * cells_series
+    else:
+        total_mv = int(round(1e3 * voltage_v))
+        full, rest = divmod(total_mv, MV_MAX)
+        cells = [MV_MAX] * full + ([rest] if rest or not full else [])
+        if len(cells) > CELL_FIELDS + CELL_EXT_FIELDS:
+            return unknown
+    voltages = cells[:CELL_FIELDS] + [UINT16_MAX] * (CELL_FIELDS - len(cells[:CELL_FIELDS]))
+    ext = [max(1, v) for v in cells[CELL_FIELDS:]]
+    return voltages, ext + [0] * (CELL_EXT_FIELDS - len(ext))
+
+
+def centiamps(current_a):
+    """A current [A] as SYS_STATUS/BATTERY_STATUS.current_battery [cA], int16, positive discharging,
+    negative charging: clamped to the field (not rolled over), -1 ("not measured") when not
+    finite, and a measured -1 cA sent as -2."""
+    return _measured(100.0 * current_a, -INT16_MAX - 1, INT16_MAX, -1)
 
 
 def flight_mode(row):
@@ -332,6 +407,10 @@ def scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz):
         ("BATT_FLOOR_PCT", 100 * b.min_soc),
         ("BATT_CHG_EFF_PCT", 100 * b.charge_efficiency),
         ("BATT_DIS_EFF_PCT", 100 * b.discharge_efficiency),
+        ("BATT_CELLS", b.cells_series),  # 0: an ideal store without cells, and no more BATT_ values
+        ("BATT_CAP_AH", b.capacity_ah if b.cells_series else None),
+        ("BATT_RES_MOHM", 1e3 * b.resistance_ohm if b.cells_series else None),
+        ("BATT_USABLE_PCT", 100 * b.usable_fraction if b.cells_series else None),
         ("SUN_PANEL_M2", s.panel_area_m2),
         ("SUN_EFF_PCT", 100 * s.panel_efficiency),
         ("SUN_IRRAD_WPM2", s.irradiance_wpm2),
@@ -602,7 +681,9 @@ class MessageBuilder:
     ``prev``: the row before, for the attitude rates (Euler-angle rates over the last
     guidance tick: the record holds no body rates). Missing ``prev`` gives zero rates.
     ``mission``: the MissionPlan on the vehicle (MISSION_CURRENT, HIGH_LATENCY2.wp_num); a new
-    plan in flight replaces it.
+    plan in flight replaces it. ``consumed_ah``: the charge that has flowed out of the pack since
+    the start [Ah], net of what the sun put in (BATTERY_STATUS.current_consumed), as
+    ``count_charge`` is told of every row.
     """
 
     NAMES = (
@@ -629,6 +710,21 @@ class MessageBuilder:
         self.mission = mission
         self._build = {name: getattr(self, "_" + name.lower()) for name in self.NAMES}
         self._ll_key, self._ll = None, (0, 0)  # the last position converted: messages of a tick share it
+        self.battery_type = battery_type(self.battery)
+        self.consumed_ah = 0.0
+        self._counted = None  # (t_s, current [A]) of the last row counted
+
+    def count_charge(self, t_s, row):
+        """Count the charge up to the row at ``t_s`` (call it with every row, in order, before
+        building its messages): the last row's current flowed until t_s (row k's current acts
+        over [t_k, t_k+1), trajectory.py), so ``consumed_ah`` is the record's left Riemann sum of
+        the current, discharge positive, charge negative. A current that is not finite (a lost
+        aircraft's) adds nothing."""
+        if self._counted is not None:
+            t0_s, current_a = self._counted
+            if math.isfinite(current_a) and t_s > t0_s:
+                self.consumed_ah += current_a * (t_s - t0_s) / 3600.0
+        self._counted = float(t_s), float(row[_AMP])
 
     def build(self, name, t_s, row, prev=None):
         """The message ``name`` (a MAVLink message type name) for the row at ``t_s``, or None
@@ -659,10 +755,26 @@ class MessageBuilder:
         return heartbeat(flight_mode(row), system_status(row, self.battery))
 
     def _sys_status(self, t_s, row, prev):
-        health = SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_BATTERY if row[_SOC] < self.battery.min_soc else SENSORS
-        # no voltage or current model: UINT16_MAX and -1 say "not sent"
+        b = self.battery
+        health = SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_BATTERY if row[_SOC] < b.min_soc else SENSORS
+        # the pack's terminal voltage [mV] and current [cA]; "not sent" (UINT16_MAX, -1) without
+        # cells, and the voltage of a pack above 65.534 V too (BATTERY_STATUS carries it)
+        cells = b.cells_series > 0
+        volt_mv = _int(1e3 * row[_VOLT], 0, UINT16_MAX, UINT16_MAX) if cells else UINT16_MAX
         return mavlink.MAVLink_sys_status_message(
-            SENSORS, SENSORS, health, 0, UINT16_MAX, -1, _int(100 * row[_SOC], 0, 100, -1), 0, 0, 0, 0, 0, 0
+            SENSORS,
+            SENSORS,
+            health,
+            0,
+            volt_mv,
+            centiamps(row[_AMP]) if cells else -1,
+            _int(100 * row[_SOC], 0, 100, -1),
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
         )
 
     def _system_time(self, t_s, row, prev):
@@ -720,23 +832,34 @@ class MessageBuilder:
 
     def _battery_status(self, t_s, row, prev):
         b = self.battery
-        energy_wh, net_w = row[_ENERGY], row[_OUT] - row[_SOLAR]
-        # seconds until empty at the present net draw (0 = not available: charging or balanced)
-        remaining_s = _int(energy_wh * b.discharge_efficiency * 3600.0 / net_w, 0, 2**31 - 1, 0) if net_w > 0 else 0
-        consumed_hj = _int((b.initial_soc * b.capacity_wh - energy_wh) * 36.0, -(2**31), 2**31 - 1, -1)  # 1 Wh = 36 hJ
+        cells = b.cells_series > 0
+        energy_wh, volt_v, current_a = row[_ENERGY], row[_VOLT], row[_AMP]
+        # the power drawn from the cells [W]: OCV I = (V + I R) I for a pack, the bus's net draw
+        # through the converter for a store without cells; seconds until empty at that power
+        # (0 = no estimate: charging, balanced, or already empty)
+        if cells:
+            drawn_w = (volt_v + current_a * b.resistance_ohm) * current_a
+        else:
+            drawn_w = (row[_OUT] - row[_SOLAR]) / b.discharge_efficiency
+        remaining_s = _int(energy_wh * 3600.0 / drawn_w, 1, INT32_MAX, 0) if drawn_w > 0 and energy_wh > 0 else 0
+        # the energy the cells have lost since the start (negative when the sun put more in) [hJ],
+        # 1 Wh = 36 hJ; the charge that flowed out of them [mAh]: both net of charging
+        consumed_hj = _measured((b.initial_soc * b.capacity_wh - energy_wh) * 36.0, -INT32_MAX, INT32_MAX, -1)
+        consumed_mah = _measured(1e3 * self.consumed_ah, -INT32_MAX, INT32_MAX, -1) if cells else -1
+        voltages, voltages_ext = cell_voltages_mv(b.cells_series, volt_v)
         return mavlink.MAVLink_battery_status_message(
             0,
             mavlink.MAV_BATTERY_FUNCTION_ALL,
-            mavlink.MAV_BATTERY_TYPE_UNKNOWN,
-            INT16_MAX,
-            [UINT16_MAX] * 10,
-            -1,
-            -1,
+            self.battery_type,
+            INT16_MAX,  # no thermal model: unknown
+            voltages,
+            centiamps(current_a) if cells else -1,
+            consumed_mah,
             consumed_hj,
             _int(100 * row[_SOC], 0, 100, -1),
             remaining_s,
             charge_state(row, b),
-            [0] * 4,
+            voltages_ext,
             mavlink.MAV_BATTERY_MODE_UNKNOWN,
             0,
         )

@@ -170,6 +170,7 @@ class FlightTelemetry:
         if self.speed is not None:
             self._pace(t_s)
         self.t_s, self.prev, self.row = t_s, self.row, row
+        self.builder.count_charge(t_s, row)  # every row, so that the consumed charge misses none
         state = vehicle_state(row, self.battery)
         if state != self.state or t_s >= self._next_write:  # most ticks record nothing
             self._record(t_s, row, state)
