@@ -13,6 +13,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+pytest.importorskip("distributed", reason="campaigns need the campaign extra (dask, distributed, pyarrow)")
+pytest.importorskip("pyarrow", reason="campaigns need the campaign extra (dask, distributed, pyarrow)")
+
 from aether_fdm.campaign import __main__ as campaign_cli
 from aether_fdm.campaign import cases as cs
 from aether_fdm.campaign.report import boundary_segments, feasibility_grids, sensitivity, summary

@@ -50,8 +50,18 @@ def parser():
     return p
 
 
+def _check_dependencies():
+    """The campaign extra's packages, or a one-line error saying how to install them."""
+    import importlib.util
+
+    missing = [m for m in ("dask", "distributed", "pyarrow") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise InputError(f'campaigns need {", ".join(missing)}: pip install "aether_fdm[campaign]"')
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
+    _check_dependencies()
     if args.report is not None:
         return report_command(args)
     name = args.spec if args.spec is not None else args.suite

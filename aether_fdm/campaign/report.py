@@ -35,6 +35,7 @@ CASE_TABLE_MAX = 60  # report.md lists every case up to this many
 GROUP_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#17becf")
 LOW_COLOR, HIGH_COLOR = "#4c72b0", "#dd8452"
 FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png")
+CLIP_RATIO = 4.0  # the map's colours go down to -4 x its largest margin
 
 
 def _flew(row):
@@ -254,8 +255,12 @@ def plot_feasibility(name, grids):
     panel_w, panel_h = 10.0, 5.2
     fig = _figure(panel_w + 2.3, n * (panel_h + 0.9) + 0.5)
     finite = np.concatenate([g[2][np.isfinite(g[2])] for g in grids.values()] or [np.zeros(1)])
-    span = max(float(np.max(np.abs(finite))) if finite.size else 1.0, 0.5)
-    norm = TwoSlopeNorm(vmin=-span, vcenter=0.0, vmax=span)
+    finite = finite if finite.size else np.zeros(1)
+    # each side of 0 on its own scale: the positive side by its largest margin, the negative
+    # side down to CLIP_RATIO times that (cells further below saturate; their numbers tell)
+    top = max(float(finite.max()), 0.5)
+    bottom = min(max(float(finite.min()), -CLIP_RATIO * max(top, 1.0)), -0.5)
+    norm = TwoSlopeNorm(vmin=bottom, vcenter=0.0, vmax=top)
     for k, (key, (lats, days, margin, share)) in enumerate(grids.items()):
         ax = _place(fig, 0.9, 0.75 + (n - 1 - k) * (panel_h + 0.9), panel_w, panel_h)
         x, y = _edges(days), _edges(lats)
@@ -263,27 +268,26 @@ def plot_feasibility(name, grids):
         for i in range(len(lats)):
             for j in range(len(days)):
                 if np.isfinite(margin[i, j]):
-                    dark = abs(margin[i, j]) > 0.6 * span
+                    dark = margin[i, j] > 0.6 * top or margin[i, j] < 0.6 * bottom
                     ax.text(days[j], lats[i], f"{margin[i, j]:+.1f}", ha="center", va="center", fontsize=8,
                             color="white" if dark else "black")  # fmt: skip
                 elif np.isnan(margin[i, j]) and not np.isnan(share[i, j]):
                     ax.text(days[j], lats[i], "failed", ha="center", va="center", fontsize=7, color=FAIL_COLOR)
-        for n_seg, ((i0, j0), (i1, j1)) in enumerate(boundary_segments(share)):
-            ax.plot([x[j0], x[j1]], [y[i0], y[i1]], color="k", lw=2.6, solid_capstyle="round",
-                    label="feasibility boundary" if n_seg == 0 else None)  # fmt: skip
+        for (i0, j0), (i1, j1) in boundary_segments(share):
+            ax.plot([x[j0], x[j1]], [y[i0], y[i1]], color="k", lw=2.6, solid_capstyle="round")
         ax.set_xticks(days)
         ax.set_xticklabels([day_label(d) for d in days], fontsize=8.5)
+        ax.set_yticks(lats)
         ax.set_xlim(x[0], x[-1])
         ax.set_ylim(y[0], y[-1])
         ax.set_xlabel("Day of year")
         ax.set_ylabel("Station latitude [deg]")
         feasible = int(np.nansum(share >= 0.5))
         cells = int(np.sum(~np.isnan(share)))
-        ax.set_title(f"{group_label(key)}: feasible in {feasible} of {cells} cells (numbers: margin [pp])", fontsize=11)
-        if boundary_segments(share):
-            ax.legend(loc="upper right", fontsize=9, framealpha=0.85)
+        ax.set_title(f"{group_label(key)}: feasible in {feasible} of {cells} cells (numbers: margin [pp]; "
+                     "black line: the feasibility boundary)", fontsize=11)  # fmt: skip
         cax = _place(fig, panel_w + 1.15, 0.75 + (n - 1 - k) * (panel_h + 0.9), 0.25, panel_h)
-        bar = fig.colorbar(mesh, cax=cax)
+        bar = fig.colorbar(mesh, cax=cax, extend="min" if float(finite.min()) < bottom else "neither")
         bar.set_label("Minimum-SoC margin [pp] (< 0: infeasible)")
     _suptitle(fig, f"{name}: feasibility map")
     return fig
@@ -413,16 +417,25 @@ def plot_distributions(name, rows):
 
     fig = _figure(13.0, 5.4)
     axes = [_place(fig, 0.8, 0.75, 5.6, 4.1), _place(fig, 7.1, 0.75, 5.6, 4.1)]
+    columns = ("time_in_station_pct", "margin_pp")
+    flown = [r for r in rows if _flew(r)]
+    limits = []
+    for col in columns:
+        lo, hi = min(r[col] for r in flown), max(r[col] for r in flown)
+        pad = 0.05 * (hi - lo) or 1.0
+        limits.append((lo - pad, hi + pad) if col == "margin_pp" else (max(0.0, lo - pad), 100.0 + 0.5))
     for (key, rs), color in zip(groups(rows).items(), GROUP_COLORS * 4):
         flew = [r for r in rs if _flew(r)]
         if not flew:
             continue
-        for ax, col in zip(axes, ("time_in_station_pct", "margin_pp")):
+        for ax, col, (lo, hi) in zip(axes, columns, limits):
             v = np.sort([r[col] for r in flew])
             frac = np.arange(1, len(v) + 1) / len(rs)  # failed cases never reach the top
             med = float(np.median(v))
-            ax.step(np.r_[v[0], v], np.r_[0.0, frac], where="post", color=color, lw=2,
+            ax.step(np.r_[lo, v, hi], np.r_[0.0, frac, frac[-1]], where="post", color=color, lw=2,
                     label=f"{group_label(key)} (median {med:.1f}, {len(flew)} of {len(rs)})")  # fmt: skip
+    for ax, lim in zip(axes, limits):
+        ax.set_xlim(*lim)
     axes[0].set_xlabel("Time within the station radius, TWR50 [%]")
     axes[1].set_xlabel("Minimum-SoC margin [pp]")
     axes[1].axvline(0.0, color=LIMIT_COLOR, lw=1.3, ls="--")
