@@ -14,7 +14,7 @@ Controllers:
 - ``replanning``: the nominal plan, re-optimised every ``replan_every_h`` of flight from
   the state flown, on the forecast issued then (``control.Replanner``).
 
-The verdict, as ``scripts/sweep_season.py`` judged a day: feasible when the battery never
+The verdict, as the season sweep (formerly ``scripts/sweep_season.py``) judged a day: feasible when the battery never
 falls below its floor and never runs empty, a periodic day ends with at least the SoC it
 began with (within REPEAT_TOLERANCE_PP), the aircraft stays within the station radius and
 the altitude band, never stalls, and (6-DoF) is not lost. The minimum-SoC margin [pp] is
@@ -42,7 +42,7 @@ from ..errors import InputError
 CODE = source_digest(__version__)  # the package's sources this process runs (recorded in every row)
 # A periodic day "repeats" when it ends at most this far below its starting SoC: the periodic
 # penalty (lambda_periodic, 1e3 per pp^2 in zephyr-class) lets the optimiser trade a few tenths
-# of a point against tracking, as scripts/sweep_season.py allowed.
+# of a point against tracking, as the season sweep (formerly scripts/sweep_season.py) allowed.
 REPEAT_TOLERANCE_PP = 0.5
 ERROR_CHARS = 400  # an error cell holds one line of at most this many characters
 # One case at a time per process: JSBSim is not thread-safe and numba's default threading
