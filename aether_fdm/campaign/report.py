@@ -35,6 +35,7 @@ CASE_TABLE_MAX = 60  # report.md lists every case up to this many
 GROUP_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#17becf")
 LOW_COLOR, HIGH_COLOR = "#4c72b0", "#dd8452"
 FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png")
+LABEL_BOX = dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.8)
 CLIP_RATIO = 4.0  # the map's colours go down to -4 x its largest margin
 
 
@@ -360,50 +361,58 @@ def _value_text(v, unit):
 
 
 def plot_sensitivity(name, sens, units):
-    """Tornado chart(s) of the margin over the swept parameters, one panel per group."""
+    """Tornado chart(s) of the margin over the swept parameters, one panel per group: from the
+    reference margin a bar to the margin at the parameter's lowest value and one to its
+    highest (the shorter drawn thinner over the longer), dots at the values between."""
     from ..plots import LIMIT_COLOR
 
     n = len(sens)
-    rows_per = [len(e) for _, e in sens.values()]
-    heights = [0.55 * r + 1.3 for r in rows_per]
-    fig = _figure(11.5, sum(heights) + 0.6 * n + 0.4)
-    y0 = 0.3
+    heights = [0.5 * len(entries) + 1.25 for _, entries in sens.values()]  # each panel [in]
+    gap, top = 0.45, 0.5
+    fig = _figure(11.5, sum(heights) + gap * (n - 1) + top)
+    y0 = 0.0
     for k, (key, (base, entries)) in enumerate(reversed(list(sens.items()))):
         h = heights[n - 1 - k]
-        ax = _place(fig, 3.1, y0 + 0.55, 7.9, h - 0.9)
-        y0 += h + 0.6
+        ax = _place(fig, 3.1, y0 + 0.6, 7.9, h - 0.95)
+        y0 += h + gap
         ys = np.arange(len(entries))[::-1]
-        lo_all, hi_all = [], []
+        extent = [0.0]
         for y, e in zip(ys, entries):
             ref_m = base if math.isfinite(base) else e["points"][0][1]
-            (v_lo, m_lo), (v_hi, m_hi) = e["low"], e["high"]
-            ax.barh(
-                y, m_lo - ref_m, left=ref_m, height=0.6, color=LOW_COLOR, label="lowest value" if y == ys[0] else None
-            )
-            ax.barh(y, m_hi - ref_m, left=ref_m, height=0.6, color=HIGH_COLOR,
-                    label="highest value" if y == ys[0] else None)  # fmt: skip
-            for _, m in e["points"][1:-1]:  # the values between the extremes
-                ax.plot(m, y, "o", color="k", ms=3.5)
+            ends = sorted([(e["low"], LOW_COLOR, "lowest value"), (e["high"], HIGH_COLOR, "highest value")],
+                          key=lambda end: -abs(end[0][1] - ref_m))  # fmt: skip
             unit = units.get(e["parameter"], "")
-            for v, m in ((v_lo, m_lo), (v_hi, m_hi)):
+            for i, ((v, m), color, label) in enumerate(ends):
+                ax.barh(y, m - ref_m, left=ref_m, height=0.62 if i == 0 else 0.34, color=color,
+                        label=label if y == ys[0] else None, zorder=2 + i)  # fmt: skip
                 right = m >= ref_m
-                ax.annotate(_value_text(v, unit), (m, y), xytext=(4 if right else -4, 0), textcoords="offset points",
-                            ha="left" if right else "right", va="center", fontsize=8.5)  # fmt: skip
-            lo_all += [m_lo, m_hi, ref_m]
-            hi_all += [m_lo, m_hi, ref_m]
+                ax.annotate(
+                    _value_text(v, unit),
+                    (m, y),
+                    xytext=(4 if right else -4, 0),
+                    textcoords="offset points",
+                    ha="left" if right else "right",
+                    va="center",
+                    fontsize=8.5,
+                    zorder=5,
+                    bbox=LABEL_BOX,
+                )
+            for _, m in e["points"][1:-1]:  # the values between the extremes
+                ax.plot(m, y, "o", color="k", ms=3.5, zorder=4)
+            extent += [m for _, m in e["points"]] + [ref_m]
         ax.set_yticks(ys)
         ax.set_yticklabels([e["parameter"] for e in entries], fontsize=9.5)
-        lo, hi = min(lo_all + [0.0]), max(hi_all + [0.0])
-        pad = 0.18 * (hi - lo or 1.0)
+        lo, hi = min(extent), max(extent)
+        pad = 0.2 * (hi - lo or 1.0)
         ax.set_xlim(lo - pad, hi + pad)
         ax.set_ylim(-0.7, len(entries) - 0.3)
         if math.isfinite(base):
-            ax.axvline(base, color="k", lw=1, label=f"reference {base:+.2f} pp")
-        ax.axvline(0.0, color=LIMIT_COLOR, lw=1.3, ls="--", label="feasibility (margin 0)")
+            ax.axvline(base, color="k", lw=1, label=f"reference {base:+.2f} pp", zorder=1)
+        ax.axvline(0.0, color=LIMIT_COLOR, lw=1.3, ls="--", label="feasibility (margin 0)", zorder=1)
         ax.set_xlabel("Minimum-SoC margin [pp]")
         ax.grid(alpha=0.3, axis="x")
-        ax.legend(loc="lower right", fontsize=8.5)
-        ax.set_title(f"{group_label(key)}: margin from the reference case, ranked by span", fontsize=11)
+        ax.legend(loc="lower right", fontsize=8.5, framealpha=0.9)
+        ax.set_title(f"{group_label(key)}: the margin at each parameter's extremes, ranked by span", fontsize=11)
     _suptitle(fig, f"{name}: sensitivity of the minimum-SoC margin")
     return fig
 
