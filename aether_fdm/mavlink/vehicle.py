@@ -45,15 +45,18 @@ LIVE_RATES_HZ = {
     "ATTITUDE": 15.0,
     "GLOBAL_POSITION_INT": 5.0,
     "VFR_HUD": 4.0,
+    "BATTERY_STATUS": 1.0,
     "SYS_STATUS": 1.0,
     "GPS_RAW_INT": 1.0,
     "EXTENDED_SYS_STATE": 1.0,
     "SYSTEM_TIME": 1.0,
     "MISSION_CURRENT": 1.0,
-    "BATTERY_STATUS": 0.5,
     "HOME_POSITION": 0.5,
     "WIND_COV": 0.5,
-}  # fmt: skip  PX4's "normal" link rates
+}  # fmt: skip  PX4's "normal" link rates, but BATTERY_STATUS with SYS_STATUS and just before it (as
+# ArduPilot streams them, together): MAVSDK takes its battery from SYS_STATUS until it has seen a
+# BATTERY_STATUS and reads SYS_STATUS's "not sent" voltage (UINT16_MAX, a pack above 65.534 V) as
+# 65.535 V, so a ground station that starts listening at any time sees BATTERY_STATUS first
 HIGH_LATENCY_RATES_HZ = {"HIGH_LATENCY2": 0.2}  # every 5 s, as ArduPilot on a satellite link
 POLL_INTERVAL_S = 0.01
 MAX_PACKETS_PER_POLL = 16  # datagrams (or TCP reads) per link and poll
