@@ -7,7 +7,8 @@ udpout:127.0.0.1:P1 --mavlink udpout:127.0.0.1:P2 --speed 60`` (the scenario's u
 - MAVSDK, the native binding of ``pip install mavsdk`` (>= 4: libcmavsdk in the wheel, no
   mavsdk_server), on udpin://127.0.0.1:P1: ``telemetry.battery()`` polled every 0.1 s;
 - MAVProxy (``pip install MAVProxy``), ``mavproxy.py --master=udpin:127.0.0.1:P2`` without a
-  console or map, its commands written to its stdin: ``status BATTERY_STATUS``, ``status
+  console or map, its commands written to its stdin: ``set numcells N`` first (its battery
+  module takes 0-50 cells: not the seed's 96), then ``status BATTERY_STATUS``, ``status
   SYS_STATUS`` and ``bat`` once MAVSDK has shown a battery (mid-flight) and again after the
   flight, then ``param show BATT*``.
 
@@ -51,6 +52,7 @@ MAH_AH = 1e-3  # ... of a consumed charge [Ah]
 FLOAT32 = 2e-6  # MAVSDK hands floats: their relative rounding, summed over a few fields
 CONNECT_TIMEOUT_S = 180.0  # the fly command's start (imports, trim, the kinematic plan) on a busy machine
 POLL_S = 0.1
+MAVPROXY_MAX_CELLS = 50  # its battery module's numcells setting
 
 
 def free_port():
@@ -179,7 +181,7 @@ class MavproxyReader:
 
     COMMANDS = "status BATTERY_STATUS\nstatus SYS_STATUS\nbat\n"
 
-    def __init__(self, command, port, workdir):
+    def __init__(self, command, port, workdir, cells):
         self.proc = subprocess.Popen(
             [*command, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={workdir}", "--nowait"],
             stdin=subprocess.PIPE,
@@ -192,6 +194,9 @@ class MavproxyReader:
         self.asked = []  # the output's length when each set of commands was written
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
+        if 0 < cells <= MAVPROXY_MAX_CELLS:  # then `bat` shows the voltage per cell and the current
+            self.proc.stdin.write(f"set numcells {cells}\n")
+            self.proc.stdin.flush()
 
     def _read(self):
         for line in self.proc.stdout:
@@ -219,7 +224,7 @@ class MavproxyReader:
         for i, start in enumerate(self.asked):
             end = self.asked[i + 1] if i + 1 < len(self.asked) else len(self.lines)
             chunk = self.lines[start:end]
-            got = {"BATTERY_STATUS": None, "SYS_STATUS": None, "bat": None, "params": {}}
+            got = {"BATTERY_STATUS": None, "SYS_STATUS": None, "bat": None, "bat_cells": None, "params": {}}
             for line in chunk:
                 for kind in ("BATTERY_STATUS", "SYS_STATUS"):
                     m = re.search(rf"\b{kind} \{{(.*)\}}", line)
@@ -228,6 +233,10 @@ class MavproxyReader:
                 m = re.search(r"Flight battery:\s*(-?\d+)%", line)
                 if m and got["bat"] is None:
                     got["bat"] = int(m.group(1))
+                m = re.search(r"Bat1 ([\d.]+) V/cell for (\d+) cells ([-\d.]+)A", line)
+                if m and got["bat_cells"] is None:
+                    got["bat_cells"] = {"v_per_cell": float(m.group(1)), "cells": int(m.group(2))}
+                    got["bat_cells"]["current_a"] = float(m.group(3))
                 m = re.match(r"^(?:.*> )?(BATT_\w+)\s+(\S+)$", line)
                 if m:
                     got["params"][m.group(1)] = float(m.group(2))
@@ -349,7 +358,7 @@ def run(args):
         save_schedule(schedule_path, upwind_schedule(scenario), scenario=scenario.name)
         p_mavsdk, p_mavproxy = free_port(), free_port()
         sdk = MavsdkReader(p_mavsdk)
-        proxy = MavproxyReader(mavproxy, p_mavproxy, tmp)
+        proxy = MavproxyReader(mavproxy, p_mavproxy, tmp, scenario.battery.cells_series)
         fly_log = open(tmp / "fly.log", "w+")
         fly = subprocess.Popen(
             fly_command(args, schedule_path, tmp / "fly", (p_mavsdk, p_mavproxy)),
@@ -362,7 +371,7 @@ def run(args):
             connected = sdk.connect(CONNECT_TIMEOUT_S)
             while connected and fly.poll() is None:
                 sdk.poll(time.monotonic() - started)
-                if not proxy.asked and sum(r["voltage_v"] > 0 for r in sdk.readings) >= 3:
+                if not proxy.asked and sum(r["voltage_v"] > 0 for r in sdk.readings) >= 2:
                     proxy.ask()  # mid-flight: MAVProxy has heard the same stream for seconds
                 time.sleep(POLL_S)
             fly.wait(timeout=CONNECT_TIMEOUT_S + 2.0 * args.hours * 3600.0 / args.speed)
@@ -462,6 +471,9 @@ def report(result):
             print(f"  status SYS_STATUS: voltage_battery {volt}, current {s['current_a']} A, {s['remaining_pct']} %")
             print(f"    the record: {row if row is not None else 'no row matches'}")
         print(f"  bat: Flight battery {got['bat']} %")
+        if got["bat_cells"] is not None:
+            c = got["bat_cells"]
+            print(f"       {c['v_per_cell']:.2f} V/cell for {c['cells']} cells, {c['current_a']:.1f} A")
         if got["params"]:
             print("  param show BATT*: " + ", ".join(f"{k} {v:g}" for k, v in sorted(got["params"].items())))
     t = result["tlog"]
