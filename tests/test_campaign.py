@@ -422,3 +422,15 @@ def test_shipped_season_spec_reproduces_the_old_sweep():
     sc = cs.build_scenario(spec.cases()[1])
     assert sc.cost.periodic and sc.bounds.stall_aware and sc.sun.day_of_year == 172 and sc.station.latitude_deg == 32.7
     assert json.loads(json.dumps(spec.canonical())) == spec.canonical()  # the table's metadata holds it
+
+
+def test_the_report_compares_6dof_cases_with_their_kinematic_replay():
+    from aether_fdm.campaign.report import report_markdown
+
+    rows = [
+        _row(f"f{i}", model="6dof", margin_pp=1.0, min_soc_pct=12.0 + i, kin_min_soc_pct=11.0, avg_distance_km=22.0,
+             kin_avg_distance_km=20.0, kin_time_in_station_pct=100.0, flyable=i != 2, lost=False, fdm_s=40.0 + i)
+        for i in range(3)
+    ]  # fmt: skip
+    md = report_markdown("x", "", rows, {}, summary(rows), {}, {})
+    assert "| nominal / 6dof | 3 | 0 | 2 of 3 | +0.00 pp | +2.00 pp | +10.0 % | 41 |" in md

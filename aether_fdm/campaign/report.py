@@ -507,6 +507,44 @@ def _case_lines(rows, parameters, units):
     return _table(head, body, True)
 
 
+def _median_difference(rows, column, kinematic):
+    return float(np.median([r[column] - r[kinematic] for r in rows]))
+
+
+def _fdm_lines(rows):
+    """Per 6-DoF group: lost, survives 6-DoF, and the median differences 6-DoF - kinematic."""
+    body = []
+    for key, rs in groups(rows).items():
+        flew = [r for r in rs if _flew(r) and r.get("kin_min_soc_pct") is not None]
+        if key[-1] != "6dof" or not flew:
+            continue
+        rel = float(np.median([100 * (r["avg_distance_km"] / r["kin_avg_distance_km"] - 1) for r in flew]))
+        flights = [r["fdm_s"] for r in flew if r.get("fdm_s") is not None]
+        body.append(
+            [
+                group_label(key),
+                str(len(rs)),
+                str(sum(bool(r.get("lost")) for r in rs)),
+                f"{sum(bool(r.get('flyable')) for r in flew)} of {len(flew)}",
+                f"{_median_difference(flew, 'time_in_station_pct', 'kin_time_in_station_pct'):+.2f} pp",
+                f"{_median_difference(flew, 'min_soc_pct', 'kin_min_soc_pct'):+.2f} pp",
+                f"{rel:+.1f} %",
+                _num(float(np.median(flights)) if flights else math.nan, ".0f"),
+            ]
+        )
+    head = [
+        "controller / model",
+        "cases",
+        "lost",
+        "survives 6-DoF",
+        "TWR50 6-DoF - kin (median)",
+        "min SoC 6-DoF - kin (median)",
+        "avg distance 6-DoF / kin - 1 (median)",
+        "6-DoF flight [s] (median)",
+    ]
+    return _table(head, body, True) if body else []
+
+
 def report_markdown(name, description, rows, meta, entries, grids, sens):
     parameters, units = meta.get("parameters", []), meta.get("units", {})
     failed = [r for r in rows if r.get("error")]
@@ -552,6 +590,12 @@ def report_markdown(name, description, rows, meta, entries, grids, sens):
             pts = ", ".join(f"{_value_text(v, unit)}: {m:+.2f}" for v, m in e["points"])
             body.append([str(i), e["parameter"], ref, pts, f"{e['span']:.2f}"])
         lines += _table(head, body, True) + [""]
+    fdm = _fdm_lines(rows)
+    if fdm:
+        lines += ["## 6-DoF against its kinematic replay", "",
+                  "Each 6-DoF case's controller also flown in the kinematic model in the same truth (validate's "
+                  "comparison); survives 6-DoF: flown to the end with TWR50 and minimum SoC within 2 pp and the "
+                  "average distance within 10 %.", "", *fdm, ""]  # fmt: skip
     if len(rows) <= CASE_TABLE_MAX:
         lines += ["## Cases", "", *_case_lines(rows, parameters, units), ""]
     if failed:
