@@ -96,27 +96,38 @@ def med(values):
 
 
 def projection(path, workers=(2, 8, 32, 128, 512)):
+    """The big suite's time on N single-threaded workers from a results table's per-case cost
+    (CPU time when the table has it: a whole core per worker; else the run time here)."""
     rows, meta = read_results(path)
-    groups = {}
+    walls, cpus = {}, {}
     for r in rows:
         if r.get("wall_s") is not None and not r.get("error"):
-            groups.setdefault((r["controller"], r["model"]), []).append(r["wall_s"])
+            walls.setdefault((r["controller"], r["model"]), []).append(r["wall_s"])
+            if r.get("cpu_s") is not None:
+                cpus.setdefault((r["controller"], r["model"]), []).append(r["cpu_s"])
     print(f"(e) projection of the big suite (1,000 weather cases) from {path} ({meta.get('name')}, {len(rows)} rows)")
-    total = 0.0
-    for (controller, model), walls in sorted(groups.items()):
-        mean = float(np.mean(walls))
-        total += 1000 * mean
-        print(
-            f"    {controller:>10s} / {model:<9s}: {len(walls):4d} cases, run time per case median "
-            f"{np.median(walls):6.1f} s, mean {mean:6.1f} s, p90 {np.percentile(walls, 90):6.1f} s"
+    total_wall = total_cpu = 0.0
+    with_cpu = all(len(cpus.get(k, [])) == len(w) for k, w in walls.items())
+    for (controller, model), w in sorted(walls.items()):
+        total_wall += 1000 * float(np.mean(w))
+        line = (
+            f"    {controller:>10s} / {model:<9s}: {len(w):4d} cases, run time per case median {np.median(w):6.1f} s, "
+            f"mean {np.mean(w):6.1f} s, p90 {np.percentile(w, 90):6.1f} s"
         )
+        if with_cpu:
+            c = cpus[controller, model]
+            total_cpu += 1000 * float(np.mean(c))
+            line += f"; CPU time per case median {np.median(c):6.1f} s, mean {np.mean(c):6.1f} s"
+        print(line)
     peak = max((r.get("peak_rss_mb") or 0.0) for r in rows)
-    print(f"    big = {1000 * len(groups)} cases, {total / 3600:.1f} core-hours; peak worker memory {peak:.0f} MB")
+    total = total_cpu if with_cpu else total_wall
+    basis = "the CPU time (a whole core per worker)" if with_cpu else "the run time on this machine"
+    print(f"    big = {1000 * len(walls)} cases, {total / 3600:.1f} core-hours from {basis}; peak worker memory "
+          f"{peak:.0f} MB")  # fmt: skip
+    longest = max(max(w) for w in walls.values())
     for n in workers:
-        print(
-            f"    on {n:4d} single-threaded workers: {total / n / 3600:7.2f} h (+ the tail: the last cases of "
-            f"{max(max(w) for w in groups.values()):.0f} s at most)"
-        )
+        print(f"    on {n:4d} single-threaded workers: {total / n / 3600:7.2f} h (plus the tail, at most the longest "
+              f"case, {longest:.0f} s here)")  # fmt: skip
 
 
 def main():
@@ -164,6 +175,10 @@ def main():
                 f"{100 * med(share):.3f} %, worst {100 * max(share):.3f} %; workers busy {100 * busy:.1f} % of the "
                 f"makespan"
             )
+            cores = {label: med([r["cpu_s"] / r["wall_s"] for r in rows]) for label, rows in
+                     (("one process", s_rows), ("cluster", c_rows))}  # fmt: skip
+            print(f"    cores a case had (CPU time / run time, median; 1.0 = a whole core): one process "
+                  f"{cores['one process']:.2f}, each cluster worker {cores['cluster']:.2f}")  # fmt: skip
             for label, rows in (("one process", s_rows), ("cluster", c_rows)):
                 print(
                     f"(d) {label:<11s}: per case median plan {med([r['plan_s'] for r in rows]):6.1f} s, 6-DoF "

@@ -296,7 +296,7 @@ def _replan_columns(records):
 
 def run_case(case):
     """Plan and fly one case; the results-table row (plain values; see ``results.COLUMNS``)."""
-    t0, started = time.perf_counter(), time.time()
+    t0, cpu0, started = time.perf_counter(), time.process_time(), time.time()
     row = {**case_columns(case), "code": CODE, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     row["started_unix"] = started
     try:
@@ -321,6 +321,7 @@ def run_case(case):
         row["feasible"] = False
     row.setdefault("error", "")
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - cpu0  # every thread of the process: numba's too
     row["finished_unix"] = time.time()
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
     return _plain(row)

@@ -16,7 +16,7 @@ controller, model, then each parameter by its dotted name, empty where the case 
 scenario's own value), the flight's metrics (time_in_station_pct = TWR50, avg_distance_km,
 max_distance_km, min_soc_pct, final_soc_pct, ...), the verdict (margin_pp, feasible,
 verdict, survived, ...), 6-DoF extras (lost, flown_h, the kinematic replay's kin_*,
-flyable), replanning (replans, replans_failed, replan_s), timing (plan_s, fly_s, wall_s; the
+flyable), replanning (replans, replans_failed, replan_s), timing (plan_s, fly_s, wall_s, cpu_s; the
 task's submitted_unix, started_unix, finished_unix, received_unix), the worker, its peak
 memory, the code digest and the error (empty when none).
 """
@@ -52,7 +52,7 @@ OUTCOMES = (
     ("lost", "bool"), ("flown_h", "float"), ("kin_time_in_station_pct", "float"), ("kin_avg_distance_km", "float"),
     ("kin_min_soc_pct", "float"), ("flyable", "bool"),
     ("replans", "int"), ("replans_failed", "int"), ("replan_s", "float"),
-    ("plan_s", "float"), ("fly_s", "float"), ("fdm_s", "float"), ("wall_s", "float"),
+    ("plan_s", "float"), ("fly_s", "float"), ("fdm_s", "float"), ("wall_s", "float"), ("cpu_s", "float"),
     ("submitted_unix", "float"), ("started_unix", "float"), ("finished_unix", "float"), ("received_unix", "float"),
     ("worker", "str"), ("peak_rss_mb", "float"),
     ("code", "str"), ("error", "str"),
