@@ -205,6 +205,29 @@ def wind_record(scenario):
     return out
 
 
+def evaluation_lines(scenario, members, truths):
+    """The summary's lines (a list) of the members' spread and the held-out truths (Evaluations or None)."""
+    lines = []
+    if members:
+        lines.append(distribution_line("Members", members.summary()))
+    if truths and not scenario.weather.has_error:
+        lines.append(
+            "  Held-out truths        none differ: this scenario has no forecast-error model (truth = forecast)"
+        )
+    elif truths:
+        lines.append(distribution_line("Held-out truths", truths.summary()))
+    return lines
+
+
+def truth_figures(scenario, truths, planned):
+    """{"fig6_truths.png": figure} when there are truths that differ from the forecast."""
+    if not truths or not scenario.weather.has_error:
+        return {}
+    from .plots import plot_truths
+
+    return {"fig6_truths.png": plot_truths(scenario, truths, planned)}
+
+
 def distribution_line(label, summary):
     """One line of a truths/members distribution (median / p10 / worst)."""
     d = summary

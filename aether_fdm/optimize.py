@@ -9,13 +9,14 @@ from .cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    distribution_line,
+    evaluation_lines,
     make_parser,
     nonnegative_int,
     positive_float,
     positive_int,
     run,
     summary_table,
+    truth_figures,
     wind_record,
     write_outputs,
 )
@@ -167,9 +168,7 @@ def main(argv=None):
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}
 
     def truth_figure():
-        from .plots import plot_truths
-
-        return {"fig6_truths.png": plot_truths(scenario, truths, traj)} if truths and scenario.weather.has_error else {}
+        return truth_figures(scenario, truths, traj)
 
     out = write_outputs(
         out_dir,
@@ -190,12 +189,8 @@ def main(argv=None):
             f"seed {plan.seed}{against}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
         )
         print(summary_table(scenario, metrics))
-        if members:
-            print(distribution_line("Members", members.summary()))
-        if truths and not scenario.weather.has_error:
-            print("  Held-out truths        none differ: this scenario has no forecast-error model (truth = forecast)")
-        elif truths:
-            print(distribution_line("Held-out truths", truths.summary()))
+        for line in evaluation_lines(scenario, members, truths):
+            print(line)
         print(f"wrote {out}/")
     return 0
 

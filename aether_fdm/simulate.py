@@ -8,13 +8,14 @@ from .cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    distribution_line,
+    evaluation_lines,
     make_parser,
     make_replanner,
     replanning_report,
     run,
     schedule_inputs,
     summary_table,
+    truth_figures,
     wind_record,
     write_outputs,
 )
@@ -113,9 +114,7 @@ def main(argv=None):
         files["plans.jsonl"] = plans_jsonl_text(replanner.records)
 
     def truth_figure():
-        from .plots import plot_truths
-
-        figs = {"fig6_truths.png": plot_truths(scenario, truths, traj)} if truths and scenario.weather.has_error else {}
+        figs = truth_figures(scenario, truths, traj)
         if replanner is not None:
             from .plots import plot_replans
 
@@ -151,12 +150,8 @@ def main(argv=None):
                 f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
                 f"({rep['failed']} failed, kept the last plan), {rep['wall_s_median']:.2f} s median per step"
             )
-        if members:
-            print(distribution_line("Members", members.summary()))
-        if truths and not scenario.weather.has_error:
-            print("  Held-out truths        none differ: this scenario has no forecast-error model (truth = forecast)")
-        elif truths:
-            print(distribution_line("Held-out truths", truths.summary()))
+        for line in evaluation_lines(scenario, members, truths):
+            print(line)
         print(f"wrote {out}/")
     return 0
 
