@@ -232,6 +232,12 @@ def test_fly_replans_on_the_6dof_state(seed_plan, tmp_path):
     assert plans[1].state.x_m == pytest.approx(rows["x_km"][k] * 1000, abs=60.0)
     compare = json.loads((out / "compare.json").read_text())
     assert compare["horizon_h"] == pytest.approx(2.0)
+    from pymavlink import mavutil
+
+    tlog, texts = mavutil.mavlink_connection(str(out / "flight.tlog")), []
+    while (msg := tlog.recv_match(type="STATUSTEXT")) is not None:
+        texts.append(msg.text)
+    assert any(t.startswith("replanned at 01:00 (plan 1") for t in texts)  # the new plan went out as a mission
     assert json.loads((out / "metrics.json").read_text())["replanning"]["plans"] == 1
 
 
