@@ -1,7 +1,9 @@
 """Shared pieces of the command-line tools: options, errors, output folders, the summary."""
 
 import argparse
+import contextlib
 import math
+import os
 import signal
 import sys
 import threading
@@ -290,6 +292,10 @@ def run(main, argv):
         return _stopped("interrupted", 128 + signal.SIGINT, exc)
     except Terminated as exc:
         return _stopped("terminated", 128 + signal.SIGTERM, exc)
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): stop quietly
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

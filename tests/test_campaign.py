@@ -182,6 +182,19 @@ def test_dry_run_lists_the_cases_and_writes_nothing(tmp_path, capsys):
     assert status == 0 and "3 cases" in out and not (tmp_path / "out").exists()
 
 
+def test_a_listing_read_by_a_reader_that_stops_early_ends_quietly():
+    # `--dry-run | head`: the 3,000 lines of the big suite into a pipe closed after one line
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "aether_fdm.campaign", "--suite", "big", "--dry-run"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err
+
+
 # ---------------------------------------------------------------------------- verdicts
 
 
