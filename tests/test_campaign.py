@@ -234,6 +234,28 @@ def test_a_lost_aircraft_is_a_row_with_its_error():
     assert not j["survived"] and j["verdict"] == "lost"
 
 
+def test_the_cases_of_one_situation_share_its_plan(tmp_path, monkeypatch):
+    spec = load_spec(spec_file(tmp_path, QUICK))
+    by = {(c["axes"]["latitude_deg"], c["axes"]["controller"], c["axes"]["truth_seed"]): c for c in spec.cases()}
+    key = lambda *k: cs.plan_key(by[k])
+    assert key(20, "nominal", 0) == key(20, "nominal", 1) == key(20, "replanning", 1)  # truth and controller
+    assert len({key(20, "nominal", 0), key(20, "robust", 0), key(40, "nominal", 0)}) == 3
+    made = []
+    monkeypatch.setattr(cs, "_PLANS", {})
+    monkeypatch.setattr(cs, "plan", lambda *a: made.append(a[1]) or real_plan(*a))
+    rows = [cs.run_case(by[k]) for k in [(20, "nominal", 0), (20, "replanning", 1), (20, "nominal", 1)]]
+    assert made == ["nominal"] and len(cs._PLANS) == 1  # planned once for the three
+    monkeypatch.setattr(cs, "_PLANS", {})
+    fresh = cs.run_case(by[(20, "replanning", 1)])  # the plan made again gives the same row
+    assert {k: fresh.get(k) for k in OUTCOME_KEYS} == {k: rows[1].get(k) for k in OUTCOME_KEYS}
+    assert (
+        rows[0]["plan_cost"] == rows[2]["plan_cost"] and rows[0]["avg_distance_km"] != rows[2]["avg_distance_km"]
+    )  # other truths
+
+
+real_plan = cs.plan
+
+
 # ---------------------------------------------------------------------------- on a real cluster
 
 QUICK = 'latitude_deg = [20, 40]\ncontroller = ["nominal", "robust", "replanning"]\ntruth_seed = [0, 1]\n'

@@ -28,6 +28,7 @@ margin: a periodic plan spends the energy beyond its start's SoC on holding stat
 so it ends at its start's SoC whatever the surplus.)
 """
 
+import json
 import math
 import os
 import resource
@@ -49,6 +50,11 @@ ERROR_CHARS = 400  # an error cell holds one line of at most this many character
 # layer cannot run parallel kernels from two threads at once, so a worker started with more
 # than one thread still runs its cases one after another.
 _ONE_AT_A_TIME = threading.Lock()
+# Plans made in this process, by what they depend on (``plan_key``): the cases of one weather
+# situation flown in several truths, in both models or as the replanning controller's start
+# share the plan before take-off instead of making it again (it is the same, bit for bit).
+PLAN_CACHE_SIZE = 8
+_PLANS = {}
 
 
 def build_scenario(case):
@@ -166,6 +172,36 @@ def plan(scenario, controller, seed, settings):
     if controller == "robust":
         return optimize_schedule(scenario, seed=seed, members=settings["robust_members"], risk=settings["robust_risk"])
     return optimize_schedule(scenario, seed=seed, members=1)
+
+
+def plan_key(case):
+    """What a case's plan before take-off depends on: everything but the truth, the model and
+    the flight's settings (replanning starts from the nominal plan)."""
+    axes, s = dict(case["axes"]), case["settings"]
+    robust = axes.pop("controller") == "robust"
+    del axes["truth_seed"], axes["model"]
+    keep = ["hours", "periodic", "stall_aware", "error_model"] + (["robust_members", "robust_risk"] if robust else [])
+    ident = {
+        "source": case["source"],
+        "axes": axes,
+        "robust": robust,
+        "parameters": case.get("parameters", {}),
+        "units": case.get("units", {}),
+        "settings": {k: s.get(k) for k in keep},
+    }
+    return json.dumps(ident, sort_keys=True, default=str)
+
+
+def planned(case, scenario):
+    """The case's PlanResult: from this process's cache when a case with the same ``plan_key``
+    made it, else made now (``plan``) and kept (the last PLAN_CACHE_SIZE)."""
+    key = plan_key(case)
+    if key not in _PLANS:
+        result = plan(scenario, case["axes"]["controller"], case["axes"]["seed"], case["settings"])
+        while len(_PLANS) >= PLAN_CACHE_SIZE:
+            _PLANS.pop(next(iter(_PLANS)))
+        _PLANS[key] = result
+    return _PLANS[key]
 
 
 def _replanner_factory(scenario, schedule, case):
@@ -307,7 +343,7 @@ def run_case(case):
         row["wind_seed"] = scenario.wind.wind_seed if scenario.wind.kind == "generative" else None
         truth = scenario.weather.truth(case["axes"]["truth_seed"])
         t = time.perf_counter()
-        result = plan(scenario, case["axes"]["controller"], case["axes"]["seed"], case["settings"])
+        result = planned(case, scenario)
         row.update(plan_s=time.perf_counter() - t, plan_cost=float(result.fun))
         t = time.perf_counter()
         metrics, extra, lost = _fly(scenario, result.schedule, case, truth)
