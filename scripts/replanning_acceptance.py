@@ -12,6 +12,7 @@ to learn.
 
     python scripts/replanning_acceptance.py --jsonl /tmp/rep.jsonl
     python scripts/replanning_acceptance.py --situations 2 --truths 3 --robust-truths 1
+    python scripts/replanning_acceptance.py --first 5 --jsonl /tmp/rep-b.jsonl   # situations 5-9 beside 0-9
     python scripts/replanning_acceptance.py --no-error --scenario seed
 """
 
@@ -56,6 +57,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="zephyr-class")
     p.add_argument("--situations", type=int, default=10)
+    p.add_argument("--first", type=int, default=0, help="first situation (to share the situations between processes)")
     p.add_argument("--truths", type=int, default=20)
     p.add_argument("--robust-truths", type=int, default=None, help="truths per situation for robust replanning")
     p.add_argument("--members", type=int, default=16)
@@ -81,16 +83,19 @@ def main():
             out.flush()
 
     base = ae.load_scenario(args.scenario)
-    situations = [None] if args.no_error else range(args.situations)
+    situations = [None] if args.no_error else range(args.first, args.situations)
     for situation in situations:
         sc = base if args.no_error else base.with_wind("generative", situation)
         key = -1 if situation is None else situation
+        truths = [0] if args.no_error else range(args.truths)
+        wanted = {(key, t, c) for t in truths for c in CONTROLLERS if c != "robust replanning" or t < robust_truths}
+        if wanted <= done:
+            continue  # flown already (the summary comes from the rows)
         plans = {}
         for name, members in (("nominal", 1), ("robust", args.members)):
             t = time.perf_counter()
             plans[name] = ae.optimize_schedule(sc, seed=0, members=members, risk="cvar:0.9").schedule
             print(f"situation {key}: {name} plan in {time.perf_counter() - t:.1f} s", flush=True)
-        truths = [0] if args.no_error else range(args.truths)
         for truth in truths:
             wind = sc.weather.truth(truth)
             for controller in CONTROLLERS:
