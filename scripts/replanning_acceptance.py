@@ -88,17 +88,18 @@ def main():
         sc = base if args.no_error else base.with_wind("generative", situation)
         key = -1 if situation is None else situation
         truths = [0] if args.no_error else range(args.truths)
-        wanted = {(key, t, c) for t in truths for c in CONTROLLERS if c != "robust replanning" or t < robust_truths}
+        controllers = ("fixed nominal", "replanning") if args.no_error else CONTROLLERS  # no error: no robust
+        wanted = {(key, t, c) for t in truths for c in controllers if c != "robust replanning" or t < robust_truths}
         if wanted <= done:
             continue  # flown already (the summary comes from the rows)
         plans = {}
-        for name, members in (("nominal", 1), ("robust", args.members)):
+        for name, members in (("nominal", 1), ("robust", args.members))[: 1 if args.no_error else 2]:
             t = time.perf_counter()
             plans[name] = ae.optimize_schedule(sc, seed=0, members=members, risk="cvar:0.9").schedule
             print(f"situation {key}: {name} plan in {time.perf_counter() - t:.1f} s", flush=True)
         for truth in truths:
             wind = sc.weather.truth(truth)
-            for controller in CONTROLLERS:
+            for controller in controllers:
                 if (key, truth, controller) in done:
                     continue
                 if controller == "robust replanning" and truth >= robust_truths:
