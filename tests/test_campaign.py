@@ -121,7 +121,7 @@ def test_suites_are_fixed_weather_cases():
     assert {"season", "feasibility-map", "sensitivity", "tiny-6dof"} <= set(shipped_specs())
     for name in ("season", "feasibility-map", "sensitivity"):
         assert load_spec(name).count() > 0  # every scenario they need builds
-    assert load_spec("feasibility-map").count() == 11 * 12
+    assert load_spec("feasibility-map").count() == 6 * 12
 
 
 BAD = [
