@@ -183,16 +183,20 @@ def test_dry_run_lists_the_cases_and_writes_nothing(tmp_path, capsys):
 
 
 def test_a_listing_read_by_a_reader_that_stops_early_ends_quietly():
-    # `--dry-run | head`: the 3,000 lines of the big suite into a pipe closed after one line
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "aether_fdm.campaign", "--suite", "big", "--dry-run"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    proc.stdout.readline()
-    proc.stdout.close()
-    err = proc.stderr.read().decode()
-    assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err
+    # `--dry-run | head` with the reader already gone: every write to stdout fails (EPIPE)
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "aether_fdm.campaign", "--suite", "big", "--dry-run"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            timeout=60,
+        )
+    finally:
+        os.close(write_end)
+    err = proc.stderr.decode()
+    assert proc.returncode == 141 and "Traceback" not in err, err
 
 
 # ---------------------------------------------------------------------------- verdicts
@@ -240,7 +244,7 @@ def test_the_cases_of_one_situation_share_its_plan(tmp_path, monkeypatch):
     key = lambda *k: cs.plan_key(by[k])
     assert key(20, "nominal", 0) == key(20, "nominal", 1) == key(20, "replanning", 1)  # truth and controller
     assert len({key(20, "nominal", 0), key(20, "robust", 0), key(40, "nominal", 0)}) == 3
-    made = []
+    made, real_plan = [], cs.plan
     monkeypatch.setattr(cs, "_PLANS", {})
     monkeypatch.setattr(cs, "plan", lambda *a: made.append(a[1]) or real_plan(*a))
     rows = [cs.run_case(by[k]) for k in [(20, "nominal", 0), (20, "replanning", 1), (20, "nominal", 1)]]
@@ -251,9 +255,6 @@ def test_the_cases_of_one_situation_share_its_plan(tmp_path, monkeypatch):
     assert (
         rows[0]["plan_cost"] == rows[2]["plan_cost"] and rows[0]["avg_distance_km"] != rows[2]["avg_distance_km"]
     )  # other truths
-
-
-real_plan = cs.plan
 
 
 # ---------------------------------------------------------------------------- on a real cluster
