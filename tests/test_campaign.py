@@ -330,18 +330,25 @@ def test_a_task_that_raises_on_the_worker_is_a_row(client, tmp_path):
 
 
 def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
-    slower = "optimizer.particles = 16\noptimizer.iterations = 10\noptimizer.refine_rounds = 2\n"  # 0.2-0.5 s a case
-    path = spec_file(tmp_path, "latitude_deg = { range = [0, 60, 2] }", settings="[settings]\nhours = 6\n", fast=slower)
-    out = tmp_path / "out"
+    # a worker preload (tests/campaign_gate.py) lets exactly two cases run until the test
+    # releases the rest: the signal comes while 28 cases wait, however fast the machine is
+    path = spec_file(tmp_path, "latitude_deg = { range = [0, 60, 2] }", settings="[settings]\nhours = 2\n")
+    out, gate = tmp_path / "out", tmp_path / "gate"
+    gate.mkdir()
+    preload = os.path.join(os.path.dirname(__file__), "campaign_gate.py")
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([preload]),
+           "AETHER_GATE_DIR": str(gate), "AETHER_GATE_OPEN": "2"}  # fmt: skip
     cmd = [sys.executable, "-m", "aether_fdm.campaign", str(path), "--out", str(out), "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env=env)  # fmt: skip
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / "results.parquet").exists() and len(read_results(out / "results.parquet")[0]) >= 2:
             break
         time.sleep(0.2)
+    assert proc.poll() is None, proc.communicate()[1]
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     rows, _ = read_results(out / "results.parquet")
     assert proc.returncode == 130, err
     assert err.splitlines()[-1] == (
@@ -349,8 +356,9 @@ def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
         "resume"
     )
     assert "Traceback" not in err  # the workers ignore the interrupt; the runner closes them
-    assert 2 <= len(rows) < 30 and all(r["error"] == "" and r["wall_s"] > 0 for r in rows)
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert len(rows) == 2 and all(r["error"] == "" and r["wall_s"] > 0 for r in rows)
+    (gate / "release").touch()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr
     after, _ = read_results(out / "results.parquet")
     assert len(after) == 30 and all(r in after for r in rows)

@@ -1,4 +1,9 @@
-"""Ctrl-C or SIGTERM during a 6-DoF flight writes what was flown, marked as interrupted."""
+"""Ctrl-C or SIGTERM during a 6-DoF flight writes what was flown, marked as interrupted.
+
+The flight is paced at 100 x real time, so its 24 h last at least 864 s of wall time
+whatever the machine's speed, while the signal goes once its first packets have arrived
+(about a second): the signal cannot come after the flight's end. Flown as fast as the
+machine can (``--speed max``), a quick machine could end the flight first."""
 
 import json
 import signal
@@ -27,11 +32,11 @@ def test_a_signal_during_the_flight_writes_what_was_flown(plan, tmp_path, sig, s
     out = tmp_path / "fly"
     proc = subprocess.Popen(
         [sys.executable, "-m", "aether_fdm.fly", "--schedule", str(plan), "--out", str(out), "--no-figures",
-         "--quiet", "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "max"],
+         "--quiet", "--mavlink", f"udpout:127.0.0.1:{port}", "--speed", "100"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
-        for _ in range(50):  # the flight is under way once its telemetry arrives
+        for _ in range(20):  # the flight is under way once its telemetry arrives
             listener.recvfrom(4096)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
