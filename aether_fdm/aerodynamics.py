@@ -1,7 +1,17 @@
-"""Lift, drag polar, stall speed and electrical power of the airframe.
+"""Lift, drag polar, stall speed, turns, the propeller and electrical power of the airframe.
 
 Conventions: airspeed is true airspeed [m/s]; the flight-path angle gamma [rad] is the
 angle of the air-relative velocity above the horizon (the seed's "pitch", v_z = V sin gamma).
+
+A coordinated turn at bank phi has the load factor n = 1 / cos(phi): the wing carries
+L = n m g cos(gamma), so CL rises by n and the induced drag by n^2 at constant airspeed;
+the turn rate is g tan(phi) / V. The pitch attitude is theta = gamma + alpha, with the angle
+of attack from a linear lift curve CL = CL0 + CL_alpha alpha (the wing panels tilt with it).
+
+Propulsive efficiency: fixed (``prop_efficiency``: motor x propeller), or, for an airframe
+with a propeller disk, the motor's share times the ideal (actuator-disk, momentum-theory)
+propeller efficiency 2 / (1 + sqrt(1 + T / (A q))) at thrust T, disk area A and dynamic
+pressure q = 1/2 rho V^2 (Martin et al. 2019, the BYU HALE model).
 """
 
 import math
@@ -10,6 +20,11 @@ from typing import NamedTuple
 from numba import njit
 
 from .atmosphere import G0_MPS2 as G_MPS2  # gravitational acceleration used by the model [m/s^2]
+
+# The lift curve of the aether_haps JSBSim model (aircraft/aether_haps/aether_haps.xml, the
+# aero/cl-haps table): CL = 0.6 at alpha = 0, +0.199 per 0.0349 rad, linear up to CL 1.2.
+AETHER_HAPS_CL0 = 0.6
+AETHER_HAPS_LIFT_SLOPE_PER_RAD = 5.70
 
 
 class Airframe(NamedTuple):
@@ -21,8 +36,11 @@ class Airframe(NamedTuple):
     oswald_efficiency: float  # e [-]
     cd0: float  # zero-lift drag coefficient [-]
     cl_max: float  # maximum lift coefficient; above it the wing stalls [-]
-    prop_efficiency: float  # electrical power -> thrust power, motor and propeller [-]
+    prop_efficiency: float  # electrical -> thrust power: motor and propeller (with a disk: the motor's share) [-]
     avionics_power_w: float  # avionics and payload power, always drawn [W]
+    cl0: float = AETHER_HAPS_CL0  # lift coefficient at zero angle of attack [-]
+    lift_slope_per_rad: float = AETHER_HAPS_LIFT_SLOPE_PER_RAD  # dCL / d alpha [1/rad]
+    prop_disk_area_m2: float = 0.0  # propeller disk area A; 0: the efficiency is prop_efficiency, fixed [m^2]
 
 
 @njit(cache=True)
@@ -38,16 +56,76 @@ def drag_coefficient(airframe, cl):
 
 
 @njit(cache=True)
-def flight_power_cs(airframe, density_kgpm3, airspeed_mps, cos_gamma, sin_gamma):
-    """``flight_power`` with cos and sin of the flight-path angle given (the simulator
-    reuses them from its kinematics)."""
+def propulsive_efficiency(airframe, density_kgpm3, airspeed_mps, shaft_w):
+    """Electrical -> thrust power [-] at shaft (thrust) power ``shaft_w`` [W]: ``prop_efficiency``
+    for a fixed efficiency; with a propeller disk, prop_efficiency (the motor) times the
+    actuator-disk efficiency 2 / (1 + sqrt(1 + T / (A q))), T = shaft / V."""
+    if airframe.prop_disk_area_m2 <= 0.0:
+        return airframe.prop_efficiency
     q = 0.5 * density_kgpm3 * airspeed_mps * airspeed_mps
-    cl = airframe.mass_kg * G_MPS2 * cos_gamma / (q * airframe.wing_area_m2)
+    thrust_n = max(0.0, shaft_w) / airspeed_mps
+    return airframe.prop_efficiency * 2.0 / (1.0 + math.sqrt(1.0 + thrust_n / (airframe.prop_disk_area_m2 * q)))
+
+
+@njit(cache=True)
+def flight_power_turn(airframe, density_kgpm3, airspeed_mps, cos_gamma, sin_gamma, load_factor):
+    """``flight_power`` in a coordinated turn of load factor n = 1 / cos(bank) (1: wings
+    level), with cos and sin of the flight-path angle given: L = n m g cos(gamma)."""
+    q = 0.5 * density_kgpm3 * airspeed_mps * airspeed_mps
+    cl = airframe.mass_kg * G_MPS2 * cos_gamma * load_factor / (q * airframe.wing_area_m2)
     cd = drag_coefficient(airframe, cl)
     drag_n = q * airframe.wing_area_m2 * cd
     shaft_w = drag_n * airspeed_mps + airframe.mass_kg * G_MPS2 * airspeed_mps * sin_gamma
-    prop_w = max(0.0, shaft_w) / airframe.prop_efficiency
+    prop_w = max(0.0, shaft_w) / propulsive_efficiency(airframe, density_kgpm3, airspeed_mps, shaft_w)
     return cl, cd, drag_n, prop_w, prop_w + airframe.avionics_power_w
+
+
+@njit(cache=True)
+def flight_power_cs(airframe, density_kgpm3, airspeed_mps, cos_gamma, sin_gamma):
+    """``flight_power`` with cos and sin of the flight-path angle given (the simulator
+    reuses them from its kinematics)."""
+    return flight_power_turn(airframe, density_kgpm3, airspeed_mps, cos_gamma, sin_gamma, 1.0)
+
+
+@njit(cache=True)
+def angle_of_attack_rad(airframe, cl):
+    """Angle of attack [rad] for lift coefficient ``cl`` on the linear lift curve."""
+    return (cl - airframe.cl0) / airframe.lift_slope_per_rad
+
+
+@njit(cache=True)
+def glide_sine(airframe, density_kgpm3, airspeed_mps, load_factor):
+    """sin of the power-off glide path at ``airspeed_mps`` and load factor n [-]: the
+    steepest descent that needs no braking, sin(gamma) = -D / (m g) with the drag at that
+    path (one fixed-point step from level flight; the drag's cos(gamma) is within 1e-5)."""
+    weight_n = airframe.mass_kg * G_MPS2
+    d0 = flight_power_turn(airframe, density_kgpm3, airspeed_mps, 1.0, 0.0, load_factor)[2]
+    s = -d0 / weight_n
+    d1 = flight_power_turn(airframe, density_kgpm3, airspeed_mps, math.sqrt(1.0 - s * s), s, load_factor)[2]
+    return -d1 / weight_n
+
+
+def min_power_airspeed_mps(airframe, density_kgpm3, airspeed_min_mps, airspeed_max_mps, radius_m=math.inf):
+    """Airspeed of least electrical power in level flight on a circle of ``radius_m`` (bank
+    tan(phi) = V^2 / (g R)) within [airspeed_min, airspeed_max] [m/s]: golden-section search
+    (the power is unimodal in V)."""
+
+    def power(v):
+        tan_phi = v * v / (G_MPS2 * radius_m) if math.isfinite(radius_m) else 0.0
+        return flight_power_turn(airframe, density_kgpm3, v, 1.0, 0.0, math.sqrt(1.0 + tan_phi * tan_phi))[4]
+
+    a, b = float(airspeed_min_mps), float(airspeed_max_mps)
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    while b - a > 1e-6:
+        if power(c) <= power(d):
+            b, d = d, c
+            c = b - ratio * (b - a)
+        else:
+            a, c = c, d
+            d = a + ratio * (b - a)
+    v = (a + b) / 2.0
+    return min((v, airspeed_min_mps, airspeed_max_mps), key=power)
 
 
 @njit(cache=True)
@@ -61,6 +139,12 @@ def flight_power(airframe, density_kgpm3, airspeed_mps, gamma_rad):
     P_out = P_prop + P_avionics.
     """
     return flight_power_cs(airframe, density_kgpm3, airspeed_mps, math.cos(gamma_rad), math.sin(gamma_rad))
+
+
+@njit(cache=True)
+def potential_energy_wh(airframe, altitude_m, floor_m):
+    """Height as an energy store: m g (z - z_floor) above the band's floor [Wh]."""
+    return airframe.mass_kg * G_MPS2 * (altitude_m - floor_m) / 3600.0
 
 
 @njit(cache=True)

@@ -22,6 +22,29 @@ Airspeed: the command passes through, except that a stall-aware scenario never f
 below ``stall_margin`` x the stall speed at the current altitude, in equivalent-airspeed
 terms: V >= margin V_s,EAS sqrt(rho_0 / rho(z)) (the same floor as the 6-DoF autopilot's
 stall protection). ``stall_margin`` = 0 turns the floor off (the seed document has none).
+
+Patterns (schedules of format 2, ``pattern_command``): a circle (orbit) or a racetrack
+(a stadium: two half circles joined by straight legs) about a centre, with a radius and a
+turn direction, followed as a vector field on the ground (Nelson et al., "Vector field path
+following for miniature air vehicles", IEEE Trans. Robotics 2007; the structure of
+ArduPlane's L1 loiter and PX4's NPFG): with e the distance outside the path and L the
+look-ahead, the desired ground course points along the path's tangent turned inward by
+atan(e / L), so far away it heads for the path and on it it follows the tangent. The
+course's rate along the ground track it asks for (the centripetal term, from the ground
+speed: v / rho on a curve, plus the flare of the capture) is fed forward as a turn rate,
+the radial error is the feedback. Wind enters through the wind triangle: the air heading
+whose air velocity plus the wind points along the course. When the wind leaves no such
+heading, the airspeed rises toward ``airspeed_max_mps``; when even that is not enough the
+aircraft heads into the wind (it holds upwind instead of drifting). The turn rate is
+limited by the bank limit, tan(phi) = V psi_dot / g. The look-ahead is at least the
+distance flown between two calls of the law (the kinematic model calls it every minute,
+the 6-DoF every second), so both fly one stable law at their own update interval.
+
+Altitude (format 2): a target anywhere in the band, reached at the vertical speed
+(z_target - z) / max(interval, tau) within the climb and descent limits; a descent is at
+most the power-off glide (no energy thrown away by braking). The band is a hard limit: a
+target is inside it. ``gravity_climb`` is the operator's rule of climbing with the power
+the full battery would curtail and gliding back to the floor at night.
 """
 
 import math
@@ -32,6 +55,18 @@ from numba import njit
 from .atmosphere import RHO0_KGPM3, density_scalar
 
 TWO_PI = 2.0 * math.pi
+LOOKAHEAD_MIN_M = 150.0  # about ArduPlane's L1 distance at 25 m/s (period 20 s, damping 0.75) [m]
+ALTITUDE_TAU_S = 30.0  # the 6-DoF flight-path loop settles in about 10 s: a three times slower approach [s]
+HOLD_SOC = 0.99  # gravity rule: above the floor it holds its height until the battery is below 99 % (BYU)
+G_MPS2 = 9.80665
+
+# Pattern kinds of a schedule's segment (controls column K_KIND)
+DOCUMENT, HEADING, ORBIT, RACETRACK = 0, 1, 2, 3
+# Columns of a segment's command row (the format-2 controls; format 1 uses K_KIND..K_PITCH)
+(K_KIND, K_AIRSPEED, K_HEADING, K_PITCH, K_ALTITUDE, K_CENTER_N, K_CENTER_E, K_RADIUS, K_HALF_LENGTH, K_TURN,
+ K_SUN_AXIS, K_AIRSPEED_TOWARD) = range(12)  # fmt: skip
+N_COMMAND = 12
+GRAVITY = math.nan  # K_ALTITUDE of a segment flying the gravity rule
 
 
 class GuidanceParams(NamedTuple):
@@ -48,6 +83,12 @@ class GuidanceParams(NamedTuple):
     stall_margin: float = 0.0  # airspeed floor / stall speed; 0 = no floor [-]
     stall_speed_eas_mps: float = 0.0  # level-flight stall speed, equivalent airspeed [m/s]
     turn_hysteresis_rad: float = 0.0  # the turn keeps its side until the way home is this far past the other [rad]
+    lateral_accel_max_mps2: float = G_MPS2 * math.tan(math.radians(15.0))  # patterns: g tan(bank limit) [m/s^2]
+    airspeed_max_mps: float = math.inf  # patterns: the airspeed may rise to this in strong wind [m/s]
+    altitude_min_m: float = -math.inf  # the altitude band, a hard limit of format-2 targets [m]
+    altitude_max_m: float = math.inf
+    lookahead_m: float = LOOKAHEAD_MIN_M  # patterns: shortest look-ahead L [m]
+    altitude_tau_s: float = ALTITUDE_TAU_S  # format 2: time constant of the approach to a target altitude [s]
 
 
 @njit(cache=True)
@@ -55,7 +96,15 @@ def stall_floor_mps(params, altitude_m):
     """Lowest true airspeed the guidance flies at ``altitude_m`` (0 when the floor is off)."""
     if params.stall_margin <= 0.0:
         return 0.0
-    return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO0_KGPM3 / density_scalar(altitude_m))
+    return stall_floor_at_density(params, density_scalar(altitude_m))
+
+
+@njit(cache=True)
+def stall_floor_at_density(params, density_kgpm3):
+    """``stall_floor_mps`` in air of density ``density_kgpm3``: margin V_s,EAS sqrt(rho_0 / rho)."""
+    if params.stall_margin <= 0.0:
+        return 0.0
+    return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO0_KGPM3 / density_kgpm3)
 
 
 @njit(cache=True)
@@ -68,6 +117,16 @@ def wrap_pi(angle_rad):
 def wrap_2pi(angle_rad):
     """Angle wrapped to [0, 2 pi)."""
     return angle_rad - TWO_PI * math.floor(angle_rad / TWO_PI)
+
+
+@njit(cache=True, inline="always")
+def small_cos_sin(angle_rad):
+    """(cos, sin) of an angle of at most about 0.6 rad by their Taylor series to the 9th
+    order (error below 1e-9 there; a few times cheaper than the library calls)."""
+    a2 = angle_rad * angle_rad
+    c = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
+    s = angle_rad * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))))
+    return c, s
 
 
 @njit(cache=True)
@@ -117,3 +176,143 @@ def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m,
     if params.stall_margin > 0.0:
         airspeed = max(airspeed, stall_floor_mps(params, altitude_m))
     return airspeed, heading, pitch, alpha, beta, side
+
+
+@njit(cache=True, inline="always")
+def path_course(kind, center_n, center_e, axis_n, axis_e, half_length_m, radius_m, turn, lookahead_m, x_m, y_m):
+    """The desired ground course on a circle or racetrack (see the module doc).
+
+    The racetrack is every point at ``radius_m`` from the segment of half-length
+    ``half_length_m`` along the unit ``axis`` through the centre (0: a circle); ``turn``
+    +1 flies it clockwise seen from above (right turns), -1 anticlockwise. Returns the unit
+    course (d_n, d_e), its rate per metre flown along it [rad/m] (course rate = that x the
+    ground speed) and the distance outside the path e [m].
+    """
+    p_n, p_e = x_m - center_n, y_m - center_e
+    along = p_n * axis_n + p_e * axis_e
+    curved = False
+    if along > half_length_m:
+        along, curved = half_length_m, True
+    elif along < -half_length_m:
+        along, curved = -half_length_m, True
+    if half_length_m == 0.0:
+        curved = True
+    r_n, r_e = p_n - along * axis_n, p_e - along * axis_e
+    rho = math.sqrt(r_n * r_n + r_e * r_e)
+    if rho < 1e-6:  # on the centre line: any side will do
+        r_n, r_e, rho = -axis_e, axis_n, 1e-6
+    else:
+        r_n, r_e = r_n / rho, r_e / rho
+    t_n, t_e = -turn * r_e, turn * r_n  # the tangent of the path's circulation
+    e = rho - radius_m
+    hyp = math.sqrt(lookahead_m * lookahead_m + e * e)
+    cos_c, sin_c = lookahead_m / hyp, e / hyp  # the course turned inward by atan(e / L)
+    d_n, d_e = cos_c * t_n - sin_c * r_n, cos_c * t_e - sin_c * r_e
+    rate = -turn * lookahead_m * sin_c / (hyp * hyp)  # the capture's flare: d atan(e/L)/dt = -(L / hyp^2) v sin_c
+    if curved:
+        rate += turn * cos_c / rho  # the tangent turns with the bearing from the centre
+    return d_n, d_e, rate, e
+
+
+@njit(cache=True, inline="always")
+def wind_triangle(d_n, d_e, wind_n, wind_e, airspeed_mps, airspeed_max_mps):
+    """Air heading and airspeed that make the ground velocity point along the unit course d.
+
+    Returns (h_n, h_e, airspeed, ground speed along d, dpsi/dchi): the unit air heading,
+    the airspeed (raised toward ``airspeed_max_mps`` when the wind's cross component or
+    headwind leaves less than 10 % of the airspeed along the course), the ground speed and
+    the heading's rate per unit course rate (1 in still air). When no airspeed up to the
+    maximum can fly the course, the heading is into the wind at the maximum airspeed and the
+    ground speed along d is what is left (negative: the aircraft drifts, as little as it can).
+    """
+    along = wind_n * d_n + wind_e * d_e
+    w2 = wind_n * wind_n + wind_e * wind_e
+    perp2 = max(0.0, w2 - along * along)
+    v = airspeed_mps
+    s_min = 0.1 * airspeed_mps
+    if v * v < perp2 or along + math.sqrt(v * v - perp2) < s_min:
+        v = min(airspeed_max_mps, math.sqrt(perp2 + max(0.0, s_min - along) ** 2) * (1.0 + 1e-9))
+    root2 = v * v - perp2
+    if root2 <= 0.0 or along + math.sqrt(root2) <= 0.0:
+        w = math.sqrt(w2)
+        return -wind_n / w, -wind_e / w, v, (v - w) * (-(wind_n * d_n + wind_e * d_e) / w), 0.0
+    root = math.sqrt(root2)
+    s = along + root
+    a_n, a_e = s * d_n - wind_n, s * d_e - wind_e
+    # d a / d chi = s' d + s d_perp, d_perp = (-d_e, d_n), s' = along' (1 + along / root)
+    along_rate = -wind_n * d_e + wind_e * d_n
+    s_rate = along_rate * (1.0 + along / root)
+    da_n, da_e = s_rate * d_n - s * d_e, s_rate * d_e + s * d_n
+    return a_n / v, a_e / v, v, s, (a_n * da_e - a_e * da_n) / (v * v)
+
+
+@njit(cache=True, inline="always")
+def bank_limited_turn(params, airspeed_mps, heading_rate_rad_s):
+    """Turn rate [rad/s] of a coordinated turn at ``heading_rate_rad_s`` within the bank
+    limit: V psi_dot = g tan(phi) <= ``lateral_accel_max_mps2``."""
+    limit = params.lateral_accel_max_mps2 / airspeed_mps
+    return min(max(heading_rate_rad_s, -limit), limit)
+
+
+@njit(cache=True, inline="always")
+def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun_e, interval_s):
+    """Lateral command of a format-2 segment ``row`` (columns K_...): the unit air heading
+    (h_n, h_e), the airspeed [m/s] and the turn rate [rad/s] (within the bank limit).
+
+    HEADING flies the row's heading with the station-ward blend of ``guidance``'s alpha; ORBIT
+    and RACETRACK follow their path in the wind (``path_course``, ``wind_triangle``). A
+    racetrack with K_SUN_AXIS lays its legs along the sun's azimuth (unit horizontal
+    direction ``sun_n, sun_e``, zero at night: then along the row's K_HEADING) turned by
+    K_HEADING, and flies K_AIRSPEED_TOWARD (when > 0) on the half of its way that heads
+    toward the sun. ``interval_s`` is the time until the law is called again; no airspeed
+    below ``floor_mps`` (the stall floor where the aircraft is, ``stall_floor_at_density``).
+    """
+    kind = int(row[K_KIND])
+    v_cmd = max(row[K_AIRSPEED], floor_mps)
+    if kind == HEADING:
+        alpha = ramp(math.sqrt(x_m * x_m + y_m * y_m), params.alpha_start_m, params.alpha_full_m)
+        heading = row[K_HEADING]
+        if alpha > 0.0:
+            heading = blend_heading(heading, math.atan2(-y_m, -x_m), alpha)
+        return math.cos(heading), math.sin(heading), v_cmd, 0.0
+    axis_n, axis_e, half = 1.0, 0.0, 0.0  # a circle has no axis
+    if kind == RACETRACK:
+        axis = row[K_HEADING]
+        if row[K_SUN_AXIS] != 0.0 and (sun_n != 0.0 or sun_e != 0.0):
+            axis += math.atan2(sun_e, sun_n)
+        axis_n, axis_e, half = math.cos(axis), math.sin(axis), row[K_HALF_LENGTH]
+    lookahead = max(params.lookahead_m, v_cmd * interval_s)
+    d_n, d_e, rate, _ = path_course(kind, row[K_CENTER_N], row[K_CENTER_E], axis_n, axis_e, half, row[K_RADIUS],
+                                    row[K_TURN], lookahead, x_m, y_m)  # fmt: skip
+    if kind == RACETRACK and row[K_AIRSPEED_TOWARD] > 0.0 and d_n * sun_n + d_e * sun_e > 0.0:
+        v_cmd = max(row[K_AIRSPEED_TOWARD], floor_mps)
+    h_n, h_e, v, ground, dpsi_dchi = wind_triangle(d_n, d_e, wind_n, wind_e, v_cmd, params.airspeed_max_mps)
+    return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0))
+
+
+@njit(cache=True)
+def vertical_speed(params, target_m, altitude_m, airspeed_mps, glide_sin, interval_s):
+    """Vertical speed [m/s] toward ``target_m`` (clamped into the band): (target - z) /
+    max(interval, tau), at most V sin(pitch_max) up and V max(sin(pitch_min), glide) down
+    (``glide_sin``: sin of the power-off glide path, negative)."""
+    target = min(max(target_m, params.altitude_min_m), params.altitude_max_m)
+    vz = (target - altitude_m) / max(interval_s, params.altitude_tau_s)
+    if vz > 0.0:
+        return min(vz, airspeed_mps * math.sin(params.pitch_max_rad))
+    return max(vz, airspeed_mps * max(math.sin(params.pitch_min_rad), glide_sin))
+
+
+@njit(cache=True)
+def gravity_climb(params, altitude_m, soc, full, surplus_w, climb_efficiency, mass_kg, holding):
+    """The operator's rule for height as an energy store (BYU's steady_state.py, climb and
+    glide): (target altitude [m], vertical-speed cap [m/s], holding).
+
+    With the battery ``full``, climb toward the band's top with the power it would curtail,
+    v_z = surplus eta / (m g); once it is no longer full, hold the height (``holding``)
+    until the SoC falls below HOLD_SOC, then glide back to the floor (a power-off glide,
+    ``vertical_speed``) and fly level there until the battery is full again."""
+    if full and surplus_w > 0.0:
+        return params.altitude_max_m, surplus_w * climb_efficiency / (mass_kg * G_MPS2), True
+    if holding and soc >= HOLD_SOC and altitude_m > params.altitude_min_m:
+        return altitude_m, 0.0, True
+    return params.altitude_min_m, math.inf, False

@@ -21,15 +21,109 @@ import numpy as np
 from numba import njit, prange
 
 from . import trajectory as tr
-from .aerodynamics import flight_power_cs
+from .aerodynamics import G_MPS2, angle_of_attack_rad, flight_power_turn, potential_energy_wh, propulsive_efficiency
 from .atmosphere import density_scalar
 from .battery import battery_step
-from .guidance import guidance
-from .solar import GEOMETRIC, solar_power_w, sun_beam
+from .guidance import (
+    DOCUMENT,
+    HEADING,
+    K_AIRSPEED,
+    K_AIRSPEED_TOWARD,
+    K_ALTITUDE,
+    K_HEADING,
+    K_KIND,
+    K_PITCH,
+    K_RADIUS,
+    N_COMMAND,
+    TWO_PI,
+    gravity_climb,
+    guidance,
+    pattern_command,
+    small_cos_sin,
+    stall_floor_at_density,
+    vertical_speed,
+)
+from .solar import GEOMETRIC, incidence, solar_power_w, sun_beam
 from .trajectory import CHANNELS, SUMMARY, FlightState, Trajectory
 from .winds.fields import WindSet, wind_velocity
 
 CHUNK_PARTICLES = 2  # trajectories per scheduling chunk of the parallel swarm loop
+ARC_MAX_RAD = 0.75  # a pattern's step turns at most about this much per sub-step (43 deg) [rad]
+
+
+@njit(cache=True, inline="always")
+def pattern_step(guide, airframe, row, x, y, z, w_n, w_e, rho, sun_n, sun_e, sun_u, beam, solar_level, tilting, dt_s,
+                 soc, full, surplus_w, holding):  # fmt: skip
+    """One step of a pattern segment (``row``): the path law, in as many sub-steps as keep
+    each turn under ARC_MAX_RAD, each flown as a coordinated turn at a constant rate (an
+    arc of the air path, exact for a circle in still air) plus the wind's drift; the
+    vertical speed toward the row's target altitude (or the gravity rule) once for the step.
+
+    Returns the command at the step's start (airspeed, unit heading, tan(bank), sin and cos
+    of the flight path, CL, CD, drag), the powers averaged over the step (propulsion, out,
+    solar), the horizontal displacement, the level-flight propulsion power at the start
+    (inf where not needed) and the gravity rule's ``holding``.
+    Wind, density and sun are those of the step's start.
+    """
+    weight_n = airframe.mass_kg * G_MPS2
+    # sub-steps from the fastest turn of the path: ground speed at most V + |W| on its radius
+    fastest = (max(row[K_AIRSPEED], row[K_AIRSPEED_TOWARD]) + math.sqrt(w_n * w_n + w_e * w_e)) / row[K_RADIUS]
+    n_sub = max(1, int(math.ceil(fastest * dt_s / ARC_MAX_RAD))) if row[K_KIND] != HEADING else 1
+    sub_s = dt_s / n_sub
+    floor = stall_floor_at_density(guide, rho)
+    h_n, h_e, v, turn_rate = pattern_command(guide, row, x, y, floor, w_n, w_e, sun_n, sun_e, sub_s)
+    target, level_prop_w = row[K_ALTITUDE], math.inf
+    if math.isnan(target) or target < z - 1e-6:  # the gravity rule, or a descent: the level flight's drag and power
+        tan0 = v * turn_rate / G_MPS2
+        _, _, drag_level, level_prop_w, _ = flight_power_turn(airframe, rho, v, 1.0, 0.0, math.sqrt(1.0 + tan0 * tan0))
+        glide = -drag_level / weight_n  # sin of the power-off glide path
+        if math.isnan(target):
+            eta = propulsive_efficiency(airframe, rho, v, drag_level * v)
+            target, cap, holding = gravity_climb(guide, z, soc, full, surplus_w, eta, airframe.mass_kg, holding)
+            v_z = min(vertical_speed(guide, target, z, v, glide, dt_s), cap)
+        else:
+            v_z = vertical_speed(guide, target, z, v, glide, dt_s)
+    elif target > z + 1e-6:
+        v_z = vertical_speed(guide, target, z, v, -1.0, dt_s)
+    else:  # at its target: level flight
+        v_z = 0.0
+    xs, ys = x, y
+    prop_sum = out_sum = solar_sum = 0.0
+    first = (0.0,) * 9
+    for j in range(n_sub):
+        if j > 0:
+            h_n, h_e, v, turn_rate = pattern_command(guide, row, xs, ys, floor, w_n, w_e, sun_n, sun_e, sub_s)
+        tan_phi = v * turn_rate / G_MPS2
+        load = math.sqrt(1.0 + tan_phi * tan_phi)  # n = 1 / cos(bank)
+        sin_g = min(1.0, max(-1.0, v_z / v))
+        cos_g = math.sqrt(1.0 - sin_g * sin_g)
+        cl, cd, drag, prop_w, out_w = flight_power_turn(airframe, rho, v, cos_g, sin_g, load)
+        c_half, s_half = small_cos_sin(0.5 * turn_rate * sub_s)
+        if tilting:  # panels at the pitch attitude, banked, along the heading half-way through the turn
+            aoa = angle_of_attack_rad(airframe, cl)
+            c_aoa, s_aoa = small_cos_sin(aoa)
+            mid_n, mid_e = h_n * c_half - h_e * s_half, h_e * c_half + h_n * s_half
+            cos_i = incidence(sun_n, sun_e, sun_u, mid_n, mid_e, cos_g * c_aoa - sin_g * s_aoa,
+                              sin_g * c_aoa + cos_g * s_aoa, 1.0 / load, tan_phi / load)  # fmt: skip
+            solar_w = beam * max(0.0, cos_i)
+        else:
+            solar_w = solar_level
+        v_h = v * cos_g
+        if turn_rate != 0.0:  # the arc: integral of the heading turning at turn_rate
+            sin_full, one_minus_cos = 2.0 * s_half * c_half, 2.0 * s_half * s_half
+            xs += v_h * (sin_full * h_n - one_minus_cos * h_e) / turn_rate + w_n * sub_s
+            ys += v_h * (sin_full * h_e + one_minus_cos * h_n) / turn_rate + w_e * sub_s
+        else:
+            xs += (v_h * h_n + w_n) * sub_s
+            ys += (v_h * h_e + w_e) * sub_s
+        prop_sum += prop_w
+        out_sum += out_w
+        solar_sum += solar_w
+        if j == 0:
+            first = (v, h_n, h_e, tan_phi, sin_g, cos_g, cl, cd, drag)
+    v0, h0_n, h0_e, tan0, sin0, cos0, cl0, cd0, drag0 = first
+    return (v0, h0_n, h0_e, tan0, sin0, cos0, cl0, cd0, drag0, prop_sum / n_sub, out_sum / n_sub, solar_sum / n_sub,
+            xs - x, ys - y, level_prop_w, holding)  # fmt: skip
 
 
 @njit(cache=True, parallel=True)
@@ -65,11 +159,11 @@ def _fly(
     dt_h = dt_s / 3600.0
     solar = np.empty(n_steps + 1)  # the sun depends on time only: once for the swarm
     beam = np.empty(n_steps + 1)  # tilting panels: eta A DNI and the sun's direction (north, east, up)
-    sun_n, sun_e, sun_u = np.empty(n_steps + 1), np.empty(n_steps + 1), np.empty(n_steps + 1)
+    sun_n, sun_e, sun_u = np.zeros(n_steps + 1), np.zeros(n_steps + 1), np.zeros(n_steps + 1)
     tilting = sun.model == GEOMETRIC and sun.tilting
     for k in range(n_steps + 1):
         solar[k] = solar_power_w(sun, start_h + k * dt_h)
-        if tilting:
+        if sun.model == GEOMETRIC:
             beam[k], sun_n[k], sun_e[k], sun_u[k] = sun_beam(sun, start_h + k * dt_h)
     for i in prange(n_particles * n_members):  # trajectory i: schedule p in wind member m
         p, m = i // n_members, i % n_members
@@ -80,36 +174,57 @@ def _fly(
         z_min = z_max = z
         psi_last = theta_last = z_last = math.nan  # trigonometry and density are reused while they hold
         side = 0.0  # the guidance's turn side, carried from step to step
+        holding, surplus_w = False, 0.0  # the gravity rule's state: holding its height; the last step's spare power
         cos_psi = sin_psi = cos_theta = sin_theta = rho = 0.0
         for k in range(n_steps + 1):
             t_h = start_h + k * dt_h
             seg = min(int((k * dt_s + segment_offset_s) / segment_s), n_segments - 1)
-            v_cmd, psi_cmd, theta_cmd = controls[p, seg, 0], controls[p, seg, 1], controls[p, seg, 2]
-            if closed_loop:
-                v, psi, theta, alpha, beta, side = guidance(guide, v_cmd, psi_cmd, theta_cmd, x, y, z, side)
-            else:
-                v, psi, theta, alpha, beta = v_cmd, psi_cmd, theta_cmd, 0.0, 0.0
-            if psi != psi_last:
-                if alpha == 1.0:  # heading straight home: cos and sin of atan2(-y, -x) without trigonometry
-                    d_home = math.sqrt(x * x + y * y)
-                    cos_psi, sin_psi, psi_last = -x / d_home, -y / d_home, psi
-                else:
-                    cos_psi, sin_psi, psi_last = math.cos(psi), math.sin(psi), psi
-            if theta != theta_last:
-                cos_theta, sin_theta, theta_last = math.cos(theta), math.sin(theta), theta
             w_n, w_e = wind_velocity(wind_kind, wind_params, wind_axes, grid, x, y, z, t_h)
-            v_n = v * cos_theta * cos_psi + w_n
-            v_e = v * cos_theta * sin_psi + w_e
-            v_z = v * sin_theta
             if z != z_last:
                 rho, z_last = density_scalar(z), z
-            cl, cd, drag, prop_w, out_w = flight_power_cs(airframe, rho, v, cos_theta, sin_theta)
-            if tilting:  # panels at the flight-path angle along the heading, wings level (module doc)
-                cos_i = cos_theta * sun_u[k] - sin_theta * (cos_psi * sun_n[k] + sin_psi * sun_e[k])
-                solar_w = beam[k] * max(0.0, cos_i)
+            if controls[p, seg, K_KIND] == DOCUMENT:
+                # the document's schedule: heading and flight-path angle, blended by the guidance
+                command = controls[p, seg]
+                v_cmd, psi_cmd, theta_cmd = command[K_AIRSPEED], command[K_HEADING], command[K_PITCH]
+                if closed_loop:
+                    v, psi, theta, alpha, beta, side = guidance(guide, v_cmd, psi_cmd, theta_cmd, x, y, z, side)
+                else:
+                    v, psi, theta, alpha, beta = v_cmd, psi_cmd, theta_cmd, 0.0, 0.0
+                if psi != psi_last:
+                    if alpha == 1.0:  # heading straight home: cos and sin of atan2(-y, -x) without trigonometry
+                        d_home = math.sqrt(x * x + y * y)
+                        cos_psi, sin_psi, psi_last = -x / d_home, -y / d_home, psi
+                    else:
+                        cos_psi, sin_psi, psi_last = math.cos(psi), math.sin(psi), psi
+                if theta != theta_last:
+                    cos_theta, sin_theta, theta_last = math.cos(theta), math.sin(theta), theta
+                v_n = v * cos_theta * cos_psi + w_n
+                v_e = v * cos_theta * sin_psi + w_e
+                cl, cd, drag, prop_w, out_w = flight_power_turn(airframe, rho, v, cos_theta, sin_theta, 1.0)
+                if tilting:  # panels at the pitch attitude (flight path + angle of attack), wings level
+                    cos_att, sin_att = small_cos_sin(theta + angle_of_attack_rad(airframe, cl))
+                    cos_i = incidence(sun_n[k], sun_e[k], sun_u[k], cos_psi, sin_psi, cos_att, sin_att, 1.0, 0.0)
+                    solar_w = beam[k] * max(0.0, cos_i)
+                else:
+                    solar_w = solar[k]
+                dx, dy, tan_phi, level_prop_w = v_n * dt_s, v_e * dt_s, 0.0, math.inf
             else:
-                solar_w = solar[k]
+                # a pattern: the path law in the wind, its turns resolved in sub-steps, the altitude target
+                soc_now = energy / battery.capacity_wh
+                full = energy >= battery.capacity_wh * (1.0 - 1e-12)
+                (v, cos_psi, sin_psi, tan_phi, sin_theta, cos_theta, cl, cd, drag, prop_w, out_w, solar_w, dx, dy,
+                 level_prop_w, holding) = pattern_step(
+                    guide, airframe, controls[p, seg], x, y, z, w_n, w_e, rho, sun_n[k], sun_e[k], sun_u[k], beam[k],
+                    solar[k], tilting, dt_s, soc_now, full, surplus_w, holding,
+                )  # fmt: skip
+                psi = math.atan2(sin_psi, cos_psi) % TWO_PI if record else 0.0
+                theta, alpha, beta = math.asin(sin_theta), 0.0, 0.0
+                psi_last = theta_last = math.nan
+                v_n = v * cos_theta * cos_psi + w_n
+                v_e = v * cos_theta * sin_psi + w_e
             energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(battery, energy, solar_w, out_w, dt_h)
+            surplus_w = curt_w + max(0.0, prop_w - level_prop_w)  # what the gravity rule may climb with next
+            v_z = v * sin_theta
             dist = math.sqrt(x * x + y * y)
             soc = energy / battery.capacity_wh
             dist_max = max(dist_max, dist)
@@ -126,6 +241,8 @@ def _fly(
                 row[tr.C_CURT], row[tr.C_LOSS], row[tr.C_UNSERVED] = curt_w, loss_w, unserved_w
                 row[tr.C_ENERGY], row[tr.C_SOC], row[tr.C_SEG] = energy, soc, seg
                 row[tr.C_ALPHA], row[tr.C_BETA], row[tr.C_VOLT], row[tr.C_AMP] = alpha, beta, volt, amp
+                row[tr.C_BANK] = math.atan(tan_phi)
+                row[tr.C_POTENTIAL] = potential_energy_wh(airframe, z, altitude_min_m)
             if k == n_steps:
                 break
             # Time integrals over [t_k, t_k + dt) (left Riemann sums).
@@ -140,8 +257,8 @@ def _fly(
                 stall_t += dt_s
                 stall_int += (cl / airframe.cl_max - 1.0) * dt_s
             unserved_int += unserved_w * dt_h
-            x += v_n * dt_s
-            y += v_e * dt_s
+            x += dx
+            y += dy
             z += v_z * dt_s
             energy = energy_next
         out = summary[i]
@@ -156,6 +273,22 @@ def _fly(
         out[tr.S_ALTITUDE_MIN], out[tr.S_ALTITUDE_MAX], out[tr.S_SOC_FINAL] = z_min, z_max, energy / battery.capacity_wh
         out[tr.S_DISTANCE_FINAL] = math.sqrt(x * x + y * y)
         out[tr.S_UNSERVED] = unserved_int
+        out[tr.S_ALTITUDE_FINAL] = z
+
+
+def command_rows(controls):
+    """(P, K, N_COMMAND) command rows of (P, K, 3) format-1 controls (airspeed, heading,
+    pitch; K_KIND = DOCUMENT) or of (P, K, N_COMMAND) rows as they are."""
+    controls = np.asarray(controls, dtype=float)
+    if controls.ndim == 3 and controls.shape[2] == N_COMMAND:
+        return np.ascontiguousarray(controls)
+    if controls.ndim != 3 or controls.shape[2] != 3:
+        raise ValueError(f"controls must have shape (P, K, 3) or (P, K, {N_COMMAND}), got {controls.shape}")
+    rows = np.zeros(controls.shape[:2] + (N_COMMAND,))
+    rows[..., K_KIND] = DOCUMENT
+    for column, k in zip((K_AIRSPEED, K_HEADING, K_PITCH), range(3)):
+        rows[..., column] = controls[..., k]
+    return rows
 
 
 def step_count(duration_h, time_step_s):
@@ -168,8 +301,9 @@ def fly_swarm(
 ):
     """Fly P schedules at once, in one wind field or in each of a set of M.
 
-    controls: (P, K, 3) array of (airspeed [m/s], heading [rad], pitch [rad]) per segment,
-    each segment ``segment_h`` hours long, segment 0 starting at ``start.time_h``; the
+    controls: (P, K, 3) array of (airspeed [m/s], heading [rad], pitch [rad]) per segment
+    (format 1), or (P, K, N_COMMAND) command rows (``guidance.K_...``: patterns), each
+    segment ``segment_h`` hours long, segment 0 starting at ``start.time_h``; the
     horizon is ``hours``, by default K segment_h (past the last segment its command holds).
     wind: a wind field, or a ``WindSet`` of M fields (default: the scenario's forecast).
     start: the ``FlightState`` the flights start from (default: the mission's start).
@@ -178,9 +312,7 @@ def fly_swarm(
     len(SUMMARY)) for a set; trajectory (P[, M], T + 1, len(CHANNELS)), or None without
     ``record``.
     """
-    controls = np.ascontiguousarray(controls, dtype=float)
-    if controls.ndim != 3 or controls.shape[2] != 3:
-        raise ValueError(f"controls must have shape (P, K, 3), got {controls.shape}")
+    controls = command_rows(controls)
     n_p, n_seg = controls.shape[:2]
     if closed_loop is None:
         closed_loop = scenario.mission.closed_loop

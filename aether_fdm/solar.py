@@ -322,23 +322,32 @@ def irradiance_level_wpm2(
 
 
 @njit(cache=True)
-def incidence_factor(sun_elevation_rad, sun_azimuth_rad, roll_rad, pitch_rad, heading_rad):
-    """cos of the angle between the sun and the wing-panel normal, clipped at 0 [-].
+def incidence(sun_n, sun_e, sun_u, heading_n, heading_e, cos_pitch, sin_pitch, cos_roll, sin_roll):
+    """cos of the angle between the sun and the wing-panel normal, unclipped [-], from the
+    sun's unit vector (north, east, up), the unit heading (north, east) and the cos and sin
+    of the pitch attitude theta (nose up +) and the roll phi (right wing down +).
 
-    The panel normal is the aircraft's up axis through the wing, rotated by the Euler angles
-    heading psi (compass), pitch theta (nose up +) and roll phi (right wing down +), all [rad];
-    sun elevation and compass azimuth [rad]. With a = az - psi:
-    cos(i) = cos(phi) cos(theta) sin(el) - cos(phi) sin(theta) cos(el) cos(a)
-             + sin(phi) cos(el) sin(a);
-    for roll = pitch = 0 this is sin(el).
+    The panel normal is the aircraft's up axis through the wing, tilted back by the pitch
+    and toward the right wing by the roll: with the heading h and its right r = (-h_e, h_n),
+    cos(i) = cos(phi) (cos(theta) s_up - sin(theta) h.s) + sin(phi) r.s;
+    for roll = pitch = 0 this is the sun's elevation sine.
     """
-    a = sun_azimuth_rad - heading_rad
+    along = heading_n * sun_n + heading_e * sun_e
+    right = -heading_e * sun_n + heading_n * sun_e
+    return cos_roll * (cos_pitch * sun_u - sin_pitch * along) + sin_roll * right
+
+
+@njit(cache=True)
+def incidence_factor(sun_elevation_rad, sun_azimuth_rad, roll_rad, pitch_rad, heading_rad):
+    """``incidence`` clipped at 0, from Euler angles [rad]: sun elevation and compass azimuth,
+    roll, pitch attitude and compass heading. With a = az - psi this is
+    cos(phi) cos(theta) sin(el) - cos(phi) sin(theta) cos(el) cos(a) + sin(phi) cos(el) sin(a)."""
     ce = math.cos(sun_elevation_rad)
-    cos_i = (
-        math.cos(roll_rad) * math.cos(pitch_rad) * math.sin(sun_elevation_rad)
-        - math.cos(roll_rad) * math.sin(pitch_rad) * ce * math.cos(a)
-        + math.sin(roll_rad) * ce * math.sin(a)
-    )
+    cos_i = incidence(
+        ce * math.cos(sun_azimuth_rad), ce * math.sin(sun_azimuth_rad), math.sin(sun_elevation_rad),
+        math.cos(heading_rad), math.sin(heading_rad), math.cos(pitch_rad), math.sin(pitch_rad),
+        math.cos(roll_rad), math.sin(roll_rad),
+    )  # fmt: skip
     return max(0.0, cos_i)
 
 

@@ -34,10 +34,11 @@ CHANNELS = (
     "density_kgpm3", "cl", "cd", "drag_n",
     "solar_w", "prop_w", "out_w", "curtailed_w", "loss_w", "unserved_w",
     "energy_wh", "soc", "alpha", "beta", "segment", "pack_voltage_v", "pack_current_a",
+    "bank_rad", "potential_wh",
 )  # fmt: skip
 (C_TIME, C_X, C_Y, C_Z, C_DIST, C_V, C_PSI, C_THETA, C_VN, C_VE, C_VZ, C_WN, C_WE,
  C_RHO, C_CL, C_CD, C_DRAG, C_SOLAR, C_PROP, C_OUT, C_CURT, C_LOSS, C_UNSERVED,
- C_ENERGY, C_SOC, C_ALPHA, C_BETA, C_SEG, C_VOLT, C_AMP) = range(len(CHANNELS))  # fmt: skip
+ C_ENERGY, C_SOC, C_ALPHA, C_BETA, C_SEG, C_VOLT, C_AMP, C_BANK, C_POTENTIAL) = range(len(CHANNELS))  # fmt: skip
 
 # The channels a 6-DoF flight records after CHANNELS.
 FDM_EXTRA = (
@@ -54,11 +55,12 @@ SUMMARY = (
     "duration_s", "distance_integral_m_s", "distance_max_m", "time_in_station_s", "soc_min",
     "altitude_violation_integral_m_s", "altitude_violation_time_s",
     "stall_time_s", "stall_integral_s", "altitude_min_m", "altitude_max_m", "soc_final", "distance_final_m",
-    "unserved_wh",
+    "unserved_wh", "altitude_final_m",
 )  # fmt: skip
 (S_DURATION, S_DISTANCE_INTEGRAL, S_DISTANCE_MAX, S_TIME_IN_STATION, S_SOC_MIN,
  S_ALTITUDE_VIOLATION_INTEGRAL, S_ALTITUDE_VIOLATION_TIME, S_STALL_TIME, S_STALL_INTEGRAL,
- S_ALTITUDE_MIN, S_ALTITUDE_MAX, S_SOC_FINAL, S_DISTANCE_FINAL, S_UNSERVED) = range(len(SUMMARY))  # fmt: skip
+ S_ALTITUDE_MIN, S_ALTITUDE_MAX, S_SOC_FINAL, S_DISTANCE_FINAL, S_UNSERVED,
+ S_ALTITUDE_FINAL) = range(len(SUMMARY))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -112,4 +114,5 @@ def summarize(data, dt_s, station, cl_max, channels=CHANNELS):
     out[S_SOC_FINAL] = col["soc"][-1]
     out[S_DISTANCE_FINAL] = d[-1]
     out[S_UNSERVED] = np.sum(col["unserved_w"][:n]) * dt_s / 3600.0
+    out[S_ALTITUDE_FINAL] = z[-1]
     return out

@@ -344,17 +344,27 @@ def test_compiled_and_python_calls_agree(name, args):
 # ---------------------------------------------------------------------------- tilting panels
 
 
-def test_tilting_panels_in_level_flight_harvest_what_level_panels_do():
+def test_tilting_panels_in_level_flight_tilt_back_by_the_angle_of_attack():
     from dataclasses import replace
 
     import aether_fdm as ae
 
     sc = ae.load_scenario("zephyr-class")
     assert sc.sun.tilting
-    schedule = ae.upwind_schedule(sc)  # level: pitch 0 throughout
+    schedule = ae.upwind_schedule(sc)  # level: flight path 0 throughout, so the pitch attitude is alpha
     tilted = ae.simulate_schedule(sc, schedule, closed_loop=False)
     level = ae.simulate_schedule(replace(sc, sun=sc.sun._replace(tilting=False)), schedule, closed_loop=False)
-    np.testing.assert_allclose(tilted.solar_w, level.solar_w, rtol=1e-12, atol=1e-9)
+    a = sc.airframe
+    alpha = (tilted.cl - a.cl0) / a.lift_slope_per_rad  # the linear lift curve, by hand
+    assert np.all((alpha > math.radians(3)) & (alpha < math.radians(8)))  # CL about 1: a few degrees nose up
+    for k in range(0, tilted.n_steps, 37):
+        beam, sn, se, su = solar.sun_beam(sc.sun, tilted.time_h[k])
+        psi = tilted.heading_rad[k]
+        # the normal tilted back by alpha: cos i = cos(alpha) sin(el) - sin(alpha) cos(el) cos(az - psi)
+        cos_i = math.cos(alpha[k]) * su - math.sin(alpha[k]) * (math.cos(psi) * sn + math.sin(psi) * se)
+        assert tilted.solar_w[k] == pytest.approx(beam * max(0.0, cos_i), rel=1e-9, abs=1e-9)
+    day = tilted.solar_w > 0
+    assert 0.97 < tilted.solar_w[day].sum() / level.solar_w[day].sum() < 1.03  # a few degrees change the day little
 
 
 def test_a_nose_up_panel_gains_facing_the_low_sun_and_loses_facing_away():
