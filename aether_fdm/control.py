@@ -22,6 +22,15 @@ start, given the state it measured. Two sources:
 
 Every plan is a ``PlanRecord`` (issue time, the state it started from, its schedule with
 ``start_time_h``, cost, success); ``plans.jsonl`` holds one per line.
+
+The operator's rules, the baselines every plan is judged against (``CONTROLLERS``), are
+format-2 schedules of one segment that any flight flies like a plan:
+- ``orbit``: BYU's steady state: a circle of the scenario's orbit radius about the station,
+  at the band's floor, at the airspeed of least power on that circle (never below the stall
+  floor, the airspeed bounds or what the wind needs);
+- ``gravity``: the same orbit with the gravity rule for its height: climb toward the band's
+  top with the power the full battery would curtail, hold, glide back to the floor as the
+  battery drains (the climb and glide state machine of BYU's steady_state.py).
 """
 
 import json
@@ -31,13 +40,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import guidance as gd
+from .aerodynamics import min_power_airspeed_mps, stall_speed_mps
+from .atmosphere import density_scalar
 from .errors import InputError
-from .kinematics import fly_swarm, initial_state, simulate_schedule
+from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule
 from .planner import Terminal, optimize_schedule, parse_risk
-from .schedule import Schedule, schedule_from_dict
+from .schedule import PatternSchedule, command_row, schedule_from_dict
 from .trajectory import CHANNELS, FlightState, Trajectory, summarize
 
 PLANS_FORMAT = "aether-plans/1"
+CONTROLLERS = ("orbit", "gravity")  # the operator's rules: --controller NAME
 EPS_S = 1e-6  # clock tolerance when a replanning time is reached [s]
 
 
@@ -47,15 +60,20 @@ class ScheduleCommands:
 
     def __init__(self, schedule, offset_s=0.0):
         self.schedule = schedule
-        self.controls = schedule.controls()
+        self.controls = schedule.controls()  # the schedule's own: (K, 3) for format 1, command rows for 2
+        self.rows = command_rows(self.controls[None])[0]
         self.segment_s = schedule.segment_h * 3600.0
         self.offset_s = float(offset_s)
 
+    def segment(self, t_s, state=None):
+        """(command row (``guidance.K_...``), segment) at ``t_s`` after the flight's start."""
+        seg = min(int((t_s - self.offset_s) / self.segment_s), len(self.rows) - 1)
+        return self.rows[seg], seg
+
     def command(self, t_s, state=None):
-        """(airspeed [m/s], heading [rad], pitch [rad], segment) at ``t_s`` after the flight's start."""
-        seg = min(int((t_s - self.offset_s) / self.segment_s), len(self.controls) - 1)
-        v, psi, theta = self.controls[seg]
-        return v, psi, theta, seg
+        """(airspeed [m/s], heading [rad], pitch [rad], segment) of a format-1 schedule at ``t_s``."""
+        row, seg = self.segment(t_s, state)
+        return row[gd.K_AIRSPEED], row[gd.K_HEADING], row[gd.K_PITCH], seg
 
     @property
     def records(self):
@@ -69,7 +87,7 @@ class PlanRecord:
     index: int  # 0 = the plan made before take-off
     issued_h: float  # model time of issue [h]
     state: FlightState  # the state it was planned from
-    schedule: Schedule  # the plan, with its start_time_h
+    schedule: object  # the plan (a Schedule or PatternSchedule), with its start_time_h
     horizon_h: float  # how far ahead it was optimised [h]
     cost: float  # its cost on the forecast it was planned on
     success: bool  # False: the step failed and the last plan was kept
@@ -209,15 +227,26 @@ class Replanner:
     def due(self, t_s):
         return t_s >= self.next_s - EPS_S and self.flight_start_h + t_s / 3600.0 < self.flight_end_h - 1e-9
 
-    def command(self, t_s, state):
-        """The command at ``t_s`` after the flight's start; replans first when it is time."""
+    def segment(self, t_s, state):
+        """The command row and segment at ``t_s`` after the flight's start; replans first
+        when it is time."""
         if self.due(t_s):
             self.replan(t_s, state)
-        return self.current.command(t_s, state)
+        return self.current.segment(t_s, state)
+
+    def command(self, t_s, state):
+        """``segment`` as (airspeed, heading, pitch, segment) of a format-1 plan."""
+        row, seg = self.segment(t_s, state)
+        return row[gd.K_AIRSPEED], row[gd.K_HEADING], row[gd.K_PITCH], seg
 
     def _reference_soc(self, time_h):
-        ref = self.reference
-        return float(np.interp(time_h, ref.time_h, ref.soc))
+        """The plan before take-off's SoC at ``time_h`` [fraction]; for energy plans its
+        total energy (battery plus height above the floor, a fraction of the capacity)."""
+        ref, sc = self.reference, self.scenario
+        soc = ref.soc
+        if sc.optimizer.plan == "energy":
+            soc = soc + ref.potential_wh / sc.battery.capacity_wh
+        return float(np.interp(time_h, ref.time_h, soc))
 
     def _warm_start(self, t_h, n_segments, segment_h):
         """The current plan's commands at the new segments' starts (its last held beyond it)."""
@@ -267,7 +296,7 @@ class Replanner:
             plan, ok, message = None, False, f"{type(exc).__name__}: {exc}"
         wall = time.perf_counter() - wall
         if ok:
-            schedule = Schedule.from_controls(plan.schedule.controls(), seg_h, start_time_h=plan_start_h)
+            schedule = plan.schedule.with_start(plan_start_h)
             self.current = ScheduleCommands(schedule, offset_s=(plan_start_h - self.flight_start_h) * 3600.0)
             planned = simulate_schedule(
                 sc, schedule, self.closed_loop, horizon_h, wind=central, start=state, offset_h=offset_h
@@ -342,3 +371,28 @@ def fly_replanned(scenario, replanner, wind=None, hours=None, closed_loop=None):
     data = np.concatenate(chunks + [last[None]])
     summary = summarize(data, dt_s, scenario.station, scenario.airframe.cl_max)
     return Trajectory(data, summary, dt_s, closed_loop)
+
+
+def orbit_airspeed_mps(scenario, altitude_m=None, radius_m=None):
+    """The operator's orbit airspeed: least electrical power on the circle of ``radius_m``
+    (default the scenario's orbit) at ``altitude_m`` (default the band's floor), not below
+    the stall floor (fdm.stall_margin x V_stall) nor the airspeed bounds [m/s]."""
+    st, b = scenario.station, scenario.bounds
+    z = st.altitude_min_m if altitude_m is None else altitude_m
+    rho = density_scalar(z)
+    floor = max(b.airspeed_min_mps, scenario.fdm.stall_margin * stall_speed_mps(scenario.airframe, rho))
+    radius = st.orbit_radius_m if radius_m is None else radius_m
+    return min_power_airspeed_mps(scenario.airframe, rho, min(floor, b.airspeed_max_mps), b.airspeed_max_mps, radius)
+
+
+def rule_schedule(scenario, name, hours=None):
+    """The operator's rule ``name`` (``CONTROLLERS``) as a one-segment format-2 schedule over
+    ``hours`` (default the mission's); InputError for an unknown name."""
+    if name not in CONTROLLERS:
+        known = ", ".join(CONTROLLERS)
+        raise InputError(f"--controller: unknown controller {name!r} (known: {known}, or fly a --schedule)")
+    st = scenario.station
+    hours = scenario.mission.duration_h if hours is None else float(hours)
+    altitude = st.altitude_min_m if name == "orbit" else gd.GRAVITY
+    row = command_row("orbit", orbit_airspeed_mps(scenario), altitude, radius_m=st.orbit_radius_m)
+    return PatternSchedule(hours, row[None])

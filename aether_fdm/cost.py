@@ -12,11 +12,21 @@ Terms and units (all dimensionless numbers once multiplied by their weights):
 - J_periodic = lambda_periodic (max(0, SoC_0 - SoC_end)^2 + d_end^2)       SoC in percentage
                points, d_end in km; only with ``periodic``: the horizon must end with at least
                the SoC it started with, back over the station, so the day can repeat
+
+Energy plans (``optimizer.plan = "energy"``, patterns) maximise the energy the aircraft
+ends with and the lowest SoC it passes, in percentage points of the battery's capacity:
+- J_energy   = (100 - E_end) + (100 - SoC_min), E_end = 100 (E_battery + m g (z - z_floor)) / E_max
+  at the horizon's end: battery plus height above the band's floor, the total energy
+- J_periodic = lambda_periodic max(0, E_0 - E_end)^2 with ``periodic`` (E_0 the total energy
+  at the start), or toward a replanning step's terminal target
+with J_battery, the distance term's maximum, J_altitude and J_stall as above (the patterns
+hold station themselves: there is no tracking term).
 """
 
 import numpy as np
 
 from . import trajectory as tr
+from .atmosphere import G0_MPS2
 
 
 def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
@@ -51,4 +61,46 @@ def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
         "stall": stall,
         "periodic": periodic,
         "total": total,
+    }
+
+
+def total_energy_pp(summary, capacity_wh, mass_kg, floor_m):
+    """Battery plus height above the band's floor at the horizon's end [pp of capacity]."""
+    s = np.asarray(summary, dtype=float)
+    potential_wh = mass_kg * G0_MPS2 * (s[..., tr.S_ALTITUDE_FINAL] - floor_m) / 3600.0
+    return 100.0 * (s[..., tr.S_SOC_FINAL] + potential_wh / capacity_wh)
+
+
+def energy_cost_terms(summary, scenario, start_total_pp, target_total_pp=None, weight=None):
+    """Cost terms of energy plans for one summary (S,) or a swarm (P, S); see the module doc.
+    ``start_total_pp``: the total energy at the start [pp]; ``target_total_pp`` and
+    ``weight``: a replanning step's terminal target in place of the periodic term."""
+    s = np.asarray(summary, dtype=float)
+    w, b, st = scenario.cost, scenario.battery, scenario.station
+    end_pp = total_energy_pp(s, b.capacity_wh, scenario.airframe.mass_kg, st.altitude_min_m)
+    energy = (100.0 - end_pp) + (100.0 - 100.0 * s[..., tr.S_SOC_MIN])
+    soc_short_pp = np.maximum(0.0, 100.0 * (b.min_soc - s[..., tr.S_SOC_MIN]))
+    battery = w.lambda_soc * soc_short_pp**2
+    over_max_km = np.maximum(0.0, (s[..., tr.S_DISTANCE_MAX] - st.radius_m) / 1000.0)
+    distance = w.lambda_dist * over_max_km**2
+    violation_km_h = s[..., tr.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
+    altitude = w.lambda_alt * violation_km_h**2 + w.lambda_count * s[..., tr.S_ALTITUDE_VIOLATION_TIME] / 60.0
+    stall = np.zeros_like(energy)
+    if w.stall_penalty:
+        stall = w.lambda_stall * (s[..., tr.S_STALL_INTEGRAL] / 3600.0) ** 2
+    periodic = np.zeros_like(energy)
+    if target_total_pp is not None:
+        periodic = weight * np.maximum(0.0, target_total_pp - end_pp) ** 2
+    elif w.periodic:
+        periodic = w.lambda_periodic * np.maximum(0.0, start_total_pp - end_pp) ** 2
+    total = energy + battery + distance + altitude + stall + periodic
+    return {
+        "energy": energy,
+        "battery": battery,
+        "distance": distance,
+        "altitude": altitude,
+        "stall": stall,
+        "periodic": periodic,
+        "total": total,
+        "final_total_energy_pp": end_pp,
     }

@@ -87,3 +87,36 @@ def evaluate_on_members(scenario, schedule, members, closed_loop=None, hours=Non
     """``schedule`` flown in each member of the planner's ensemble of ``members``."""
     wind_set = scenario.weather.ensemble(members)
     return fly_in_winds(scenario, schedule, wind_set, range(wind_set.size), "members", closed_loop, hours)
+
+
+# what the rule comparison reports of each flight
+RULE_KEYS = ("min_soc_pct", "final_total_energy_kwh", "avg_distance_km", "time_in_station_pct", "final_soc_pct")
+
+
+def best_rule(scenario, wind=None, hours=None):
+    """The better of the operator's rules (``control.CONTROLLERS``: orbit, gravity) flown in
+    the kinematic model in ``wind`` (default: the scenario's forecast) for ``hours``: the one
+    with the higher minimum SoC, then the more total energy at the end. Returns (name,
+    metrics of that flight, {name: metrics} of both)."""
+    from .control import CONTROLLERS, rule_schedule
+    from .kinematics import simulate_schedule
+
+    hours = scenario.mission.duration_h if hours is None else float(hours)
+    flown = {}
+    for name in CONTROLLERS:
+        traj = simulate_schedule(scenario, rule_schedule(scenario, name, hours), hours=hours, wind=wind)
+        flown[name] = compute_metrics(scenario, traj)
+    name = max(CONTROLLERS, key=lambda n: (round(flown[n]["min_soc_pct"], 9), flown[n]["final_total_energy_kwh"]))
+    return name, flown[name], flown
+
+
+def rule_report(scenario, metrics, wind=None, hours=None):
+    """metrics.json's ``"rule"``: the better operator's rule (``best_rule``) on the same
+    weather, its metrics (``RULE_KEYS``) and what the plan's ``metrics`` gained over it."""
+    name, rule, _ = best_rule(scenario, wind, hours)
+    return {
+        "controller": name,
+        "model": "kinematic",
+        **{k: rule[k] for k in RULE_KEYS},
+        "gain": {k: metrics[k] - rule[k] for k in ("min_soc_pct", "final_total_energy_kwh")},
+    }

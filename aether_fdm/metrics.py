@@ -6,13 +6,14 @@ The energy ledger is recomputed here from the recorded powers and stored energie
 independently of the simulator's accumulators:
     solar in - consumed - curtailed - conversion losses + unserved = change of stored energy
 and its residual is reported relative to the energy throughput (solar in + consumed).
+The total energy is the battery's plus the height above the band's floor, m g (z - z_floor).
 """
 
 import math
 
 import numpy as np
 
-from .cost import cost_terms
+from .cost import cost_terms, energy_cost_terms
 
 
 def circular_mean_rad(angles_rad, weights=None):
@@ -59,7 +60,17 @@ def compute_metrics(scenario, traj):
     stalled = traj.cl[:n] > scenario.airframe.cl_max
     ledger = energy_ledger(traj)
     throughput = ledger["solar"] + ledger["consumed"]
-    terms = cost_terms(traj.summary, scenario.cost, scenario.battery.min_soc, st.radius_m, scenario.battery.initial_soc)
+    potential_wh = traj.potential_wh
+    total_wh = traj.energy_wh + potential_wh  # battery plus height above the band's floor
+    if scenario.optimizer.plan == "energy":
+        start_pp = 100.0 * total_wh[0] / scenario.battery.capacity_wh
+        terms = energy_cost_terms(traj.summary, scenario, start_pp)
+        terms["tracking"] = np.zeros(())
+    else:
+        terms = cost_terms(
+            traj.summary, scenario.cost, scenario.battery.min_soc, st.radius_m, scenario.battery.initial_soc
+        )
+        terms["energy"] = np.zeros(())
     min_soc_pct = 100.0 * float(np.min(traj.soc))
     ground_speed = np.hypot(traj.ground_north_mps, traj.ground_east_mps)
     metrics = {
@@ -86,12 +97,16 @@ def compute_metrics(scenario, traj):
         "loss_energy_kwh": ledger["losses"] / 1000.0,
         "unserved_energy_kwh": ledger["unserved"] / 1000.0,
         "stored_energy_change_kwh": ledger["stored_change"] / 1000.0,
+        "initial_total_energy_kwh": float(total_wh[0]) / 1000.0,
+        "final_total_energy_kwh": float(total_wh[-1]) / 1000.0,
+        "final_potential_energy_kwh": float(potential_wh[-1]) / 1000.0,
         "energy_ledger_error_pct": 100.0 * abs(ledger["residual"]) / throughput if throughput > 0 else 0.0,
         "battery_ok": bool(min_soc_pct >= 100.0 * scenario.battery.min_soc - 1e-9 and ledger["unserved"] == 0.0),
         "altitude_ok": bool(not band_violation.any()),
         "station_ok": bool(np.max(dist) <= st.radius_m),
         "cost": float(terms["total"]),
         "cost_tracking_km_h": float(terms["tracking"]),
+        "cost_energy": float(terms["energy"]),
         "cost_battery": float(terms["battery"]),
         "cost_distance": float(terms["distance"]),
         "cost_altitude": float(terms["altitude"]),

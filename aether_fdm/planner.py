@@ -9,6 +9,17 @@ bounded by the scenario; heading is circular. The search:
 3. a batched compass search on the best particle (``refine_rounds`` rounds).
 Costs come from ``cost.cost_terms`` over the swarm simulated by ``kinematics.fly_swarm``.
 
+Energy plans (``optimizer.plan = "energy"``): per segment k [V_k [m/s], z_k [m], r_k [-],
+g_k [-]]: the airspeed, the target altitude anywhere in the band, the pattern and the
+height's mode. r_k at most 1 + RACETRACK_RATIO_MIN flies the operator's orbit (the
+scenario's orbit radius about the station); above, a racetrack whose legs lie along the
+sun's azimuth (``energy_pattern``: the largest that fits the orbit radius with ends the bank
+limit can turn at the floor), flying r_k V_k on the half of its way toward the sun. g_k > 0.5
+flies the gravity rule instead of the target. The cost is ``cost.energy_cost_terms``: the
+total energy at the end and the lowest SoC. Seeds: the operator's rules exactly (``orbit``,
+``gravity``), so that no plan is worse than them on the forecast it is made on, and
+particles around them.
+
 Robust planning: the swarm flies every particle in each of M forecast members at once
 (P x M trajectories in one kernel call) and a particle's cost is a risk measure over its M
 member costs: ``mean``, ``cvar:a`` (the mean of the worst 1 - a of the members, fractional
@@ -23,15 +34,20 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import guidance as gd
 from . import kinematics as kin
-from .cost import cost_terms
+from .cost import cost_terms, energy_cost_terms, total_energy_pp
 from .errors import InputError
 from .guidance import stall_floor_mps
 from .pso import PSOOptions, compass_search, minimize
-from .schedule import Schedule
+from .schedule import PatternSchedule, Schedule
+from .trajectory import S_ALTITUDE_FINAL
 from .winds.fields import WindSet
 
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range
+RATIO_MAX = 1.5  # energy plans: the largest toward-sun airspeed ratio searched [-]
+RACETRACK_RATIO_MIN = 0.01  # energy plans: a segment whose ratio is at most 1.01 flies the operator's orbit
+TURN_RADIUS_MARGIN = 1.2  # energy plans: the racetrack's ends turn at most 1 / 1.2 of the bank limit at the floor
 
 
 def search_box(scenario, n_segments):
@@ -49,6 +65,69 @@ def search_box(scenario, n_segments):
     upper = np.tile([b.airspeed_max_mps, 2 * math.pi, b.pitch_max_rad], n_segments)
     circular = np.tile([False, True, False], n_segments)
     return lower, upper, circular
+
+
+def energy_pattern(scenario):
+    """(end radius [m], straight length [m]) of an energy plan's racetrack: its ends turn at
+    the floor's lowest airspeed within 1 / TURN_RADIUS_MARGIN of the bank limit (and no
+    tighter than a third of the orbit radius), and the whole reaches the orbit radius."""
+    st, g = scenario.station, scenario.guidance
+    v_low = search_box(scenario, 1)[0][0]
+    tightest = TURN_RADIUS_MARGIN * v_low**2 / g.lateral_accel_max_mps2
+    radius = min(st.orbit_radius_m, max(st.orbit_radius_m / 3.0, tightest))
+    return radius, 2.0 * (st.orbit_radius_m - radius)
+
+
+ENERGY_VARS = 4  # an energy plan's variables per segment: V, z, r, g
+
+
+def energy_box(scenario, n_segments):
+    """(lower, upper, circular) of an energy plan's 4 N decision vector [V_k, z_k, r_k, g_k]."""
+    b, st = scenario.bounds, scenario.station
+    v_min = search_box(scenario, 1)[0][0]
+    lower = np.tile([v_min, st.altitude_min_m, 1.0, 0.0], n_segments)
+    upper = np.tile([b.airspeed_max_mps, st.altitude_max_m, RATIO_MAX, 1.0], n_segments)
+    return lower, upper, np.zeros(ENERGY_VARS * n_segments, bool)
+
+
+def energy_rows(scenario, positions):
+    """(P, K, N_COMMAND) command rows of energy-plan decision vectors (P, 4 K)."""
+    x = np.asarray(positions, dtype=float).reshape(len(positions), -1, ENERGY_VARS)
+    radius, length = energy_pattern(scenario)
+    track = x[..., 2] > 1.0 + RACETRACK_RATIO_MIN  # else the operator's orbit
+    rows = np.zeros(x.shape[:2] + (gd.N_COMMAND,))
+    rows[..., gd.K_KIND] = np.where(track, gd.RACETRACK, gd.ORBIT)
+    rows[..., gd.K_AIRSPEED] = x[..., 0]
+    rows[..., gd.K_ALTITUDE] = np.where(x[..., 3] > 0.5, gd.GRAVITY, x[..., 1])
+    rows[..., gd.K_RADIUS] = np.where(track, radius, scenario.station.orbit_radius_m)
+    rows[..., gd.K_HALF_LENGTH] = np.where(track, 0.5 * length, 0.0)
+    rows[..., gd.K_TURN] = 1.0
+    rows[..., gd.K_SUN_AXIS] = np.where(track, 1.0, 0.0)
+    toward = np.minimum(scenario.bounds.airspeed_max_mps, x[..., 0] * x[..., 2])
+    rows[..., gd.K_AIRSPEED_TOWARD] = np.where(track, toward, 0.0)
+    return rows
+
+
+def energy_vector(rows, altitude_m):
+    """The decision vector (4 K,) of format-2 rows (K, N_COMMAND); a gravity segment keeps
+    ``altitude_m`` as its (unused) target."""
+    rows = np.asarray(rows, dtype=float)
+    v = rows[:, gd.K_AIRSPEED]
+    gravity = np.isnan(rows[:, gd.K_ALTITUDE])
+    z = np.where(gravity, altitude_m, rows[:, gd.K_ALTITUDE])
+    track = rows[:, gd.K_KIND] == gd.RACETRACK
+    ratio = np.where(track, np.maximum(rows[:, gd.K_AIRSPEED_TOWARD] / v, 1.0 + 2 * RACETRACK_RATIO_MIN), 1.0)
+    return np.column_stack([v, z, ratio, gravity.astype(float)]).ravel()
+
+
+def rule_vectors(scenario, n_segments, start=None):
+    """Energy-plan decision vectors (2, 4 K) of the operator's rules ``orbit`` and ``gravity``
+    (their airspeed; the floor as target, or the gravity rule)."""
+    from .control import rule_schedule
+
+    z0 = scenario.station.initial_altitude_m if start is None else start.altitude_m
+    return np.array([np.tile(energy_vector(rule_schedule(scenario, name).rows, z0), n_segments)
+                     for name in ("orbit", "gravity")])  # fmt: skip
 
 
 def upwind_schedule(scenario, n_segments=None, samples_per_segment=16, start=None, wind=None, segment_h=None):
@@ -135,16 +214,39 @@ def swarm_cost(
     weights, target = scenario.cost, b.initial_soc
     if terminal is not None:
         weights, target = weights._replace(periodic=True, lambda_periodic=terminal.weight), terminal.target_soc
+    energy = scenario.optimizer.plan == "energy"
+    if energy:
+        s0 = kin.initial_state(scenario) if start is None else start
+        start_pp = total_energy_pp(_state_summary(s0, b.capacity_wh), b.capacity_wh, scenario.airframe.mass_kg,
+                                   st.altitude_min_m)  # fmt: skip
 
     def cost(positions):
-        controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
+        if energy:
+            controls = energy_rows(scenario, positions)
+        else:
+            controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
         summary, _ = kin.fly_swarm(
             scenario, controls, segment_h, closed_loop, wind=wind, start=start, hours=hours, offset_h=offset_h
         )
-        total = cost_terms(summary, weights, b.min_soc, st.radius_m, target)["total"]
+        if energy:
+            total = energy_cost_terms(
+                summary, scenario, start_pp, None if terminal is None else 100.0 * terminal.target_soc,
+                None if terminal is None else terminal.weight,
+            )["total"]  # fmt: skip
+        else:
+            total = cost_terms(summary, weights, b.min_soc, st.radius_m, target)["total"]
         return total if total.ndim == 1 else risk_measure(total, risk)
 
     return cost
+
+
+def _state_summary(state, capacity_wh):
+    """A summary row holding what ``total_energy_pp`` reads of a FlightState."""
+    from .trajectory import S_SOC_FINAL, SUMMARY
+
+    row = np.zeros(len(SUMMARY))
+    row[S_SOC_FINAL], row[S_ALTITUDE_FINAL] = state.energy_wh / capacity_wh, state.altitude_m
+    return row
 
 
 def planning_winds(scenario, members=1):
@@ -154,7 +256,8 @@ def planning_winds(scenario, members=1):
 
 @dataclass(frozen=True)
 class PlanResult:
-    """Outcome of ``optimize_schedule``: the best schedule and how the search got there.
+    """Outcome of ``optimize_schedule``: the best schedule (a ``Schedule``, or a
+    ``PatternSchedule`` for energy plans) and how the search got there.
 
     ``history`` has one best cost per PSO iteration (index 0 = initial swarm) followed by
     one per refinement round; ``phase`` says which ("pso" / "refine"); ``nfev_history`` is
@@ -201,6 +304,24 @@ def initial_swarm(scenario, n_segments, rng, upwind=None, warm_start=None):
     return np.concatenate([around, guided[: max(1, len(guided) - n_warm)]])
 
 
+def energy_swarm(scenario, n_segments, rng, start=None, warm_start=None):
+    """Starting positions of an energy plan's guided particles: the operator's rules (orbit,
+    gravity) exactly and ``guided_fraction`` of the swarm around them (and around a
+    ``warm_start`` decision vector or rows when given, which also starts exactly)."""
+    s = scenario.optimizer
+    lower, upper, _ = energy_box(scenario, n_segments)
+    bases = list(rule_vectors(scenario, n_segments, start))
+    if warm_start is not None:
+        warm = np.asarray(warm_start, dtype=float)
+        z0 = scenario.station.initial_altitude_m if start is None else start.altitude_m
+        bases.insert(0, warm.ravel() if warm.ndim == 1 else energy_vector(warm, z0))
+    n_guided = max(len(bases), int(round(s.guided_fraction * s.n_particles)))
+    picks = np.arange(n_guided) % len(bases)
+    guided = np.array([bases[i] for i in picks])
+    guided[len(bases) :] += rng.normal(0.0, s.guided_spread, size=(n_guided - len(bases), lower.size)) * (upper - lower)
+    return guided
+
+
 def optimize_schedule(
     scenario,
     seed=0,
@@ -242,17 +363,21 @@ def optimize_schedule(
         n_seg, hours = scenario.mission.n_segments, None
     else:
         n_seg, hours = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9)), float(horizon_h)
-    lower, upper, circular = search_box(scenario, n_seg)
+    energy = s.plan == "energy"
+    lower, upper, circular = energy_box(scenario, n_seg) if energy else search_box(scenario, n_seg)
     cost = swarm_cost(
         scenario, seg_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h
     )
-    upwind = None
-    if start is not None or horizon_h is not None:
-        if central is None:
-            central = scenario.weather.forecast if isinstance(wind, WindSet) else wind
-        plan_start = None if start is None else start._replace(time_h=start.time_h - offset_h)
-        upwind = upwind_schedule(scenario, n_seg, start=plan_start, wind=central, segment_h=seg_h)
-    init = initial_swarm(scenario, n_seg, rng, upwind=upwind, warm_start=warm_start)
+    if central is None:
+        central = scenario.weather.forecast if isinstance(wind, WindSet) else wind
+    if energy:
+        init = energy_swarm(scenario, n_seg, rng, start, warm_start)
+    else:
+        upwind = None
+        if start is not None or horizon_h is not None:
+            plan_start = None if start is None else start._replace(time_h=start.time_h - offset_h)
+            upwind = upwind_schedule(scenario, n_seg, start=plan_start, wind=central, segment_h=seg_h)
+        init = initial_swarm(scenario, n_seg, rng, upwind=upwind, warm_start=warm_start)
     pso = minimize(
         cost,
         lower,
@@ -270,8 +395,12 @@ def optimize_schedule(
     )
     pso_nfev = s.n_particles * (np.arange(n_it + 1) + 1)
     refine_nfev = pso.nfev + 6 * n_seg * (np.arange(n_refine) + 1)
+    if energy:
+        schedule = PatternSchedule(seg_h, energy_rows(scenario, x[None])[0])
+    else:
+        schedule = Schedule.from_controls(x.reshape(-1, 3), seg_h)
     return PlanResult(
-        schedule=Schedule.from_controls(x.reshape(-1, 3), seg_h),
+        schedule=schedule,
         x=x,
         fun=f,
         pso_fun=pso.fun,

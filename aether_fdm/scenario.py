@@ -17,8 +17,8 @@ from importlib import resources
 from typing import NamedTuple
 
 from . import winds
-from .aerodynamics import Airframe, stall_speed_mps
-from .atmosphere import RHO0_KGPM3, pressure_pa
+from .aerodynamics import AETHER_HAPS_CL0, AETHER_HAPS_LIFT_SLOPE_PER_RAD, Airframe, stall_speed_mps
+from .atmosphere import G0_MPS2, RHO0_KGPM3, pressure_pa
 from .battery import OCV_CURVES, Battery, pack
 from .errors import InputError
 from .guidance import GuidanceParams
@@ -43,7 +43,13 @@ UNITS = {
     "Hz": ("frequency", 1.0),
     "Ah": ("charge", 1.0), "mAh": ("charge", 1e-3),
     "ohm": ("resistance", 1.0), "mohm": ("resistance", 1e-3),
+    "1/rad": ("lift_slope", 1.0), "1/deg": ("lift_slope", 180 / math.pi),
 }  # fmt: skip
+
+# The orbit of the operator's rule when a scenario names none: a 3 km circle (BYU's +-3 km box,
+# FBHALETO's baseline circle)
+DEFAULT_ORBIT_RADIUS_M = 3000.0
+PLANS = ("document", "energy")  # optimizer.plan
 
 # Kinds of entry that are not physical quantities.
 NUMBER, INTEGER, BOOL, TEXT = "number", "integer", "bool", "text"
@@ -72,6 +78,11 @@ OPTIONAL = {
     "mass.other",
     "mission.start_utc",
     "guidance.turn_hysteresis",
+    "aircraft.cl0",
+    "aircraft.lift_slope",
+    "aircraft.propeller_radius",
+    "station.orbit_radius",
+    "optimizer.plan",
     "solar.tilting",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
@@ -88,6 +99,7 @@ SCHEMA = {
         "mass": ("mass", "kg"), "wing_area": ("area", "m2"), "aspect_ratio": (NUMBER, None),
         "oswald_efficiency": (NUMBER, None), "cd0": (NUMBER, None), "cl_max": (NUMBER, None),
         "prop_efficiency": ("fraction", "1"), "avionics_power": ("power", "W"),
+        "cl0": (NUMBER, None), "lift_slope": ("lift_slope", "1/rad"), "propeller_radius": ("length", "m"),
     },
     "battery": {
         "capacity": ("energy", "Wh"), "cell_mass": ("mass", "kg"), "specific_energy": ("specific_energy", "Wh/kg"),
@@ -114,7 +126,7 @@ SCHEMA = {
     "station": {
         "radius": ("length", "m"), "altitude_min": ("length", "m"), "altitude_max": ("length", "m"),
         "initial_altitude": ("length", "m"), "target_altitude": ("length", "m"),
-        "latitude": ("angle", "deg"), "longitude": ("angle", "deg"),
+        "latitude": ("angle", "deg"), "longitude": ("angle", "deg"), "orbit_radius": ("length", "m"),
     },
     "bounds": {
         "airspeed_min": ("speed", "m/s"), "airspeed_max": ("speed", "m/s"),
@@ -150,6 +162,7 @@ SCHEMA = {
         "cognitive": (NUMBER, None), "social": (NUMBER, None), "velocity_clamp": ("fraction", "1"),
         "guided_fraction": ("fraction", "1"), "guided_spread": ("fraction", "1"),
         "refine_rounds": (INTEGER, None), "replan_iterations": (INTEGER, None), "replan_refine_rounds": (INTEGER, None),
+        "plan": (TEXT, None),
     },
 }  # fmt: skip
 
@@ -179,6 +192,7 @@ class OptimizerSettings(NamedTuple):
     refine_rounds: int
     replan_iterations: int = 30  # PSO iterations of a replanning step (warm started)
     replan_refine_rounds: int = 3  # its compass-search rounds
+    plan: str = "document"  # "document": the document's heading schedule; "energy": patterns, height, energy
 
 
 class Station(NamedTuple):
@@ -189,6 +203,7 @@ class Station(NamedTuple):
     target_altitude_m: float  # altitude the guidance layer holds [m]
     latitude_deg: float  # geodetic latitude of the station (x = y = 0) [deg]
     longitude_deg: float  # longitude of the station [deg]
+    orbit_radius_m: float = DEFAULT_ORBIT_RADIUS_M  # the operator's orbit about the station [m]
 
 
 class FdmSettings(NamedTuple):
@@ -374,6 +389,11 @@ class Scenario:
             ("aircraft.cl_max", a.cl_max > 0, "must be > 0"),
             ("aircraft.prop_efficiency", 0 < a.prop_efficiency <= 1, "must be in (0, 1]"),
             ("aircraft.avionics_power", a.avionics_power_w >= 0, "must be >= 0"),
+            ("aircraft.cl0", -1 <= a.cl0 < a.cl_max, "must be in [-1, cl_max)"),
+            ("aircraft.lift_slope", 0.5 <= a.lift_slope_per_rad <= 10, "must be in [0.5, 10] per rad"),
+            ("aircraft.propeller_radius", 0 <= a.prop_disk_area_m2 <= math.pi * 20**2, "must be in [0, 20] m"),
+            ("station.orbit_radius", 0 < st.orbit_radius_m <= st.radius_m, "must be in (0, station.radius]"),
+            ("optimizer.plan", o.plan in PLANS, f"must be one of {', '.join(PLANS)}"),
             ("battery.capacity", b.capacity_wh > 0, "must be > 0"),
             ("battery.initial_soc", 0 <= b.initial_soc <= 1, "must be in [0, 100] %"),
             ("battery.min_soc", 0 <= b.min_soc < 1, "must be in [0, 100) %"),
@@ -814,6 +834,9 @@ def load_scenario(name_or_path="seed", overrides=None):
         v("aircraft.cl_max"),
         v("aircraft.prop_efficiency"),
         v("aircraft.avionics_power"),
+        v("aircraft.cl0", AETHER_HAPS_CL0),
+        v("aircraft.lift_slope", AETHER_HAPS_LIFT_SLOPE_PER_RAD),
+        math.pi * v("aircraft.propeller_radius", 0.0) ** 2,
     )
     scenario = Scenario(
         name=v("name"),
@@ -830,6 +853,7 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("station.target_altitude"),
             v("station.latitude"),
             v("station.longitude"),
+            v("station.orbit_radius", DEFAULT_ORBIT_RADIUS_M),
         ),
         bounds=Bounds(
             v("bounds.airspeed_min"),
@@ -850,6 +874,10 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("fdm.stall_margin") if v("bounds.stall_aware") else 0.0,
             stall_speed_mps(airframe, RHO0_KGPM3),
             v("guidance.turn_hysteresis", 0.0),
+            G0_MPS2 * math.tan(v("fdm.bank_limit")),
+            v("bounds.airspeed_max"),
+            v("station.altitude_min"),
+            v("station.altitude_max"),
         ),
         mission=Mission(
             start_time_h,
@@ -883,6 +911,7 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("optimizer.refine_rounds"),
             v("optimizer.replan_iterations", 30),
             v("optimizer.replan_refine_rounds", 3),
+            v("optimizer.plan", "document"),
         ),
         fdm=FdmSettings(
             v("fdm.aircraft"),

@@ -1,12 +1,30 @@
-"""Schedules: N segments of (airspeed, heading, pitch), and their JSON file format.
+"""Schedules and their JSON file formats.
 
-The format is part of the interface:
+Format 1, the document's: N segments of (airspeed, heading, pitch):
     {"format": "aether-schedule/1", "segment_hours": 2.0,
      "segments": [{"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}, ...]}
-plus optional top-level keys (``scenario``, ``metrics``, ``seed`` ...) that readers ignore.
-``start_time_h`` (optional) says when segment 0 starts on the model's clock (hours after
-local solar midnight of day 0); a plan made in flight carries it, and without it a schedule
-starts at the mission's start. Inside, angles are radians; degrees exist only in the file.
+
+Format 2, patterns: each segment a pattern with its parameters, an airspeed and a target
+altitude anywhere in the band (or the gravity rule):
+    {"format": "aether-schedule/2", "segment_hours": 1.0, "segments": [
+      {"pattern": "orbit", "center_north_m": 0.0, "center_east_m": 0.0, "radius_m": 3000.0,
+       "turn": "cw", "airspeed_mps": 21.4, "altitude_m": 18000.0},
+      {"pattern": "racetrack", "center_north_m": 0.0, "center_east_m": 0.0, "radius_m": 1000.0,
+       "length_m": 3000.0, "axis_deg": 0.0, "axis_reference": "sun", "turn": "cw",
+       "airspeed_mps": 21.4, "toward_sun_airspeed_mps": 26.0, "altitude_m": 18500.0},
+      {"pattern": "heading", "heading_deg": 90.0, "airspeed_mps": 24.0, "altitude": "gravity"}]}
+``turn`` is "cw" (clockwise seen from above: right turns) or "ccw"; a racetrack's straight
+legs are ``length_m`` long along ``axis_deg`` (a compass direction, or relative to the sun's
+azimuth with ``axis_reference = "sun"``), its ends half circles of ``radius_m``; with
+``toward_sun_airspeed_mps`` it flies that airspeed on the half of its way toward the sun.
+``"altitude": "gravity"`` flies the operator's rule (climb with the power the full battery
+would curtail, glide back to the floor: ``guidance.gravity_climb``) instead of a target.
+
+Both formats may carry optional top-level keys (``scenario``, ``metrics``, ``seed`` ...)
+that readers ignore. ``start_time_h`` (optional) says when segment 0 starts on the model's
+clock (hours after local solar midnight of day 0); a plan made in flight carries it, and
+without it a schedule starts at the mission's start. Inside, angles are radians and
+segments are command rows (``guidance.K_...``); degrees exist only in the file.
 """
 
 import math
@@ -14,11 +32,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import guidance as gd
 from .errors import InputError
 from .storage import parse_json, read_input, shown
 
 FORMAT = "aether-schedule/1"
+FORMAT_2 = "aether-schedule/2"
 SEGMENT_FIELDS = ("airspeed_mps", "heading_deg", "pitch_deg")
+PATTERNS = {"heading": gd.HEADING, "orbit": gd.ORBIT, "racetrack": gd.RACETRACK}
+PATTERN_NAMES = {code: name for name, code in PATTERNS.items()}
+TURNS = {"cw": 1.0, "ccw": -1.0}
+# format-2 fields by pattern, besides airspeed_mps and altitude_m / altitude (every pattern)
+PATTERN_FIELDS = {
+    "heading": ("heading_deg",),
+    "orbit": ("center_north_m", "center_east_m", "radius_m", "turn"),
+    "racetrack": ("center_north_m", "center_east_m", "radius_m", "turn", "length_m", "axis_deg"),
+}
+OPTIONAL_FIELDS = {"racetrack": ("axis_reference", "toward_sun_airspeed_mps")}
 MAX_HORIZON_H = 24.0 * 31  # longest horizon a schedule may span [h]
 
 
@@ -43,6 +73,9 @@ class Schedule:
     def start_h(self, mission_start_h):
         """When segment 0 starts [h], given the mission's start."""
         return mission_start_h if self.start_time_h is None else self.start_time_h
+
+    def with_start(self, start_time_h):
+        return Schedule.from_controls(self.controls(), self.segment_h, start_time_h)
 
     def controls(self):
         """(K, 3) array of (airspeed [m/s], heading [rad], pitch [rad])."""
@@ -81,8 +114,8 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
     for key in ("format", "segment_hours", "segments"):
         if key not in doc:
             raise InputError(f"{label}: {key}: missing")
-    if doc["format"] != FORMAT:
-        raise InputError(f'{label}: format: expected "{FORMAT}", got {shown(doc["format"])}')
+    if doc["format"] not in (FORMAT, FORMAT_2):
+        raise InputError(f'{label}: format: expected "{FORMAT}" or "{FORMAT_2}", got {shown(doc["format"])}')
     segment_h = _number(label, "segment_hours", doc["segment_hours"])
     if segment_h <= 0:
         raise InputError(f"{label}: segment_hours: must be > 0 (got {segment_h:g})")
@@ -91,6 +124,16 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
         raise InputError(f"{label}: segments: expected a non-empty list")
     if len(segments) * segment_h > MAX_HORIZON_H:
         raise InputError(f"{label}: segments: {len(segments)} x {segment_h:g} h exceeds the {MAX_HORIZON_H:g} h limit")
+    start = doc.get("start_time_h")
+    if start is not None:
+        start = _number(label, "start_time_h", start)
+        if not -1e4 <= start <= 1e4:
+            raise InputError(f"{label}: start_time_h: {start:g} h is not a time of the mission")
+    if doc["format"] == FORMAT_2:
+        schedule = pattern_schedule_from_dict(doc, label, segment_h, start)
+        if scenario is not None:
+            check_pattern_bounds(schedule, scenario, label)
+        return schedule
     values = np.empty((len(segments), 3))
     for i, seg in enumerate(segments):
         where = f"segments[{i}]"
@@ -106,11 +149,6 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
             values[i, j] = _number(label, f"{where}.{key}", seg[key])
         if not 0.0 <= values[i, 1] <= 360.0:
             raise InputError(f"{label}: {where}.heading_deg: {values[i, 1]:g} deg is outside [0, 360]")
-    start = doc.get("start_time_h")
-    if start is not None:
-        start = _number(label, "start_time_h", start)
-        if not -1e4 <= start <= 1e4:
-            raise InputError(f"{label}: start_time_h: {start:g} h is not a time of the mission")
     schedule = Schedule(
         segment_h, values[:, 0], np.radians(values[:, 1]) % (2 * math.pi), np.radians(values[:, 2]), start
     )
@@ -120,7 +158,10 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
 
 
 def check_bounds(schedule, scenario, label="schedule"):
-    """Raise InputError at the first segment outside the scenario's airspeed or pitch bounds."""
+    """Raise InputError at the first segment outside the scenario's airspeed or pitch bounds
+    (format 2: ``check_pattern_bounds``)."""
+    if isinstance(schedule, PatternSchedule):
+        return check_pattern_bounds(schedule, scenario, label)
     b = scenario.bounds
     tol = 1e-9
     for i, (v, p) in enumerate(zip(schedule.airspeed_mps, schedule.pitch_rad)):
@@ -145,3 +186,180 @@ def read_schedule_document(path):
 def load_schedule(path, scenario=None):
     """Read and validate a schedule file; with ``scenario``, check its bounds."""
     return schedule_from_dict(read_schedule_document(path), str(path), scenario)
+
+
+@dataclass(frozen=True)
+class PatternSchedule:
+    """Format 2: piecewise-constant command rows (``guidance.K_...``, SI units and radians;
+    K_ALTITUDE NaN for the gravity rule); segment k holds over [k, k + 1) segment_h after the
+    schedule's start (``start_time_h``, or the mission's start when None)."""
+
+    segment_h: float
+    rows: np.ndarray  # (K, guidance.N_COMMAND)
+    start_time_h: float | None = None
+
+    def start_h(self, mission_start_h):
+        """When segment 0 starts [h], given the mission's start."""
+        return mission_start_h if self.start_time_h is None else self.start_time_h
+
+    def controls(self):
+        """(K, N_COMMAND) command rows (a copy)."""
+        return np.array(self.rows, dtype=float)
+
+    @property
+    def n_segments(self):
+        return len(self.rows)
+
+    @property
+    def duration_h(self):
+        return self.n_segments * self.segment_h
+
+    @property
+    def airspeed_mps(self):
+        return self.rows[:, gd.K_AIRSPEED]
+
+    @property
+    def altitude_m(self):
+        """(K,) target altitude [m], NaN where the segment flies the gravity rule."""
+        return self.rows[:, gd.K_ALTITUDE]
+
+    def with_start(self, start_time_h):
+        return PatternSchedule(self.segment_h, self.rows, None if start_time_h is None else float(start_time_h))
+
+    def to_dict(self, **extra):
+        """The JSON document; ``extra`` adds optional top-level keys."""
+        start = {} if self.start_time_h is None else {"start_time_h": float(self.start_time_h)}
+        segments = [segment_dict(row) for row in self.rows]
+        return {"format": FORMAT_2, "segment_hours": float(self.segment_h), **start, "segments": segments, **extra}
+
+
+def segment_dict(row):
+    """A format-2 segment's JSON object from its command row."""
+    name = PATTERN_NAMES[int(row[gd.K_KIND])]
+    out = {"pattern": name}
+    if name == "heading":
+        out["heading_deg"] = float(np.degrees(row[gd.K_HEADING])) % 360.0
+    else:
+        out["center_north_m"], out["center_east_m"] = float(row[gd.K_CENTER_N]), float(row[gd.K_CENTER_E])
+        out["radius_m"] = float(row[gd.K_RADIUS])
+        out["turn"] = "cw" if row[gd.K_TURN] > 0 else "ccw"
+    if name == "racetrack":
+        out["length_m"] = 2.0 * float(row[gd.K_HALF_LENGTH])
+        out["axis_deg"] = float(np.degrees(row[gd.K_HEADING])) % 360.0
+        out["axis_reference"] = "sun" if row[gd.K_SUN_AXIS] else "north"
+        if row[gd.K_AIRSPEED_TOWARD] > 0:
+            out["toward_sun_airspeed_mps"] = float(row[gd.K_AIRSPEED_TOWARD])
+    out["airspeed_mps"] = float(row[gd.K_AIRSPEED])
+    if math.isnan(row[gd.K_ALTITUDE]):
+        out["altitude"] = "gravity"
+    else:
+        out["altitude_m"] = float(row[gd.K_ALTITUDE])
+    return out
+
+
+def command_row(pattern, airspeed_mps, altitude_m, heading_rad=0.0, center_n_m=0.0, center_e_m=0.0, radius_m=0.0,
+                turn=1.0, length_m=0.0, sun_axis=False, toward_sun_airspeed_mps=0.0):  # fmt: skip
+    """A format-2 command row (``guidance.K_...``) from its parts: ``pattern`` a name of
+    PATTERNS, ``altitude_m`` a target [m] or ``guidance.GRAVITY`` (NaN) for the rule."""
+    row = np.zeros(gd.N_COMMAND)
+    row[gd.K_KIND] = PATTERNS[pattern]
+    row[gd.K_AIRSPEED], row[gd.K_ALTITUDE] = airspeed_mps, altitude_m
+    row[gd.K_HEADING] = heading_rad % (2 * math.pi)
+    row[gd.K_CENTER_N], row[gd.K_CENTER_E], row[gd.K_RADIUS], row[gd.K_TURN] = center_n_m, center_e_m, radius_m, turn
+    row[gd.K_HALF_LENGTH] = 0.5 * length_m
+    row[gd.K_SUN_AXIS] = 1.0 if sun_axis else 0.0
+    row[gd.K_AIRSPEED_TOWARD] = toward_sun_airspeed_mps
+    return row
+
+
+def _text(label, where, value, choices):
+    if value not in choices:
+        raise InputError(f"{label}: {where}: expected one of {', '.join(repr(c) for c in choices)}, got {shown(value)}")
+    return value
+
+
+def _pattern_segment(label, i, seg):
+    """The command row of format-2 segment ``seg`` (a parsed JSON object)."""
+    where = f"segments[{i}]"
+    if not isinstance(seg, dict):
+        raise InputError(f"{label}: {where}: expected an object with pattern, airspeed_mps and altitude_m")
+    if "pattern" not in seg:
+        raise InputError(f"{label}: {where}.pattern: missing")
+    pattern = _text(label, f"{where}.pattern", seg["pattern"], tuple(PATTERNS))
+    fields = ("pattern", *PATTERN_FIELDS[pattern], *OPTIONAL_FIELDS.get(pattern, ()), "airspeed_mps", "altitude_m",
+              "altitude")  # fmt: skip
+    for key in seg:
+        if key not in fields:
+            name = key if key.isprintable() and len(key) <= 60 else shown(key)
+            raise InputError(f"{label}: {where}.{name}: unknown field for a {pattern} (expected {', '.join(fields)})")
+    for key in (*PATTERN_FIELDS[pattern], "airspeed_mps"):
+        if key not in seg:
+            raise InputError(f"{label}: {where}.{key}: missing (a {pattern} needs it)")
+    if ("altitude_m" in seg) == ("altitude" in seg):
+        raise InputError(f'{label}: {where}.altitude_m: give a target altitude_m or "altitude": "gravity"')
+    number = {k: _number(label, f"{where}.{k}", seg[k]) for k in seg if k.endswith(("_m", "_mps", "_deg"))}
+    if "altitude" in seg:
+        _text(label, f"{where}.altitude", seg["altitude"], ("gravity",))
+    altitude = gd.GRAVITY if "altitude" in seg else number["altitude_m"]
+    turn = TURNS[_text(label, f"{where}.turn", seg["turn"], tuple(TURNS))] if "turn" in seg else 1.0
+    reference = _text(label, f"{where}.axis_reference", seg.get("axis_reference", "north"), ("north", "sun"))
+    for key in ("heading_deg", "axis_deg"):
+        if key in number and not 0.0 <= number[key] <= 360.0:
+            raise InputError(f"{label}: {where}.{key}: {number[key]:g} deg is outside [0, 360]")
+    for key in ("radius_m", "airspeed_mps"):
+        if key in number and not number[key] > 0:
+            raise InputError(f"{label}: {where}.{key}: must be > 0 (got {number[key]:g})")
+    for key in ("length_m", "toward_sun_airspeed_mps"):
+        if key in number and not number[key] >= 0:
+            raise InputError(f"{label}: {where}.{key}: must be >= 0 (got {number[key]:g})")
+    return command_row(
+        pattern, number["airspeed_mps"], altitude, math.radians(number.get("heading_deg", number.get("axis_deg", 0.0))),
+        number.get("center_north_m", 0.0), number.get("center_east_m", 0.0), number.get("radius_m", 0.0), turn,
+        number.get("length_m", 0.0), reference == "sun", number.get("toward_sun_airspeed_mps", 0.0),
+    )  # fmt: skip
+
+
+def check_pattern_bounds(schedule, scenario, label="schedule"):
+    """InputError at the first format-2 segment the scenario cannot fly: an airspeed outside
+    its bounds, a target outside the altitude band, a pattern reaching beyond the station
+    radius, or a radius the bank limit cannot turn at the lowest airspeed it flies."""
+    from .guidance import stall_floor_mps
+
+    b, st, g = scenario.bounds, scenario.station, scenario.guidance
+    tol = 1e-9
+    v_low = max(b.airspeed_min_mps, stall_floor_mps(g, st.altitude_min_m))
+    for i, row in enumerate(schedule.rows):
+        where = f"{label}: segments[{i}]"
+        for key, v in (("airspeed_mps", row[gd.K_AIRSPEED]), ("toward_sun_airspeed_mps", row[gd.K_AIRSPEED_TOWARD])):
+            if (key == "airspeed_mps" or v > 0) and not b.airspeed_min_mps - tol <= v <= b.airspeed_max_mps + tol:
+                raise InputError(
+                    f"{where}.{key}: {v:g} m/s is outside the scenario's "
+                    f"{b.airspeed_min_mps:g}-{b.airspeed_max_mps:g} m/s ({scenario.name})"
+                )
+        z = row[gd.K_ALTITUDE]
+        if not math.isnan(z) and not st.altitude_min_m - tol <= z <= st.altitude_max_m + tol:
+            raise InputError(
+                f"{where}.altitude_m: {z:g} m is outside the altitude band "
+                f"{st.altitude_min_m:g}-{st.altitude_max_m:g} m ({scenario.name})"
+            )
+        if int(row[gd.K_KIND]) == gd.HEADING:
+            continue
+        reach = math.hypot(row[gd.K_CENTER_N], row[gd.K_CENTER_E]) + row[gd.K_RADIUS] + row[gd.K_HALF_LENGTH]
+        if reach > st.radius_m + tol:
+            raise InputError(
+                f"{where}.radius_m: the pattern reaches {reach / 1000:g} km from the station, beyond its "
+                f"{st.radius_m / 1000:g} km radius ({scenario.name})"
+            )
+        tightest = v_low**2 / g.lateral_accel_max_mps2  # R = V^2 / (g tan(phi_max)) at the lowest airspeed
+        if row[gd.K_RADIUS] < tightest - tol:
+            raise InputError(
+                f"{where}.radius_m: {row[gd.K_RADIUS]:g} m is tighter than the bank limit "
+                f"{math.degrees(scenario.fdm.bank_limit_rad):g} deg can fly at {v_low:.1f} m/s, the lowest "
+                f"airspeed ({tightest:.0f} m; {scenario.name})"
+            )
+
+
+def pattern_schedule_from_dict(doc, label, segment_h, start):
+    segments = doc["segments"]
+    rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(segments)])
+    return PatternSchedule(segment_h, rows, start)

@@ -107,7 +107,7 @@ GOOD = {
     "doc, message",
     [
         ([], "expected a JSON object"),
-        ({**GOOD, "format": "aether-schedule/2"}, "format: expected"),
+        ({**GOOD, "format": "aether-schedule/3"}, "format: expected"),
         ({k: v for k, v in GOOD.items() if k != "segment_hours"}, "segment_hours: missing"),
         ({**GOOD, "segment_hours": -2.0}, "segment_hours: must be > 0"),
         ({**GOOD, "segment_hours": "2"}, "segment_hours: expected a number"),

@@ -71,7 +71,7 @@ def test_zephyr_class_plan_is_feasible_periodic_and_flyable(zephyr):
 
 def test_multi_day_horizon_keeps_the_ledger_closed(zephyr):
     sc = zephyr.with_options(hours=72, particles=12, iterations=5)
-    assert sc.mission.n_segments == 216 and sc.segment_h == pytest.approx(1 / 3)
+    assert sc.mission.n_segments == 72 and sc.segment_h == pytest.approx(1.0)  # the segment length kept
     plan = optimize_schedule(sc, seed=1)
     traj = kin.simulate_schedule(sc, plan.schedule)
     m = compute_metrics(sc, traj)
