@@ -27,14 +27,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import guidance as gd
 from . import jsbsim_model as jm
-from .aerodynamics import drag_coefficient, stall_speed_mps
-from .atmosphere import density_scalar
+from .aerodynamics import (
+    drag_coefficient,
+    flight_power_turn,
+    potential_energy_wh,
+    propulsive_efficiency,
+    stall_speed_mps,
+)
+from .atmosphere import G0_MPS2, density_scalar
 from .battery import battery_step, motor_power_limit
 from .errors import Terminated
 from .geodesy import local_from_geodetic
-from .guidance import guidance
-from .solar import solar_power_tilted_w
+from .guidance import guidance, stall_floor_at_density
+from .solar import solar_power_tilted_w, sun_beam
 from .trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
 from .winds.fields import wind_velocity
 
@@ -75,11 +82,50 @@ class FlightResult:
         return self.flown_h * 3600.0 / self.wall_s if self.wall_s > 0 else math.inf
 
 
-def _first_command(scenario, commands, closed_loop):
-    v, psi, theta, _ = commands.command(0.0, None)
+def _first_command(scenario, commands, closed_loop, wind):
+    """(airspeed, heading, flight path) the flight starts on: its first command at the start."""
+    st = scenario.station
+    z0, t0 = st.initial_altitude_m, scenario.mission.start_time_h
+    row, _ = commands.segment(0.0, None)
+    if row[gd.K_KIND] != gd.DOCUMENT:
+        w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, 0.0, 0.0, z0, t0)
+        _, sun_n, sun_e, _ = sun_beam(scenario.sun, t0)
+        floor = stall_floor_at_density(scenario.guidance, density_scalar(z0))
+        h_n, h_e, v, _ = gd.pattern_command(scenario.guidance, row, 0.0, 0.0, floor, w_n, w_e, sun_n, sun_e, 1.0)
+        return v, math.atan2(h_e, h_n) % (2 * math.pi), 0.0
+    v, psi, theta = row[gd.K_AIRSPEED], row[gd.K_HEADING], row[gd.K_PITCH]
     if closed_loop:
-        v, psi, theta = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, scenario.station.initial_altitude_m)[:3]
+        v, psi, theta = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, z0)[:3]
     return v, psi, theta
+
+
+class _PatternAltitude:
+    """A format-2 segment's flight path in the 6-DoF flight: the target (or the gravity
+    rule, with its state) through ``guidance.vertical_speed`` at the guidance interval, as
+    the kinematic model flies it (``kinematics.pattern_step``)."""
+
+    def __init__(self, scenario, tick_s):
+        self.scenario, self.tick_s = scenario, tick_s
+        self.holding, self.surplus_w, self.level_prop_w = False, 0.0, math.inf
+
+    def flight_path(self, row, z, v, turn_rate, rho, soc, full):
+        sc = self.scenario
+        a, g = sc.airframe, sc.guidance
+        tan_phi = v * turn_rate / G0_MPS2
+        _, _, drag, self.level_prop_w, _ = flight_power_turn(a, rho, v, 1.0, 0.0, math.sqrt(1.0 + tan_phi * tan_phi))
+        glide = -drag / (a.mass_kg * G0_MPS2)
+        target = row[gd.K_ALTITUDE]
+        cap = math.inf
+        if math.isnan(target):
+            eta = propulsive_efficiency(a, rho, v, drag * v)
+            target, cap, self.holding = gd.gravity_climb(g, z, soc, full, self.surplus_w, eta, a.mass_kg, self.holding)
+        v_z = min(gd.vertical_speed(g, target, z, v, glide, self.tick_s), cap)
+        return math.asin(max(-1.0, min(1.0, v_z / v)))
+
+    def spent(self, curtailed_w, motor_w):
+        """What the gravity rule may climb with at the next tick: curtailed power and what the
+        motors spend beyond level flight."""
+        self.surplus_w = curtailed_w + max(0.0, motor_w - self.level_prop_w)
 
 
 class _EventWatch:
@@ -181,7 +227,7 @@ def fly(
     n_ticks = max(1, int(round(planned_h * 3600.0 / tick_s)))
 
     model = jm.HapsFDM(scenario, rate_hz, seed=seed, turbulence_severity=turbulence)
-    v0, psi0, gamma0 = _first_command(scenario, commands, closed_loop)
+    v0, psi0, gamma0 = _first_command(scenario, commands, closed_loop, wind)
     z0 = st.initial_altitude_m
     v_trim = max(v0, f.stall_margin * stall_speed_mps(air, density_scalar(z0)))
     model.place(st.latitude_deg, st.longitude_deg, z0, v_trim, psi0)
@@ -194,6 +240,7 @@ def fly(
     watch = _EventWatch(scenario)
     power_available = 1.0
     side = 0.0  # the guidance's turn side, carried from tick to tick
+    pattern = _PatternAltitude(scenario, tick_s)
     start = time.perf_counter()
     done = -1  # the last complete row
     interrupted = ""
@@ -207,13 +254,25 @@ def fly(
             tas = r[R["tas_fps"]] * jm.FT_M
             climb = r[R["h_dot_fps"]] * jm.FT_M
             # the command source sees the state the 6-DoF model is in (a replanner plans from it)
-            v_c, psi_c, th_c, seg = commands.command(t_s, FlightState(t_h, x, y, z, energy))
-            if closed_loop:
-                v_c, psi_c, th_c, alpha, beta, side = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z, side)
-            else:
-                alpha = beta = 0.0
+            command, seg = commands.segment(t_s, FlightState(t_h, x, y, z, energy))
             w_n, w_e = wind_velocity(wind.kind, wind.params, wind.axes, wind.grid, x, y, z, t_h)
             rho = r[R["rho_slugft3"]] * jm.SLUGFT3_KGM3
+            turn_c = 0.0
+            if command[gd.K_KIND] != gd.DOCUMENT:  # a pattern: the path law and the altitude target
+                _, sun_n, sun_e, _ = sun_beam(scenario.sun, t_h)
+                floor = stall_floor_at_density(scenario.guidance, rho)
+                h_n, h_e, v_c, turn_c = gd.pattern_command(scenario.guidance, command, x, y, floor, w_n, w_e, sun_n,
+                                                           sun_e, tick_s)  # fmt: skip
+                psi_c = math.atan2(h_e, h_n) % (2 * math.pi)
+                full = energy >= bat.capacity_wh * (1.0 - 1e-12)
+                th_c = pattern.flight_path(command, z, v_c, turn_c, rho, energy / bat.capacity_wh, full)
+                alpha = beta = 0.0
+            else:
+                v_c, psi_c, th_c = command[gd.K_AIRSPEED], command[gd.K_HEADING], command[gd.K_PITCH]
+                if closed_loop:
+                    v_c, psi_c, th_c, alpha, beta, side = guidance(scenario.guidance, v_c, psi_c, th_c, x, y, z, side)
+                else:
+                    alpha = beta = 0.0
             cl = r[R["cl"]]
             cd = drag_coefficient(air, cl)
             # the panels tilt with the aircraft's actual attitude (level panels when the sun says so)
@@ -221,6 +280,7 @@ def fly(
             motor_w = r[R["motor_w"]]
             out_w = motor_w + air.avionics_power_w
             energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(bat, energy, solar_w, out_w, tick_h)
+            pattern.spent(curt_w, motor_w)
 
             row = record[k]
             row[_DIRECT_COLS] = np.take(r, _DIRECT_READ) * _DIRECT_SCALE
@@ -238,6 +298,8 @@ def fly(
             row[c["alpha"]], row[c["beta"]], row[c["segment"]] = alpha, beta, seg
             row[c["airspeed_cmd_mps"]], row[c["heading_cmd_rad"]], row[c["pitch_cmd_rad"]] = v_c, psi_c, th_c
             row[c["power_available"]] = power_available
+            row[c["bank_rad"]] = r[R["roll_rad"]]
+            row[c["potential_wh"]] = potential_energy_wh(air, z, st.altitude_min_m)
             done = k
 
             watch.check(t_h, row, r, energy_next)
@@ -247,7 +309,7 @@ def fly(
                 break
 
             # set-points, power and wind for the next tick, then step the physics
-            model.command(v_c, psi_c, th_c)
+            model.command(v_c, psi_c, th_c, turn_c)
             power_available, limit_w = motor_power_limit(energy_next, solar_w, air.avionics_power_w)
             model.set_power(power_available, limit_w * f.motor_efficiency)
             energy = energy_next

@@ -44,6 +44,7 @@ WRITE = {
     "engage": "ap/engage",
     "airspeed_setpoint_mps": "ap/airspeed-setpoint-mps",
     "heading_setpoint_rad": "ap/heading-setpoint-rad",
+    "turn_rate_setpoint_rad_s": "ap/turn-rate-setpoint-rad_sec",
     "flight_path_setpoint_rad": "ap/flight-path-setpoint-rad",
     "stall_margin": "ap/stall-margin",
     "bank_limit_rad": "ap/bank-limit-rad",
@@ -219,11 +220,13 @@ class HapsFDM:
         self.command(airspeed_mps, heading_rad, gamma_rad)
         self.write("engage", 1.0)
 
-    def command(self, airspeed_mps, heading_rad, gamma_rad):
-        """Autopilot set-points: true airspeed [m/s], compass heading [rad], flight path [rad]."""
+    def command(self, airspeed_mps, heading_rad, gamma_rad, turn_rate_rad_s=0.0):
+        """Autopilot set-points: true airspeed [m/s], compass heading [rad], flight path [rad]
+        and the turn rate fed forward [rad/s] (a pattern's)."""
         self._w["airspeed_setpoint_mps"].set_double_value(airspeed_mps)
         self._w["heading_setpoint_rad"].set_double_value(heading_rad)
         self._w["flight_path_setpoint_rad"].set_double_value(gamma_rad)
+        self._w["turn_rate_setpoint_rad_s"].set_double_value(turn_rate_rad_s)
 
     def set_wind(self, north_mps, east_mps, down_mps=0.0):
         """Velocity of the air mass (toward which it blows) [m/s]."""

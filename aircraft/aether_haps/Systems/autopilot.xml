@@ -11,6 +11,7 @@
     ap/airspeed-setpoint-mps     m/s   TRUE airspeed set-point
     ap/flight-path-setpoint-rad  rad   air-relative flight-path angle gamma, v_z = V sin(gamma)
     ap/heading-setpoint-rad      rad   compass heading psi (clockwise from north, 0..2 pi)
+    ap/turn-rate-setpoint-rad_sec rad/s heading rate fed forward (a pattern's turn; 0 = none)
     ap/stall-margin              -     airspeed floor = margin x V_stall(rho, bank)   (1.15)
     ap/bank-limit-rad            rad   bank angle limit (0.2618 = 15 deg)
     ap/bank-rate-limit-rad_sec   rad/s rate limit of the bank command (0.05 = 2.9 deg/s)
@@ -50,7 +51,7 @@
                  speed priority; clipped at gamma + alpha-limit and +-0.3 rad
     attitude: elevator = -(PI(theta_cmd - theta) - kq (q - q_turn)) x gain-schedule
               aileron  =  (P(phi_cmd - phi) - kp p) x gain-schedule
-    heading:  phi_cmd = rate_limit(clip(atan(V k_psi wrap(psi_sp - psi) / g), +-bank-limit))
+    heading:  phi_cmd = rate_limit(clip(atan(V (k_psi wrap(psi_sp - psi) + psi_dot_ff) / g), +-bank-limit))
     yaw:      rudder = -(gain-schedule (kr (g sin(phi)/V - r) + kbeta beta) + k_ari aileron)
               (turn coordination + yaw damper + aileron-rudder interconnect)
     gain-schedule = clip(28 Pa / qbar, 0.5, 2)
@@ -63,6 +64,7 @@
   <property value="25.0">   ap/airspeed-setpoint-mps </property>
   <property value="0.0">    ap/flight-path-setpoint-rad </property>
   <property value="0.0">    ap/heading-setpoint-rad </property>
+  <property value="0.0">    ap/turn-rate-setpoint-rad_sec </property>
   <property value="1.15">   ap/stall-margin </property>
   <property value="0.2618"> ap/bank-limit-rad </property>
   <property value="0.05">   ap/bank-rate-limit-rad_sec </property>
@@ -568,7 +570,12 @@
       <function>
         <atan>
           <quotient>
-            <product> <property>ap/vt-mps</property> <property>ap/gains/heading-k</property> <property>ap/heading-error-rad</property> </product>
+            <product> <property>ap/vt-mps</property>
+              <sum>
+                <product> <property>ap/gains/heading-k</property> <property>ap/heading-error-rad</property> </product>
+                <property>ap/turn-rate-setpoint-rad_sec</property>
+              </sum>
+            </product>
             <value>9.80665</value>
           </quotient>
         </atan>
