@@ -36,13 +36,17 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
 from .. import __version__
+from .. import guidance as gd
 from ..atmosphere import temperature_pressure_scalar
 from ..battery import pack
 from ..geodesy import geodetic_from_local
+from ..schedule import PatternSchedule
 from ..trajectory import FDM_INDEX as _COL
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1
+VEHICLE_TYPE = mavlink.MAV_TYPE_FIXED_WING
+AUTOPILOT = mavlink.MAV_AUTOPILOT_GENERIC  # no real firmware's modes or parameters are pretended
 
 MODE_SCHEDULE, MODE_RETURN, MODE_ALT_HOLD, MODE_STALL_PROTECT, MODE_BATTERY_EMPTY = range(100, 105)
 MODES = {  # custom_mode: (name, STATUSTEXT "NAME: text" on a change, <= 50 characters)
@@ -226,9 +230,7 @@ def vehicle_state(row, battery):
 
 
 def heartbeat(custom_mode, status):
-    return mavlink.MAVLink_heartbeat_message(
-        mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, BASE_MODE, custom_mode, status, 3
-    )
+    return mavlink.MAVLink_heartbeat_message(VEHICLE_TYPE, AUTOPILOT, BASE_MODE, custom_mode, status, 3)
 
 
 def statustext(severity, text):
@@ -505,8 +507,10 @@ class MissionItem(NamedTuple):
         )
 
     def float_message(self, seq, mission_type, target_system=0, target_component=0):
-        """The deprecated MISSION_ITEM (degrees as floats), for ground stations that ask for it."""
-        scale = 1e-7 if self.frame == mavlink.MAV_FRAME_GLOBAL else 1.0
+        """The deprecated MISSION_ITEM (degrees as floats), for ground stations that ask for it and
+        for mission files. Degrees are degE7 / 1e7, the double nearest the decimal (32.7, where
+        degE7 x 1e-7 gives 32.699999999999996; the same float32 on the wire)."""
+        per_unit = 1e7 if self.frame == mavlink.MAV_FRAME_GLOBAL else 1.0
         return mavlink.MAVLink_mission_item_message(
             target_system,
             target_component,
@@ -519,8 +523,8 @@ class MissionItem(NamedTuple):
             self.param2,
             self.param3,
             self.param4,
-            self.x * scale,
-            self.y * scale,
+            self.x / per_unit,
+            self.y / per_unit,
             self.z,
             mission_type,
         )
@@ -544,14 +548,15 @@ class MissionItem(NamedTuple):
 
 @dataclass(frozen=True)
 class MissionPlan:
-    """The schedule's planned path as mission items, and which item is current when.
+    """The schedule's plan as mission items, and which item is current when.
 
-    ``items``: waypoint 0 at the start, then per schedule segment a DO_CHANGE_SPEED with
-    its commanded (true) airspeed followed by waypoints where the kinematic plan is every
-    ``spacing_s``. ``waypoint_times_s``/``waypoint_seqs``: planned time of each waypoint and
-    its sequence number; MISSION_CURRENT names the first waypoint not yet due.
-    ``fence``: the station circle as one inclusion circle (display: the guidance layer,
-    not a fence action, keeps the aircraft there).
+    ``items`` (``mission_plan`` gives the layout): waypoint 0 where the plan starts, then the
+    segments: DO_CHANGE_SPEEDs with their commanded (true) airspeeds and the navigation items
+    that fly them, waypoints on the planned path (format 1), loiters and waypoints (format 2).
+    ``waypoint_times_s``/``waypoint_seqs``: the planned time each navigation item is done (a
+    waypoint reached, a loiter's time over) and its sequence number; MISSION_CURRENT names the
+    first not yet done. ``fence``: the station circle as one inclusion circle (display: the
+    guidance layer, not a fence action, keeps the aircraft there).
     """
 
     items: tuple
@@ -592,17 +597,42 @@ def plan_id(items):
     return (zlib.crc32(repr(tuple(items)).encode()) or 1) if items else 0
 
 
-MISSION_SPACING_S = 900.0  # planned-path waypoints every 15 min of the plan ...
+MISSION_SPACING_S = 900.0  # format 1: planned-path waypoints every 15 min of the plan ...
 MISSION_MAX_WAYPOINTS = 400  # ... widened for long flights to keep the mission this short
+ALTITUDE_CHANGE_M = 1.0  # format 2: a loiter this close to the altitude before it needs no LOITER_TO_ALT [m]
 
 
 def mission_plan(scenario, schedule, planned, hours=None):
     """MissionPlan from a schedule and its kinematic replay ``planned`` (a Trajectory, the same
     closed loop as the flight) over ``hours`` (default: all of ``planned``), from where
     ``planned`` starts: the flight's start for the plan made before take-off, the state a plan
-    made in flight started from for a replanned one. Times are the flight's (s after its start),
-    waypoints lie on its clock (every spacing from the start; segments start on it too), and a
-    plan that starts mid-segment begins with that segment's airspeed."""
+    made in flight started from for a replanned one. Times are the flight's (s after its start).
+    Item 0 is a NAV_WAYPOINT where ``planned`` starts (current; the home slot of the tools that
+    take item 0 for home), and a plan that starts mid-segment begins with that segment's airspeed.
+
+    Format 1 (``Schedule``): the planned path sampled, per segment a DO_CHANGE_SPEED and then
+    NAV_WAYPOINTs where the path is on the flight's clock, every ``MISSION_SPACING_S`` (fewer
+    for long flights); segments start on that clock too.
+
+    Format 2 (``PatternSchedule``): the plan as an autopilot flies it, segment by segment
+    (the last holding on to the end, as the guidance flies it):
+
+    - a DO_CHANGE_SPEED (airspeed) when the airspeed changes;
+    - an orbit: a NAV_LOITER_TO_ALT (param2 the radius, negative anticlockwise as MAVLink
+      signs loiter radii; the centre; z the target) when its altitude is not the one before
+      it, then a NAV_LOITER_TIME (param1 its time [s], param3 the signed radius, the centre,
+      z the target); consecutive segments of the same loiter and airspeed are one loiter of
+      their total time;
+    - a racetrack has no MAVLink item: it loiters about its centre on the circle that
+      contains it (radius + half the straight legs' length), at its airspeed (its airspeed
+      toward the sun and its axis are not in the mission);
+    - a gravity segment has no fixed altitude: its loiter is at the band's floor, where the
+      rule glides back to;
+    - a heading segment: a NAV_WAYPOINT where the planned path is at its end.
+
+    The plan changes altitude while it loiters, so a loiter's time is its segments' time and
+    MISSION_CURRENT names the LOITER_TIME from its start; an autopilot flying the mission
+    reaches the altitude in the LOITER_TO_ALT before it counts that time."""
     st = scenario.station
     flight_start_h = scenario.mission.start_time_h
     t0_s = (float(planned.time_h[0]) - flight_start_h) * 3600.0
@@ -610,13 +640,6 @@ def mission_plan(scenario, schedule, planned, hours=None):
     end_s = t0_s + horizon_s
     segment_s = schedule.segment_h * 3600.0
     schedule_s = (schedule.start_h(flight_start_h) - flight_start_h) * 3600.0  # when its segment 0 starts
-    per_segment = max(1, int(round(segment_s / MISSION_SPACING_S)))
-    spacing_s = segment_s / per_segment
-    if horizon_s / spacing_s > MISSION_MAX_WAYPOINTS:
-        spacing_s = horizon_s / MISSION_MAX_WAYPOINTS
-    first = math.floor((t0_s + 1e-6) / spacing_s) + 1  # the first point of the clock's grid after t0
-    last = math.ceil((end_s - 1e-6) / spacing_s)  # ... and the first at or after the end
-    times = [t0_s] + [j * spacing_s for j in range(first, last)] + [end_s]
 
     def waypoint(t_s):
         k = min(planned.n_steps, max(0, int(round((t_s - t0_s) / planned.dt_s))))
@@ -633,28 +656,11 @@ def mission_plan(scenario, schedule, planned, hours=None):
             float(planned.altitude_m[k]),
         )
 
-    items, wp_times, wp_seqs = [waypoint(t0_s)._replace(current=1)], [t0_s], [0]
-    speed_segment = -1
-    for j in range(1, len(times)):
-        seg = min(max(0, int((times[j - 1] - schedule_s) / segment_s + 1e-9)), schedule.n_segments - 1)
-        if seg != speed_segment:  # a new segment starts before this waypoint: its airspeed first
-            speed_segment = seg
-            items.append(
-                MissionItem(
-                    mavlink.MAV_FRAME_MISSION,
-                    mavlink.MAV_CMD_DO_CHANGE_SPEED,
-                    0.0,
-                    float(schedule.airspeed_mps[seg]),
-                    -1.0,
-                    0.0,
-                    0,
-                    0,
-                    0.0,
-                )
-            )
-        wp_seqs.append(len(items))
-        wp_times.append(times[j])
-        items.append(waypoint(times[j]))
+    if isinstance(schedule, PatternSchedule):
+        spans = _segment_spans(schedule.n_segments, t0_s, end_s, segment_s, schedule_s)
+        items, wp_times, wp_seqs = _pattern_items(scenario, schedule, spans, waypoint)
+    else:
+        items, wp_times, wp_seqs = _sampled_items(schedule, waypoint, t0_s, end_s, segment_s, schedule_s)
     fence = (
         MissionItem(
             mavlink.MAV_FRAME_GLOBAL,
@@ -669,6 +675,128 @@ def mission_plan(scenario, schedule, planned, hours=None):
         ),
     )
     return MissionPlan(tuple(items), tuple(wp_times), tuple(wp_seqs), fence)
+
+
+def _speed_item(airspeed_mps):
+    """DO_CHANGE_SPEED to an airspeed (param1 0: airspeed; param3 -1: throttle unchanged)."""
+    return MissionItem(
+        mavlink.MAV_FRAME_MISSION, mavlink.MAV_CMD_DO_CHANGE_SPEED, 0.0, float(airspeed_mps), -1.0, 0.0, 0, 0, 0.0
+    )
+
+
+def _sampled_items(schedule, waypoint, t0_s, end_s, segment_s, schedule_s):
+    """Format 1's (items, waypoint times, waypoint seqs): ``waypoint(t_s)`` every spacing."""
+    horizon_s = end_s - t0_s
+    per_segment = max(1, int(round(segment_s / MISSION_SPACING_S)))
+    spacing_s = segment_s / per_segment
+    if horizon_s / spacing_s > MISSION_MAX_WAYPOINTS:
+        spacing_s = horizon_s / MISSION_MAX_WAYPOINTS
+    first = math.floor((t0_s + 1e-6) / spacing_s) + 1  # the first point of the clock's grid after t0
+    last = math.ceil((end_s - 1e-6) / spacing_s)  # ... and the first at or after the end
+    times = [t0_s] + [j * spacing_s for j in range(first, last)] + [end_s]
+    items, wp_times, wp_seqs = [waypoint(t0_s)._replace(current=1)], [t0_s], [0]
+    speed_segment = -1
+    for j in range(1, len(times)):
+        seg = min(max(0, int((times[j - 1] - schedule_s) / segment_s + 1e-9)), schedule.n_segments - 1)
+        if seg != speed_segment:  # a new segment starts before this waypoint: its airspeed first
+            speed_segment = seg
+            items.append(_speed_item(schedule.airspeed_mps[seg]))
+        wp_seqs.append(len(items))
+        wp_times.append(times[j])
+        items.append(waypoint(times[j]))
+    return items, wp_times, wp_seqs
+
+
+def _segment_spans(n_segments, t0_s, end_s, segment_s, schedule_s):
+    """[(segment, start_s, end_s)] flown over [t0_s, end_s): from the segment flying at t0_s
+    (segment 0 before the schedule starts), the last one holding on to the end."""
+    k = min(max(0, int((t0_s - schedule_s) / segment_s + 1e-9)), n_segments - 1)
+    spans, start_s = [], t0_s
+    while start_s < end_s - 1e-6:
+        stop_s = end_s if k == n_segments - 1 else min(end_s, schedule_s + (k + 1) * segment_s)
+        if stop_s - start_s > 1e-6:  # not the sliver of a t0 that rounds onto a segment's end
+            spans.append((k, start_s, stop_s))
+        k, start_s = k + 1, max(start_s, stop_s)
+    return spans
+
+
+def _loiter_of(row, floor_m):
+    """The loiter flying format-2 command ``row``: (pattern, centre north [m], centre east [m],
+    radius [m] signed by direction (+ clockwise), airspeed [m/s], altitude [m]; the band's floor
+    ``floor_m`` for the gravity rule), or None for a heading segment. A racetrack's circle
+    contains it: radius + half length."""
+    kind = int(row[gd.K_KIND])
+    if kind == gd.HEADING:
+        return None
+    radius_m = float(row[gd.K_RADIUS]) + (float(row[gd.K_HALF_LENGTH]) if kind == gd.RACETRACK else 0.0)
+    altitude_m = floor_m if math.isnan(row[gd.K_ALTITUDE]) else float(row[gd.K_ALTITUDE])
+    return (
+        kind,
+        float(row[gd.K_CENTER_N]),
+        float(row[gd.K_CENTER_E]),
+        math.copysign(radius_m, row[gd.K_TURN]),
+        float(row[gd.K_AIRSPEED]),
+        altitude_m,
+    )
+
+
+def _pattern_items(scenario, schedule, spans, waypoint):
+    """Format 2's (items, navigation item times, their seqs) for ``spans`` (``_segment_spans``):
+    the layout ``mission_plan`` describes."""
+    st = scenario.station
+    loiters = []  # [loiter or None, segment, start_s, end_s], consecutive equal loiters merged
+    for k, start_s, stop_s in spans:
+        loiter = _loiter_of(schedule.rows[k], st.altitude_min_m)
+        if loiter is not None and loiters and loiters[-1][0] == loiter:
+            loiters[-1][3] = stop_s
+        else:
+            loiters.append([loiter, k, start_s, stop_s])
+    t0_s = spans[0][1]
+    items, times, seqs = [waypoint(t0_s)._replace(current=1)], [t0_s], [0]
+    airspeed_mps = math.nan  # not yet commanded: the first segment's airspeed always goes in
+    for loiter, k, start_s, stop_s in loiters:
+        altitude_before_m = items[seqs[-1]].z  # where the last navigation item leaves the aircraft
+        v = float(schedule.rows[k, gd.K_AIRSPEED])
+        if v != airspeed_mps:
+            airspeed_mps = v
+            items.append(_speed_item(v))
+        if loiter is None:
+            items.append(waypoint(stop_s))
+        else:
+            _, north_m, east_m, radius_m, _, altitude_m = loiter
+            lat, lon = geodetic_from_local(north_m, east_m, st.latitude_deg, st.longitude_deg)
+            x, y = _e7(lat), _e7(lon)
+            if abs(altitude_m - altitude_before_m) > ALTITUDE_CHANGE_M:
+                # param1 0: done once at the altitude; param4 0: the track out starts at the centre
+                items.append(
+                    MissionItem(
+                        mavlink.MAV_FRAME_GLOBAL,
+                        mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
+                        0.0,
+                        radius_m,
+                        0.0,
+                        0.0,
+                        x,
+                        y,
+                        altitude_m,
+                    )
+                )
+            items.append(
+                MissionItem(
+                    mavlink.MAV_FRAME_GLOBAL,
+                    mavlink.MAV_CMD_NAV_LOITER_TIME,
+                    stop_s - start_s,
+                    0.0,
+                    radius_m,
+                    0.0,
+                    x,
+                    y,
+                    altitude_m,
+                )
+            )
+        seqs.append(len(items) - 1)
+        times.append(stop_s)
+    return items, times, seqs
 
 
 # ---------------------------------------------------------------- telemetry from a row
@@ -897,8 +1025,8 @@ class MessageBuilder:
         int8 = lambda v: (v + 128) % 256 - 128  # noqa: E731  custom fields are int8: wrap
         return mavlink.MAVLink_high_latency2_message(
             self._boot_ms(t_s),
-            mavlink.MAV_TYPE_FIXED_WING,
-            mavlink.MAV_AUTOPILOT_GENERIC,
+            VEHICLE_TYPE,
+            AUTOPILOT,
             mode,
             lat,
             lon,
