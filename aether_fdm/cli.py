@@ -245,17 +245,52 @@ def distribution_line(label, summary):
     )
 
 
-def schedule_inputs(args):
-    """(scenario, schedule) of a command's --schedule and --scenario, with --hours and
-    --rate-hz checked where the command has them; InputError before anything runs."""
-    from .schedule import read_schedule_document, schedule_from_dict
+def add_schedule_options(parser):
+    """--schedule FILE or --controller NAME: what a flight flies (one of them)."""
+    from .control import CONTROLLERS
 
-    doc = read_schedule_document(args.schedule)
-    scenario = scenario_for_schedule(args.scenario, doc)
-    schedule = schedule_from_dict(doc, args.schedule, scenario)
-    hours, rate_hz = getattr(args, "hours", None), getattr(args, "rate_hz", None)
+    g = parser.add_mutually_exclusive_group(required=True)
+    g.add_argument("--schedule", metavar="FILE", help="schedule JSON (aether-schedule/1 or /2)")
+    g.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        help="fly an operator's rule instead of a schedule: orbit (a steady orbit at the band's floor) or gravity "
+        "(the same orbit, climbing with the power the full battery would curtail, gliding back at night)",
+    )
+
+
+def flown_label(args):
+    """What a flight flies, for its report: the schedule file or the controller."""
+    return str(args.schedule) if getattr(args, "schedule", None) else f"controller {args.controller}"
+
+
+def schedule_document(args):
+    """The parsed --schedule file ({} when the flight flies a --controller)."""
+    from .schedule import read_schedule_document
+
+    return read_schedule_document(args.schedule) if getattr(args, "schedule", None) else {}
+
+
+def schedule_inputs(args):
+    """(scenario, schedule) of a command's --schedule (or --controller) and --scenario, with
+    --hours and --rate-hz checked where the command has them; InputError before anything
+    runs. A controller flies in --scenario (default seed) for --hours (default the mission)."""
+    from .schedule import schedule_from_dict
+
+    hours = getattr(args, "hours", None)
     if hours is not None and hours > 24 * 31:
         raise InputError(f"--hours: {hours:g} h is longer than the 744 h limit")
+    if getattr(args, "controller", None):
+        from .control import rule_schedule
+        from .scenario import load_scenario
+
+        scenario = load_scenario(args.scenario or "seed")
+        schedule = rule_schedule(scenario, args.controller, hours)
+    else:
+        doc = schedule_document(args)
+        scenario = scenario_for_schedule(args.scenario, doc)
+        schedule = schedule_from_dict(doc, args.schedule, scenario)
+    rate_hz = getattr(args, "rate_hz", None)
     if rate_hz is not None and not 10 <= rate_hz <= 1000:
         raise InputError(f"--rate-hz: {rate_hz:g} Hz is outside 10-1000 Hz")
     return scenario, schedule
@@ -379,8 +414,22 @@ def summary_table(scenario, metrics):
             f"  Energy                 solar {m['solar_energy_kwh']:.2f} kWh, consumed "
             f"{m['consumed_energy_kwh']:.2f} kWh, "
             f"curtailed {m['curtailed_energy_kwh']:.2f} kWh, ledger error {m['energy_ledger_error_pct']:.1e} %",
+            f"  Total energy           {m['initial_total_energy_kwh']:.2f} -> {m['final_total_energy_kwh']:.2f} kWh "
+            f"(battery plus height above the floor; height {m['final_potential_energy_kwh']:.2f} kWh at the end)",
             f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
         ]
+    )
+
+
+def rule_line(rule):
+    """The summary's line of the better operator's rule on the same weather
+    (``evaluation.rule_report``) and what the plan gained over it."""
+    g = rule["gain"]
+    return (
+        f"  Operator's rule        {rule['controller']} ({rule['model']}, same weather): min SoC "
+        f"{rule['min_soc_pct']:.1f} % (this {g['min_soc_pct']:+.2f} pp), total energy at the end "
+        f"{rule['final_total_energy_kwh']:.2f} kWh (this {g['final_total_energy_kwh']:+.2f}), avg distance "
+        f"{rule['avg_distance_km']:.2f} km"
     )
 
 

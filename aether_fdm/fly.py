@@ -7,9 +7,11 @@ from .cli import (
     add_common,
     add_mavlink_options,
     add_replan_options,
+    add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
+    flown_label,
     make_parser,
     make_replanner,
     mavlink_settings,
@@ -17,13 +19,16 @@ from .cli import (
     nonnegative_int,
     positive_float,
     replanning_report,
+    rule_line,
     run,
+    schedule_document,
     schedule_inputs,
     summary_table,
     wind_record,
     write_outputs,
 )
 from .compare import verdict_table
+from .evaluation import rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .storage import json_text
@@ -37,6 +42,7 @@ examples:
   python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --speed 60
   python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --signing-key gcs.key
   python -m aether_fdm.fly --schedule best.json --truth-seed 3 --replan-every 1h --horizon 24h
+  python -m aether_fdm.fly --controller orbit --scenario zephyr-class --hours 2   # the operator's rule
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed. writes metrics.json, trajectory.csv (every --csv-interval s), the
@@ -57,7 +63,7 @@ def parser():
         "and energy model, and compare it with the kinematic replay.",
         EXAMPLES,
     )
-    p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
+    add_schedule_options(p)
     add_common(p)
     p.add_argument("--hours", type=positive_float, help="flight length [h] (default: the schedule's horizon)")
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
@@ -102,9 +108,7 @@ def main(argv=None):
     # serves; the replay in the same truth is what the 6-DoF flight is compared with
     planned = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
     has_error = scenario.weather.has_error
-    from .schedule import read_schedule_document
-
-    doc = read_schedule_document(args.schedule)
+    doc = schedule_document(args)
     if make_replanner(scenario, schedule, args, doc, closed_loop) is None:  # checks the options first
         replanner, kinematic = (
             None,
@@ -213,7 +217,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     out_metrics = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
-        "schedule": str(args.schedule),
+        "schedule": flown_label(args),
         "model": "6-DoF JSBSim " + scenario.fdm.aircraft,
         "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed, "truth_is_forecast": not has_error},
         **metrics,
@@ -224,6 +228,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         "mavlink": telemetry.report(),
         **({"replanning": replanning_report(made[0].records, args)} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
+        "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h),
     }
 
     def comparison_figure():
@@ -260,10 +265,12 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
         print(
-            f"Aether 6-DoF flight: {args.schedule} on {scenario.name}, {flight.flown_h:.2f} of {hours:g} h, {loop}, "
-            f"{flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, {flight.real_time_factor:.0f}x real time"
+            f"Aether 6-DoF flight: {flown_label(args)} on {scenario.name}, {flight.flown_h:.2f} of {hours:g} h, "
+            f"{loop}, {flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, "
+            f"{flight.real_time_factor:.0f}x real time"
         )
         print(summary_table(scenario, metrics))
+        print(rule_line(out_metrics["rule"]))
         if has_error:
             e = out_metrics["expected"]
 

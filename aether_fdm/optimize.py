@@ -12,21 +12,23 @@ from .cli import (
     evaluation_lines,
     make_parser,
     nonnegative_int,
+    output_folder,
     positive_float,
     positive_int,
+    rule_line,
     run,
     summary_table,
     truth_figures,
     wind_record,
     write_outputs,
 )
-from .evaluation import evaluate_on_members, evaluate_on_truths
+from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 from .planner import optimize_schedule
 from .scenario import load_scenario
 from .solar import GEOMETRIC
-from .storage import check_output_dir, convergence_csv_text, json_text
+from .storage import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
 
 EXAMPLES = """
 examples:
@@ -39,6 +41,7 @@ examples:
   python -m aether_fdm.optimize --scenario zephyr-class --wind generative --wind-seed 3
   python -m aether_fdm.optimize --scenario zephyr-class --wind generative --members 16 --risk cvar:0.9
   python -m aether_fdm.optimize --scenario zephyr-class --day-of-year 355   # the December solstice
+  python -m aether_fdm.optimize --scenario zephyr-class --export-qgc zephyr.plan  # for QGroundControl
 
 writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
 fig1_convergence.png, fig2_energy.png, fig3_trajectory.png, fig4_distributions.png.
@@ -74,6 +77,13 @@ def parser():
         help="date of t = 0, 1-366 (geometric sun only; default: the scenario's)",
     )
     p.add_argument("--latitude", type=latitude, metavar="DEG", help="station latitude [deg] (geometric sun only)")
+    p.add_argument(
+        "--export-qgc",
+        type=output_folder,
+        metavar="FILE.plan",
+        help="also write the plan as a QGroundControl .plan file (loiter items, speed changes; MAVProxy reads its "
+        "mission too); an existing file is replaced only with --force",
+    )
     add_weather_options(p, planning=True)
     return p
 
@@ -113,6 +123,8 @@ def main(argv=None):
     risk = parse_risk(args.risk)
     out_dir = args.out or default_out(scenario.name, "plan")
     expected = check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
+    if args.export_qgc is not None:
+        check_output_file(args.export_qgc, "--export-qgc", args.force)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -145,6 +157,7 @@ def main(argv=None):
         "weather": weather,
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
+        "rule": rule_report(scenario, metrics, hours=plan.schedule.duration_h),
     }
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
     best = plan.schedule.to_dict(
@@ -182,6 +195,11 @@ def main(argv=None):
         extra_figures=truth_figure,
         expected=expected,
     )
+    if args.export_qgc is not None:
+        from .mavlink.messages import mission_plan
+        from .mavlink.qgc_plan import qgc_plan_text
+
+        write_atomic(args.export_qgc, qgc_plan_text(scenario, mission_plan(scenario, plan.schedule, traj)))
     if not args.quiet:
         against = f", against {plan.members} members ({plan.risk})" if plan.members > 1 else ""
         print(
@@ -189,9 +207,10 @@ def main(argv=None):
             f"seed {plan.seed}{against}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
         )
         print(summary_table(scenario, metrics))
+        print(rule_line(report["rule"]))
         for line in evaluation_lines(scenario, members, truths):
             print(line)
-        print(f"wrote {out}/")
+        print(f"wrote {out}/" + (f" and {args.export_qgc}" if args.export_qgc is not None else ""))
     return 0
 
 

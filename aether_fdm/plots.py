@@ -219,10 +219,47 @@ def _convergence_panel(ax, plan):
     ax.legend(loc="upper right", fontsize=9)
 
 
+def _pattern_panels(axes, scenario, schedule, what, edges):
+    """A format-2 schedule: airspeed (and toward the sun), target altitude (the gravity
+    rule's segments shaded) and the pattern's radius per segment."""
+    from .guidance import K_AIRSPEED_TOWARD, K_HALF_LENGTH, K_RADIUS
+
+    b, st = scenario.bounds, scenario.station
+    rows = schedule.rows
+    toward = np.where(rows[:, K_AIRSPEED_TOWARD] > 0, rows[:, K_AIRSPEED_TOWARD], np.nan)
+    reach_km = (rows[:, K_RADIUS] + rows[:, K_HALF_LENGTH]) / 1000.0
+    gravity = np.isnan(schedule.altitude_m)
+    panels = [
+        (schedule.airspeed_mps, "Airspeed [m/s]", [b.airspeed_min_mps, b.airspeed_max_mps]),
+        (schedule.altitude_m / 1000.0, "Target altitude [km]", [st.altitude_min_m / 1e3, st.altitude_max_m / 1e3]),
+        (reach_km, "Pattern reach [km]", []),
+    ]
+    for ax, (values, label, bounds) in zip(axes, panels):
+        for v in bounds:
+            ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=1.2)
+        ax.stairs(values, edges, color=PATH_COLOR, lw=2.2, baseline=None, zorder=3)
+        ax.set_ylabel(label)
+        _grid(ax)
+        _time_axis(ax, edges, label=ax is axes[-1])
+    if np.any(np.isfinite(toward)):
+        axes[0].stairs(toward, edges, color="#ff7f0e", lw=1.6, baseline=None, zorder=3, label="toward the sun")
+        axes[0].legend(loc="upper right", fontsize=9)
+    for k in np.flatnonzero(gravity):
+        axes[1].axvspan(edges[k], edges[k + 1], color="#2ca02c", alpha=0.15, lw=0)
+    if gravity.any():
+        axes[1].text(0.01, 0.9, "shaded: the gravity rule", transform=axes[1].transAxes, fontsize=9)
+    axes[1].set_ylim(st.altitude_min_m / 1000.0 - 0.3, st.altitude_max_m / 1000.0 + 0.3)
+    axes[2].set_ylim(0, max(1.0, 1.2 * float(np.nanmax(reach_km))))
+    _set_title(axes[0], f"{what}: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
+
+
 def _schedule_panels(axes, scenario, schedule, what):
-    """Airspeed, heading and pitch per segment as steps over the time of day, with bounds."""
+    """Airspeed, heading and pitch per segment as steps over the time of day, with bounds
+    (a format-2 schedule: ``_pattern_panels``)."""
     b = scenario.bounds
     edges = scenario.mission.start_time_h + np.arange(schedule.n_segments + 1) * schedule.segment_h
+    if hasattr(schedule, "rows"):
+        return _pattern_panels(axes, scenario, schedule, what, edges)
     panels = [
         (schedule.airspeed_mps, "Airspeed [m/s]", [b.airspeed_min_mps, b.airspeed_max_mps]),
         (np.degrees(schedule.heading_rad) % 360.0, "Heading [deg]", []),

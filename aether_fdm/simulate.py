@@ -5,21 +5,25 @@ import sys
 from .cli import (
     add_common,
     add_replan_options,
+    add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
     evaluation_lines,
+    flown_label,
     make_parser,
     make_replanner,
     replanning_report,
+    rule_line,
     run,
+    schedule_document,
     schedule_inputs,
     summary_table,
     truth_figures,
     wind_record,
     write_outputs,
 )
-from .evaluation import evaluate_on_members, evaluate_on_truths
+from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
 
@@ -31,6 +35,7 @@ examples:
   python -m aether_fdm.simulate --schedule best.json --truth-seed 7 --eval-truths 50
   python -m aether_fdm.simulate --schedule best.json --replan-every 1h --horizon 24h
   python -m aether_fdm.simulate --schedule best.json --replan-every 1h --members 16 --risk cvar:0.9
+  python -m aether_fdm.simulate --controller gravity --scenario zephyr-class   # the operator's rule
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed; a schedule planned stall-aware ("planning": {"stall_aware": true})
@@ -53,7 +58,7 @@ def parser():
         "Fly a schedule file in the kinematic model and write its metrics, trajectory and figures.",
         EXAMPLES,
     )
-    p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
+    add_schedule_options(p)
     add_common(p)
     p.add_argument("--open-loop", action="store_true", help="fly the commands as they are, without the guidance layer")
     add_weather_options(p, truth=True)
@@ -72,9 +77,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
     scenario = apply_weather_options(scenario, args)
-    from .schedule import read_schedule_document
-
-    doc = read_schedule_document(args.schedule)
+    doc = schedule_document(args)
     n_members = planned_members(doc)
     closed_loop = False if args.open_loop else None
     replanner = make_replanner(scenario, schedule, args, doc, closed_loop)
@@ -95,7 +98,7 @@ def main(argv=None):
     report = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
-        "schedule": str(args.schedule),
+        "schedule": flown_label(args),
         "weather": {
             "wind": wind_record(scenario),
             "truth_seed": args.truth_seed,
@@ -106,6 +109,7 @@ def main(argv=None):
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
         **({"replanning": replanning_report(replanner.records, args)} if replanner else {}),
+        "rule": rule_report(scenario, metrics, wind=truth, hours=schedule.duration_h),
     }
     files = {}
     if replanner is not None:
@@ -136,8 +140,9 @@ def main(argv=None):
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
         flown = f"truth {args.truth_seed}" if weather.has_error else "the forecast (no forecast error)"
-        print(f"Aether replay: {args.schedule} on {scenario.name}, {schedule.duration_h:g} h, {loop}, in {flown}")
+        print(f"Aether replay: {flown_label(args)} on {scenario.name}, {schedule.duration_h:g} h, {loop}, in {flown}")
         print(summary_table(scenario, metrics))
+        print(rule_line(report["rule"]))
         if weather.has_error:
             f = report["forecast"]
             print(

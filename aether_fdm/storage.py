@@ -230,6 +230,22 @@ def write_atomic(path, data):
         raise
 
 
+def check_output_file(path, option, force):
+    """InputError (naming ``option`` and the file) unless a file can be written at ``path``:
+    its folder exists and is writable, it is not a folder, and an existing file is replaced
+    only with ``force``. Checked before a command runs, so a bad path writes nothing."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InputError(f"{option} {path}: is a folder, not a file")
+    if not folder.is_dir():
+        raise InputError(f"{option} {path}: no such folder {folder}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: cannot write into {folder} (permission denied)")
+    if path.exists() and not force:
+        raise InputError(f"{option} {path}: the file exists (--force replaces it)")
+
+
 def save_schedule(path, schedule, **extra):
     """Write a schedule file atomically; ``extra`` adds optional top-level keys."""
     write_atomic(path, json_text(schedule.to_dict(**extra)))

@@ -5,19 +5,24 @@ import sys
 from .cli import (
     add_common,
     add_replan_options,
+    add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
+    flown_label,
     make_parser,
     make_replanner,
     nonnegative_int,
     positive_float,
     replanning_report,
+    rule_line,
     run,
+    schedule_document,
     schedule_inputs,
     wind_record,
 )
 from .compare import verdict_table
+from .evaluation import rule_report
 from .storage import OutputDir, check_output_dir, json_text
 
 EXIT_NOT_FLYABLE = 4
@@ -27,6 +32,7 @@ examples:
   python -m aether_fdm.validate --schedule runs/z/best.json
   python -m aether_fdm.validate --schedule best.json --hours 6 --quiet
   python -m aether_fdm.validate --schedule best.json --truth-seed 2 --replan-every 1h
+  python -m aether_fdm.validate --controller gravity --scenario zephyr-class
 
 flies the schedule in the kinematic model and in JSBSim's 6-DoF dynamics over the same
 horizon, prints the verdict table and writes compare.json (with the verdict),
@@ -41,7 +47,7 @@ def parser():
     p = make_parser(
         "python -m aether_fdm.validate", "Fly a schedule in both models and say whether it survives 6-DoF.", EXAMPLES
     )
-    p.add_argument("--schedule", required=True, metavar="FILE", help="schedule JSON (aether-schedule/1)")
+    add_schedule_options(p)
     add_common(p)
     p.add_argument("--hours", type=positive_float, help="horizon [h] (default: the schedule's)")
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
@@ -60,9 +66,7 @@ def main(argv=None):
     from .validation import validate_schedule
 
     truth = scenario.weather.truth(args.truth_seed)
-    from .schedule import read_schedule_document
-
-    doc = read_schedule_document(args.schedule)
+    doc = schedule_document(args)
     replanner = None
     if make_replanner(scenario, schedule, args, doc) is not None:  # each model replans on its own state
 
@@ -74,11 +78,12 @@ def main(argv=None):
     )
     metrics = {
         "scenario": scenario.name,
-        "schedule": str(args.schedule),
+        "schedule": flown_label(args),
         "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed},
         **({"replanning": replanning_report(v.flight.plans, args)} if replanner else {}),
         "kinematic": v.kinematic_metrics,
         "fdm": {**v.metrics, **v.fdm_metrics},
+        "rule": rule_report(scenario, v.kinematic_metrics, wind=truth, hours=v.flight.flown_h),
     }
     with OutputDir(out_dir, expected) as out:
         out.write("compare.json", json_text(v.report))
@@ -90,11 +95,12 @@ def main(argv=None):
         written = out.commit()
     if not args.quiet:
         print(
-            f"Aether validation: {args.schedule} on {scenario.name}, {v.flight.flown_h:.2f} of "
+            f"Aether validation: {flown_label(args)} on {scenario.name}, {v.flight.flown_h:.2f} of "
             f"{v.flight.planned_h:g} h "
             f"({v.flight.wall_s:.1f} s of 6-DoF at {v.flight.real_time_factor:.0f}x real time)"
         )
         print("\n".join(verdict_table(v.report["verdict"])))
+        print(rule_line(metrics["rule"]))
         print(f"wrote {written}/")
     if v.flight.lost:
         return EXIT_LOST

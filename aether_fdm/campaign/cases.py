@@ -35,6 +35,7 @@ import resource
 import socket
 import threading
 import time
+from dataclasses import dataclass
 
 from .. import __version__
 from .._cache import source_digest
@@ -55,6 +56,7 @@ _ONE_AT_A_TIME = threading.Lock()
 # share the plan before take-off instead of making it again (it is the same, bit for bit).
 PLAN_CACHE_SIZE = 8
 _PLANS = {}
+RULES = ("orbit", "gravity")  # the operator's rules (control.CONTROLLERS), flown without a planner
 
 
 def build_scenario(case):
@@ -165,10 +167,26 @@ def error_text(exc):
     return text if len(text) <= ERROR_CHARS else text[: ERROR_CHARS - 3] + "..."
 
 
+@dataclass(frozen=True)
+class RulePlan:
+    """An operator's rule (``control.rule_schedule``) where a case wants a PlanResult."""
+
+    schedule: object
+    fun: float
+
+
 def plan(scenario, controller, seed, settings):
-    """The PlanResult flown (fixed) or started from (replanning)."""
+    """The PlanResult flown (fixed) or started from (replanning); the operator's rules
+    (orbit, gravity) as a RulePlan with their cost on the central forecast."""
     from ..planner import optimize_schedule
 
+    if controller in RULES:
+        from ..control import rule_schedule
+        from ..kinematics import simulate_schedule
+        from ..metrics import compute_metrics
+
+        schedule = rule_schedule(scenario, controller)
+        return RulePlan(schedule, compute_metrics(scenario, simulate_schedule(scenario, schedule))["cost"])
     if controller == "robust":
         return optimize_schedule(scenario, seed=seed, members=settings["robust_members"], risk=settings["robust_risk"])
     return optimize_schedule(scenario, seed=seed, members=1)
@@ -178,7 +196,11 @@ def plan_key(case):
     """What a case's plan before take-off depends on: everything but the truth, the model and
     the flight's settings (replanning starts from the nominal plan)."""
     axes, s = dict(case["axes"]), case["settings"]
-    robust = axes.pop("controller") == "robust"
+    controller = axes.pop("controller")
+    robust = controller == "robust"
+    if controller in RULES:  # a rule is its own plan: no seed, no optimiser
+        axes["rule"] = controller
+        del axes["seed"]
     del axes["truth_seed"], axes["model"]
     keep = ["hours", "periodic", "stall_aware", "error_model"] + (["robust_members", "robust_risk"] if robust else [])
     ident = {
@@ -228,6 +250,9 @@ def judge(scenario, metrics, lost=False):
     periodic = bool(scenario.cost.periodic)
     dawn = m["min_soc_pct"] - floor_pct
     end = m["final_soc_pct"] - initial_pct
+    if scenario.optimizer.plan == "energy":  # height is energy too: the day repeats on its total energy
+        gained_kwh = m["final_total_energy_kwh"] - m["initial_total_energy_kwh"]
+        end = 100.0 * gained_kwh / (scenario.battery.capacity_wh / 1e3)
     shortfall = max(0.0, -(end + REPEAT_TOLERANCE_PP)) if periodic else 0.0
     margin = dawn if shortfall == 0.0 else min(dawn, -shortfall)
     from ..evaluation import survived
@@ -262,7 +287,7 @@ def judge(scenario, metrics, lost=False):
 METRIC_COLUMNS = (
     "time_in_station_pct", "avg_distance_km", "max_distance_km", "min_soc_pct", "final_soc_pct",
     "battery_ok", "station_ok", "altitude_ok", "stall_time_pct", "solar_energy_kwh", "consumed_energy_kwh",
-    "unserved_energy_kwh",
+    "unserved_energy_kwh", "initial_total_energy_kwh", "final_total_energy_kwh",
 )  # fmt: skip
 
 

@@ -14,7 +14,7 @@ A spec (format ``aether-campaign/1``)::
     seed         = [0, 1]                # the optimiser's seed (default: 0)
     wind_seed    = { range = [0, 10] }   # generative weather situations 0..9 (default: the scenario's own wind)
     truth_seed   = 0                     # the truth flown in (default: 0)
-    controller   = ["nominal", "robust", "replanning"]   # (default: nominal)
+    controller   = ["nominal", "robust", "replanning", "orbit", "gravity"]   # (default: nominal)
     model        = ["kinematic", "6dof"]                 # (default: kinematic)
     aircraft.cd0 = [0.015, 0.018, 0.020]                 # any scenario parameter by its dotted name
     battery.usable_fraction = { values = [80, 90], unit = "%" }
@@ -55,7 +55,8 @@ FORMAT = "aether-campaign/1"
 # release is judged on the same ones. Case i is generative weather situation i flown in its
 # truth 0 (truths are keyed by situation, so no two cases share an error draw).
 SUITES = {"tiny": 10, "small": 100, "big": 1000}
-CONTROLLERS = ("nominal", "robust", "replanning")  # fixed plan on the central forecast, fixed robust plan, replanned
+# fixed plan on the central forecast, fixed robust plan, replanned; the operator's rules (control.CONTROLLERS)
+CONTROLLERS = ("nominal", "robust", "replanning", "orbit", "gravity")
 MODELS = ("kinematic", "6dof")
 DESIGNS = ("product", "one-at-a-time")
 MAX_CASES = 100_000
