@@ -27,7 +27,7 @@ def plan(tmp_path_factory):
 def test_a_signal_during_the_flight_writes_what_was_flown(plan, tmp_path, sig, status):
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     listener.bind(("127.0.0.1", 0))
-    listener.settimeout(60.0)
+    listener.settimeout(600.0)  # a hang guard only: a first run compiles the kernels before it flies
     port = listener.getsockname()[1]
     out = tmp_path / "fly"
     proc = subprocess.Popen(
