@@ -45,7 +45,7 @@ from .trajectory import S_ALTITUDE_FINAL
 from .winds.fields import WindSet
 
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range
-RATIO_MAX = 1.5  # energy plans: the largest toward-sun airspeed ratio searched [-]
+RATIO_MAX = 2.5  # energy plans: the largest toward-sun airspeed ratio searched (capped by the airspeed bound) [-]
 RACETRACK_RATIO_MIN = 0.01  # energy plans: a segment whose ratio is at most 1.01 flies the operator's orbit
 TURN_RADIUS_MARGIN = 1.2  # energy plans: the racetrack's ends turn at most 1 / 1.2 of the bank limit at the floor
 

@@ -92,76 +92,93 @@ OPTIONAL = {
                                 "sigma_saturation", "correlation_time", "correlation_height", "correlation_length")),
 }  # fmt: skip
 
-# section -> key -> (kind, unit the model uses). Kind is a dimension from UNITS or one of the above.
+# section -> key -> (kind, unit the model uses, lowest, highest): kind is a dimension from
+# UNITS or one of the above; a number must lie in [lowest, highest] in that unit (the one place
+# every scenario number's physical range is checked; rules that tie keys together are in
+# Scenario.validate and load_scenario). A range says what can be physical, not what is typical.
+DEG = math.pi / 180
 SCHEMA = {
     "": {"name": (TEXT, None), "description": (TEXT, None), "base": (TEXT, None)},
     "aircraft": {
-        "mass": ("mass", "kg"), "wing_area": ("area", "m2"), "aspect_ratio": (NUMBER, None),
-        "oswald_efficiency": (NUMBER, None), "cd0": (NUMBER, None), "cl_max": (NUMBER, None),
-        "prop_efficiency": ("fraction", "1"), "avionics_power": ("power", "W"),
-        "cl0": (NUMBER, None), "lift_slope": ("lift_slope", "1/rad"), "propeller_radius": ("length", "m"),
+        "mass": ("mass", "kg", 0.1, 10_000), "wing_area": ("area", "m2", 0.05, 2_000),
+        "aspect_ratio": (NUMBER, None, 1, 100), "oswald_efficiency": (NUMBER, None, 0.1, 1),
+        "cd0": (NUMBER, None, 1e-4, 0.5), "cl_max": (NUMBER, None, 0.1, 5),
+        "prop_efficiency": ("fraction", "1", 0.05, 1), "avionics_power": ("power", "W", 0, 100_000),
+        "cl0": (NUMBER, None, -1, 3), "lift_slope": ("lift_slope", "1/rad", 0.5, 10),
+        "propeller_radius": ("length", "m", 0, 20),
     },
     "battery": {
-        "capacity": ("energy", "Wh"), "cell_mass": ("mass", "kg"), "specific_energy": ("specific_energy", "Wh/kg"),
-        "initial_soc": ("fraction", "1"), "min_soc": ("fraction", "1"),
-        "charge_efficiency": ("fraction", "1"), "discharge_efficiency": ("fraction", "1"),
-        "chemistry": (TEXT, None), "cells_series": (INTEGER, None), "cell_capacity": ("charge", "Ah"),
-        "cell_resistance": ("resistance", "ohm"), "usable_fraction": ("fraction", "1"),
+        "capacity": ("energy", "Wh", 1, 1e7), "cell_mass": ("mass", "kg", 0.001, 10_000),
+        "specific_energy": ("specific_energy", "Wh/kg", 1, 2_000),
+        "initial_soc": ("fraction", "1", 0, 1), "min_soc": ("fraction", "1", 0, 0.99),
+        "charge_efficiency": ("fraction", "1", 0.05, 1), "discharge_efficiency": ("fraction", "1", 0.05, 1),
+        "chemistry": (TEXT, None), "cells_series": (INTEGER, None, 1, 1000),
+        "cell_capacity": ("charge", "Ah", 0.01, 1000), "cell_resistance": ("resistance", "ohm", 0, 1),
+        "usable_fraction": ("fraction", "1", 0.3, 1),
     },
     "solar": {
-        "model": (TEXT, None), "panel_area": ("area", "m2"), "panel_efficiency": ("fraction", "1"),
-        "irradiance": ("irradiance", "W/m2"), "sunrise": ("time", "h"), "sunset": ("time", "h"),
-        "day_of_year": (NUMBER, None), "tilting": (BOOL, None),
+        "model": (TEXT, None), "panel_area": ("area", "m2", 0, 2_000), "panel_efficiency": ("fraction", "1", 0, 1),
+        "irradiance": ("irradiance", "W/m2", 0, 2_000), "sunrise": ("time", "h", 0, 24), "sunset": ("time", "h", 0, 24),
+        "day_of_year": (NUMBER, None, 1, 366.999), "tilting": (BOOL, None),
     },
     "wind": {
-        "kind": (TEXT, None), "model": (TEXT, None), "path": (TEXT, None), "wind_seed": (INTEGER, None),
-        "base": ("speed", "m/s"), "amplitude": ("speed", "m/s"),
-        "phase": ("time", "h"), "period": ("time", "h"), "shear": ("shear", "1/s"),
-        "reference_altitude": ("length", "m"), "direction": ("angle", "rad"),
+        "kind": (TEXT, None), "model": (TEXT, None), "path": (TEXT, None),
+        "wind_seed": (INTEGER, None, 0, 2**32 - 1),
+        "base": ("speed", "m/s", -200, 200), "amplitude": ("speed", "m/s", 0, 200),
+        "phase": ("time", "h", -1e4, 1e4), "period": ("time", "h", 0.01, 1e4), "shear": ("shear", "1/s", -0.1, 0.1),
+        "reference_altitude": ("length", "m", -1_000, 86_000), "direction": ("angle", "rad", -2 * math.pi, 4 * math.pi),
     },
     "mass": {
-        "structure": ("mass", "kg"), "solar_panels": ("mass", "kg"), "battery": ("mass", "kg"),
-        "propulsion": ("mass", "kg"), "avionics_payload": ("mass", "kg"), "other": ("mass", "kg"),
+        "structure": ("mass", "kg", 0, 10_000), "solar_panels": ("mass", "kg", 0, 10_000),
+        "battery": ("mass", "kg", 0, 10_000), "propulsion": ("mass", "kg", 0, 10_000),
+        "avionics_payload": ("mass", "kg", 0, 10_000), "other": ("mass", "kg", 0, 10_000),
     },
     "station": {
-        "radius": ("length", "m"), "altitude_min": ("length", "m"), "altitude_max": ("length", "m"),
-        "initial_altitude": ("length", "m"), "target_altitude": ("length", "m"),
-        "latitude": ("angle", "deg"), "longitude": ("angle", "deg"), "orbit_radius": ("length", "m"),
+        "radius": ("length", "m", 10, 1e7), "altitude_min": ("length", "m", 0, 86_000),
+        "altitude_max": ("length", "m", 0, 86_000), "initial_altitude": ("length", "m", 0, 86_000),
+        "target_altitude": ("length", "m", 0, 86_000), "latitude": ("angle", "deg", -89.999, 89.999),
+        "longitude": ("angle", "deg", -180, 360), "orbit_radius": ("length", "m", 1, 1e7),
     },
     "bounds": {
-        "airspeed_min": ("speed", "m/s"), "airspeed_max": ("speed", "m/s"),
-        "pitch_min": ("angle", "rad"), "pitch_max": ("angle", "rad"), "stall_aware": (BOOL, None),
+        "airspeed_min": ("speed", "m/s", 0.1, 300), "airspeed_max": ("speed", "m/s", 0.1, 300),
+        "pitch_min": ("angle", "rad", -89 * DEG, 89 * DEG), "pitch_max": ("angle", "rad", -89 * DEG, 89 * DEG),
+        "stall_aware": (BOOL, None),
     },
     "guidance": {
-        "enabled": (BOOL, None), "alpha_start": ("length", "m"), "alpha_full": ("length", "m"),
-        "kp": ("gain", "rad/m"), "beta_start": ("length", "m"), "beta_full": ("length", "m"),
-        "turn_hysteresis": ("angle", "rad"),
+        "enabled": (BOOL, None), "alpha_start": ("length", "m", 0, 1e7), "alpha_full": ("length", "m", 0, 1e7),
+        "kp": ("gain", "rad/m", 0, 1), "beta_start": ("length", "m", 0, 1e5), "beta_full": ("length", "m", 0, 1e5),
+        "turn_hysteresis": ("angle", "rad", 0, 90 * DEG),
     },
     "mission": {
-        "start_utc": (TEXT, None), "start_time": ("time", "h"), "duration": ("time", "h"), "segments": (INTEGER, None),
-        "time_step": ("time", "s"),
+        "start_utc": (TEXT, None), "start_time": ("time", "h", -1e4, 1e4), "duration": ("time", "h", 1 / 60, 744),
+        "segments": (INTEGER, None, 1, 1000), "time_step": ("time", "s", 1, 3600),
     },
     "forecast": {
-        "error_model": (TEXT, None), "sigma_issue": ("speed", "m/s"), "sigma_reference": ("speed", "m/s"),
-        "reference_lead": ("time", "s"), "sigma_saturation": ("speed", "m/s"), "correlation_time": ("time", "s"),
-        "correlation_height": ("length", "m"), "correlation_length": ("length", "m"),
+        "error_model": (TEXT, None), "sigma_issue": ("speed", "m/s", 0, 100),
+        "sigma_reference": ("speed", "m/s", 0, 100), "reference_lead": ("time", "s", 1, 1e7),
+        "sigma_saturation": ("speed", "m/s", 0, 100), "correlation_time": ("time", "s", 1, 1e8),
+        "correlation_height": ("length", "m", 1, 1e6), "correlation_length": ("length", "m", 1, 1e8),
     },
     "cost": {
-        "lambda_soc": (NUMBER, None), "lambda_dist": (NUMBER, None), "lambda_avg": (NUMBER, None),
-        "avg_limit": ("length", "m"), "lambda_alt": (NUMBER, None), "lambda_count": (NUMBER, None),
-        "stall_penalty": (BOOL, None), "lambda_stall": (NUMBER, None),
-        "periodic": (BOOL, None), "lambda_periodic": (NUMBER, None),
+        "lambda_soc": (NUMBER, None, 0, 1e15), "lambda_dist": (NUMBER, None, 0, 1e15),
+        "lambda_avg": (NUMBER, None, 0, 1e15), "avg_limit": ("length", "m", 0, 1e7),
+        "lambda_alt": (NUMBER, None, 0, 1e15), "lambda_count": (NUMBER, None, 0, 1e15),
+        "stall_penalty": (BOOL, None), "lambda_stall": (NUMBER, None, 0, 1e15),
+        "periodic": (BOOL, None), "lambda_periodic": (NUMBER, None, 0, 1e15),
     },
     "fdm": {
-        "aircraft": (TEXT, None), "rate": ("frequency", "Hz"), "guidance_rate": ("frequency", "Hz"),
-        "stall_margin": (NUMBER, None), "bank_limit": ("angle", "rad"), "wind_ramp": ("time", "s"),
-        "motor_efficiency": ("fraction", "1"), "lost_altitude": ("length", "m"),
+        "aircraft": (TEXT, None), "rate": ("frequency", "Hz", 10, 1000),
+        "guidance_rate": ("frequency", "Hz", 0.01, 1000),
+        "stall_margin": (NUMBER, None, 1, 2), "bank_limit": ("angle", "rad", 1 * DEG, 60 * DEG),
+        "wind_ramp": ("time", "s", 1, 3600), "motor_efficiency": ("fraction", "1", 0.05, 1),
+        "lost_altitude": ("length", "m", 0, 86_000),
     },
     "optimizer": {
-        "particles": (INTEGER, None), "iterations": (INTEGER, None), "inertia": (NUMBER, None),
-        "cognitive": (NUMBER, None), "social": (NUMBER, None), "velocity_clamp": ("fraction", "1"),
-        "guided_fraction": ("fraction", "1"), "guided_spread": ("fraction", "1"),
-        "refine_rounds": (INTEGER, None), "replan_iterations": (INTEGER, None), "replan_refine_rounds": (INTEGER, None),
+        "particles": (INTEGER, None, 2, 100_000), "iterations": (INTEGER, None, 0, 1_000_000),
+        "inertia": (NUMBER, None, 0, 2), "cognitive": (NUMBER, None, 0, 10), "social": (NUMBER, None, 0, 10),
+        "velocity_clamp": ("fraction", "1", 0.001, 1), "guided_fraction": ("fraction", "1", 0, 1),
+        "guided_spread": ("fraction", "1", 0, 1), "refine_rounds": (INTEGER, None, 0, 100_000),
+        "replan_iterations": (INTEGER, None, 0, 100_000), "replan_refine_rounds": (INTEGER, None, 0, 100_000),
         "plan": (TEXT, None),
     },
 }  # fmt: skip
@@ -503,7 +520,40 @@ def _read_toml(name_or_path, referrer=None):
         raise parse_error(label, "TOML", exc) from None
 
 
-def _convert(label, key, kind, unit, raw):
+def _convert(label, key, entry, raw):
+    """The value of entry ``key`` (its SCHEMA entry: kind, unit, range) as the model uses it;
+    InputError naming the file, the key, the value and the range when it lies outside it."""
+    kind, unit = entry[:2]
+    value = _converted(label, key, kind, unit, raw)
+    if len(entry) == 4 and not entry[2] <= value <= entry[3]:
+        raise InputError(f"{label}: {key}: {_in_file_unit(value, kind, unit, raw)} is outside {_range(entry, raw)}")
+    return value
+
+
+def _file_unit(kind, unit, raw):
+    """The unit the file wrote a value in (the model's when it wrote a plain number)."""
+    given = raw.get("unit") if isinstance(raw, dict) else None
+    return given if given in UNITS and UNITS[given][0] == kind else unit
+
+
+def _in_file_unit(value, kind, unit, raw):
+    """``value`` (in the model's ``unit``) as the file wrote it: number and unit."""
+    if unit is None:
+        return f"{value:g}"
+    given = _file_unit(kind, unit, raw)
+    return f"{value * UNITS[unit][1] / UNITS[given][1]:g} {given}"
+
+
+def _range(entry, raw):
+    kind, unit, lo, hi = entry
+    if unit is None:
+        return f"[{lo:g}, {hi:g}]"
+    given = _file_unit(kind, unit, raw)
+    scale = UNITS[unit][1] / UNITS[given][1]
+    return f"[{lo * scale:g}, {hi * scale:g}] {given}"
+
+
+def _converted(label, key, kind, unit, raw):
     where = f"{label}: {key}"
     if kind == TEXT:
         if not isinstance(raw, str):
@@ -811,13 +861,13 @@ def load_scenario(name_or_path="seed", overrides=None):
         tables.setdefault(section, {})[key] = raw
     values = {}
     for section, keys in SCHEMA.items():
-        for key, (kind, unit) in keys.items():
+        for key, entry in keys.items():
             where = f"{section}.{key}" if section else key
             if key not in tables.get(section, {}):
                 if where in OPTIONAL:
                     continue
                 raise InputError(f"{label}: {where}: missing")
-            values[where] = _convert(label, where, kind, unit, tables[section][key])
+            values[where] = _convert(label, where, entry, tables[section][key])
     v = values.get
     capacity_wh = _battery_capacity(label, values)
     mass_budget = _mass_budget(label, values)

@@ -599,3 +599,46 @@ def test_a_folder_named_like_an_output_is_never_replaced(tmp_path, capsys, sched
         status, _, err = simulate_into(out, schedule_file, capsys, *extra)
         assert_one_line_error(status, err, f"{out}: would overwrite metrics.json, which is not a file of an Aether run")
     assert entries(out) == ["metrics.json"] and (out / "metrics.json" / "mine.txt").read_text() == "mine"
+
+
+# ---------------------------------------------------------------------------- physical ranges
+
+
+@pytest.mark.parametrize(
+    "section, line, message",
+    [
+        ("aircraft", 'wing_area = { value = 0.0, unit = "m2" }', "aircraft.wing_area: 0 m2 is outside [0.05, 2000] m2"),
+        ("aircraft", 'mass = { value = 1e30, unit = "kg" }', "aircraft.mass: 1e+30 kg is outside [0.1, 10000] kg"),
+        ("aircraft", 'wing_area = { value = 1e-12, unit = "m2" }', "aircraft.wing_area: 1e-12 m2 is outside"),
+        ("wind", 'base = { value = -1e6, unit = "m/s" }', "wind.base: -1e+06 m/s is outside [-200, 200] m/s"),
+        ("aircraft", "aspect_ratio = 0.0", "aircraft.aspect_ratio: 0 is outside [1, 100]"),
+        ("aircraft", "oswald_efficiency = 3.0", "aircraft.oswald_efficiency: 3 is outside [0.1, 1]"),
+        ("aircraft", 'prop_efficiency = { value = 0.0, unit = "%" }', "aircraft.prop_efficiency: 0 % is outside"),
+        ("battery", 'specific_energy = { value = 1e9, unit = "Wh/kg" }', "battery.specific_energy: 1e+09 Wh/kg"),
+        ("battery", 'cell_mass = { value = 0.0, unit = "kg" }', "battery.cell_mass: 0 kg is outside"),
+        ("station", 'radius = { value = 1e12, unit = "km" }', "station.radius: 1e+12 km is outside [0.01, 10000] km"),
+        ("fdm", 'rate = { value = 1e9, unit = "Hz" }', "fdm.rate: 1e+09 Hz is outside [10, 1000] Hz"),
+    ],
+)
+def test_a_scenario_number_outside_its_physical_range_is_one_line_and_nothing_runs(tmp_path, section, line, message):
+    path = tmp_path / "hostile.toml"
+    path.write_text(f'base = "zephyr-class"\nname = "hostile"\n[{section}]\n{line}\n')
+    with pytest.raises(InputError) as err:
+        load_scenario(path)
+    assert str(err.value) == f"{path}: {message}" or str(err.value).startswith(f"{path}: {message}")
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.simulate", "--controller", "orbit", "--scenario", str(path),
+                        "--out", str(out)], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and message in r.stderr and not out.exists()
+
+
+def test_every_scenario_number_has_a_physical_range():
+    from aether_fdm.scenario import BOOL, SCHEMA, TEXT
+
+    for section, keys in SCHEMA.items():
+        for key, entry in keys.items():
+            if entry[0] in (TEXT, BOOL):
+                continue
+            assert len(entry) == 4 and entry[2] <= entry[3], f"{section}.{key}"
+    for name in shipped_scenarios():  # every shipped scenario lies inside them
+        load_scenario(name)
