@@ -172,17 +172,19 @@ def verdict(report):
                 "ok": bool(abs(diff) <= limit),
             }
         )
+    cut = report.get("interrupted")
     rows.append(
         {
             "check": "flown to the end",
             "kinematic": True,
-            "fdm": not report["lost"],
+            "fdm": not report["lost"] and not cut,
             "difference": None,
             "limit": "not lost",
             "ok": not report["lost"],
+            "cut_short": cut and f"{report['compared_h']:.2f} h ({cut})",
         }
     )
-    return {"flyable": all(r["ok"] for r in rows), "checks": rows}
+    return {"flyable": all(r["ok"] for r in rows) and not cut, "checks": rows, "cut_short": bool(cut)}
 
 
 def verdict_table(result):
@@ -190,8 +192,9 @@ def verdict_table(result):
     lines = [f"{'check':<18s} {'kinematic':>10s} {'6-DoF':>10s} {'difference':>11s} {'limit':>9s}  verdict"]
     for r in result["checks"]:
         if r["difference"] is None:
+            flown = "yes" if r["fdm"] else ("cut short" if r.get("cut_short") and r["ok"] else "LOST")
             lines.append(
-                f"{r['check']:<18s} {'yes':>10s} {('yes' if r['fdm'] else 'LOST'):>10s} {'':>11s} {r['limit']:>9s}  "
+                f"{r['check']:<18s} {'yes':>10s} {flown:>10s} {'':>11s} {r['limit']:>9s}  "
                 f"{'PASS' if r['ok'] else 'FAIL'}"
             )
         else:
@@ -200,5 +203,9 @@ def verdict_table(result):
                 f"{r['check']:<18s} {r['kinematic']:>10.2f} {r['fdm']:>10.2f} {r['difference']:>+9.2f} {unit:<2s}"
                 f"{r['limit']:>9s}  {'PASS' if r['ok'] else 'FAIL'}"
             )
-    lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
+    if result.get("cut_short"):
+        cut = next(r["cut_short"] for r in result["checks"] if r.get("cut_short"))
+        lines.append(f"cut short by a signal after {cut}: both models compared over the span flown; no verdict")
+    else:
+        lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
     return lines

@@ -214,6 +214,12 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
             bar.close()
     flight, metrics, extra, report, series = v.flight, v.metrics, v.fdm_metrics, v.report, v.series
     traj = flight.trajectory
+
+    def planned_over(flight):
+        """The plan on its forecast over what was flown (all of it unless a signal cut it short)."""
+        if not flight.interrupted:
+            return planned
+        return simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=flight.flown_h)
     out_metrics = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
@@ -227,7 +233,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         "interrupted_by": flight.interrupted or None,
         "mavlink": telemetry.report(),
         **({"replanning": replanning_report(made[0].records, args)} if replanner else {}),
-        "expected": expectation(compute_metrics(scenario, planned), v.kinematic_metrics, metrics),
+        "expected": expectation(compute_metrics(scenario, planned_over(flight)), v.kinematic_metrics, metrics),
         "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h),
     }
 

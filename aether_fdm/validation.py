@@ -42,7 +42,8 @@ def validate_schedule(
     the planner did not see). ``kinematic`` is the replay when the caller has it already;
     ``finish(flight)`` runs right after the 6-DoF flight (telemetry closes its log there).
     ``replanner()`` makes a fresh Replanner (``control``): each model then replans on its own
-    flown state, and the two replanned flights are compared."""
+    flown state, and the two replanned flights are compared. A flight a signal cut short is
+    compared with the kinematic replay of the span it flew, and the report says so."""
     if replanner is None:
         commands = ScheduleCommands(schedule)
     else:
@@ -64,15 +65,17 @@ def validate_schedule(
         finish(flight)
     traj = flight.trajectory
     metrics = compute_metrics(scenario, traj)
+    # an interrupted flight is judged on what it flew: the replay over the same span
+    span_h = flight.flown_h if flight.interrupted else flight.planned_h
+    if flight.interrupted:
+        kinematic = None
     if kinematic is None and replanner is not None:
-        kinematic = fly_replanned(
-            scenario, replanner(), wind=wind, hours=flight.planned_h, closed_loop=traj.closed_loop
-        )
+        kinematic = fly_replanned(scenario, replanner(), wind=wind, hours=span_h, closed_loop=traj.closed_loop)
     elif kinematic is None:
-        kinematic = simulate_schedule(
-            scenario, schedule, closed_loop=traj.closed_loop, hours=flight.planned_h, wind=wind
-        )
+        kinematic = simulate_schedule(scenario, schedule, closed_loop=traj.closed_loop, hours=span_h, wind=wind)
     kin_metrics = compute_metrics(scenario, kinematic)
     report, series = compare_flights(scenario, kinematic, flight, kin_metrics, metrics)
+    report["interrupted"] = flight.interrupted or None
+    report["compared_h"] = span_h
     report["verdict"] = verdict(report)
     return Validation(flight, metrics, fdm_metrics(scenario, flight), kinematic, kin_metrics, report, series)

@@ -50,3 +50,8 @@ def test_a_signal_during_the_flight_writes_what_was_flown(plan, tmp_path, sig, s
     assert 0 < metrics["flown_h"] < metrics["planned_h"]
     assert (out / "trajectory.csv").exists() and (out / "flight.tlog").stat().st_size > 0
     assert "interrupted" in err and "Traceback" not in err
+    # judged on what it flew: the kinematic replay over the same span, and no verdict
+    report = json.loads((out / "compare.json").read_text())
+    assert report["interrupted"] == sig.name and report["compared_h"] == pytest.approx(metrics["flown_h"])
+    assert report["horizon_h"] == pytest.approx(metrics["flown_h"], abs=1 / 60)  # not the planned 24 h
+    assert report["verdict"]["cut_short"] and not report["verdict"]["flyable"]
