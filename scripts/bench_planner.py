@@ -12,9 +12,14 @@ Prints, in one run:
       members) against the single-member kernel, a gridded wind against the analytic one,
       and the default robust optimisation (48 x 16, cvar:0.9) beside the nominal one;
   (f) replanning: one replanning step (warm start, 24 h horizon at 1-minute steps, the
-      default swarm and the replanning budget) on the seed and zephyr-class scenarios.
+      default swarm and the replanning budget) on the seed and zephyr-class scenarios;
+  (g) patterns: the kernel's throughput per trajectory-step flying orbits and sun-aligned
+      racetracks against the document's schedules on the same scenario (the format-1 path is
+      the release's kernel), and, with --baseline DIR (a checkout of the release, e.g. `git
+      worktree add /tmp/release 49eca01`), the default zephyr-class optimize command of this
+      checkout against the release's, interleaved, wall and CPU time.
 Needs the bench extra: pip install ".[bench]".
-Usage: python scripts/bench_planner.py [--quick] [--only a,b,c,d,e,f]
+Usage: python scripts/bench_planner.py [--quick] [--only a,b,c,d,e,f,g] [--baseline DIR]
 """
 
 import argparse
@@ -309,10 +314,69 @@ def bench_replanning(repeats):
         )
 
 
+def bench_patterns(repeats, baseline=None):
+    """(g): pattern rows against format-1 rows in the kernel; the zephyr-class command against a release's."""
+    from aether_fdm import guidance as gd
+    from aether_fdm.planner import energy_box, energy_rows
+
+    sc = load_scenario("zephyr-class")
+    rng = np.random.default_rng(0)
+    n_p, n_seg = 64, 24
+    steps = n_p * kin.step_count(24.0, sc.mission.time_step_s)
+    document = np.stack([rng.uniform(22, 30, (n_p, n_seg)), rng.uniform(0, 2 * np.pi, (n_p, n_seg)),
+                         rng.uniform(-0.05, 0.05, (n_p, n_seg))], axis=-1)  # fmt: skip
+    lower, upper, _ = energy_box(sc, n_seg)
+    x = lower + rng.random((n_p, lower.size)) * (upper - lower)
+    x[:, 3::4] = 0.0  # targets, not the gravity rule
+    x[:, 2::4] = 1.0  # ratio 1: the operator's orbit
+    orbits = energy_rows(sc, x)
+    x[:, 2::4] = rng.uniform(1.1, 1.6, (n_p, n_seg))
+    racetracks = energy_rows(sc, x)
+    gravity = orbits.copy()
+    gravity[..., gd.K_ALTITUDE] = gd.GRAVITY
+    print(f"(g) patterns: zephyr-class, 64 trajectories x 1440 one-minute steps, median of {repeats}, all threads")
+    rates = {}
+    for name, c in (("document's schedules (format 1)", document), ("3 km orbits, random targets", orbits),
+                    ("sun-aligned racetracks", racetracks), ("orbits, the gravity rule", gravity)):  # fmt: skip
+        kin.fly_swarm(sc, c, 1.0)
+        rates[name] = steps / median_time(lambda c=c: kin.fly_swarm(sc, c, 1.0), repeats)
+    base = rates["document's schedules (format 1)"]
+    for name, rate in rates.items():
+        print(f"    {name:<34s} {rate / 1e6:6.2f} M trajectory-steps/s  ({rate / base:.2f}x format 1)")
+    if baseline is None:
+        return
+    import os
+    import resource
+
+    def command(env_path):
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [sys.executable, "-m", "aether_fdm.optimize", "--scenario", "zephyr-class", "--quiet", "--out", tmp]
+            env = {**os.environ, "PYTHONPATH": env_path} if env_path else None
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True, env=env, cwd=env_path or None)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            return time.perf_counter() - t, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+
+    command(None), command(baseline)  # warm both caches
+    this, release = [], []
+    for _ in range(repeats):
+        this.append(command(None))
+        release.append(command(baseline))
+    med = lambda v, i: statistics.median(x[i] for x in v)  # noqa: E731
+    print(
+        f"    optimize --scenario zephyr-class (figures included), median of {repeats} interleaved: this "
+        f"{med(this, 0):.2f} s wall / {med(this, 1):.2f} s CPU, release {med(release, 0):.2f} s / "
+        f"{med(release, 1):.2f} s: ratio {med(this, 0) / med(release, 0):.2f}x wall, "
+        f"{med(this, 1) / med(release, 1):.2f}x CPU"
+    )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="fewer repeats and seeds (a smoke run)")
-    ap.add_argument("--only", default="a,b,c,d,e,f", help="the sections to run, e.g. e,f")
+    ap.add_argument("--only", default="a,b,c,d,e,f,g", help="the sections to run, e.g. e,f")
+    ap.add_argument("--baseline", help="a checkout of the release to compare the zephyr-class command with (g)")
     args = ap.parse_args()
     only = set(args.only.split(","))
     scenario = load_scenario("seed")
@@ -331,6 +395,8 @@ def main():
         bench_weather(5 if args.quick else 15, range(1) if args.quick else range(3))
     if "f" in only:
         bench_replanning(3 if args.quick else 7)
+    if "g" in only:
+        bench_patterns(3 if args.quick else 9, args.baseline)
     print(f"machine probe at the end: {machine_probe()}")
 
 
