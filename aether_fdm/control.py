@@ -271,8 +271,8 @@ class Replanner:
         if t_h + horizon_h < self.mission_end_h - 1e-9:
             terminal = Terminal(self._reference_soc(t_h + horizon_h), sc.cost.lambda_periodic)
         weather = sc.weather
-        central = weather.forecast_issued(t_h, self.truth_seed)
-        wind = central if self.members <= 1 else weather.ensemble(self.members, t_h, self.truth_seed)
+        central = weather.forecast_issued(t_h, self.truth_seed, horizon_h)  # over the horizon only
+        wind = central if self.members <= 1 else weather.ensemble(self.members, t_h, self.truth_seed, horizon_h)
         index = len(self.records)
         wall = time.perf_counter()
         try:

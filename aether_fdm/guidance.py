@@ -255,6 +255,17 @@ def bank_limited_turn(params, airspeed_mps, heading_rate_rad_s):
 
 
 @njit(cache=True, inline="always")
+def racetrack_axis(row, sun_n, sun_e):
+    """Unit direction (north, east) of a racetrack's legs: K_HEADING as a compass direction,
+    or with K_SUN_AXIS turned from the sun's azimuth (``sun_n, sun_e``: its horizontal
+    direction, zero at night: then the compass direction)."""
+    axis = row[K_HEADING]
+    if row[K_SUN_AXIS] != 0.0 and (sun_n != 0.0 or sun_e != 0.0):
+        axis += math.atan2(sun_e, sun_n)
+    return math.cos(axis), math.sin(axis)
+
+
+@njit(cache=True, inline="always")
 def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun_e, interval_s):
     """Lateral command of a format-2 segment ``row`` (columns K_...): the unit air heading
     (h_n, h_e), the airspeed [m/s] and the turn rate [rad/s] (within the bank limit).
@@ -277,10 +288,8 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
         return math.cos(heading), math.sin(heading), v_cmd, 0.0
     axis_n, axis_e, half = 1.0, 0.0, 0.0  # a circle has no axis
     if kind == RACETRACK:
-        axis = row[K_HEADING]
-        if row[K_SUN_AXIS] != 0.0 and (sun_n != 0.0 or sun_e != 0.0):
-            axis += math.atan2(sun_e, sun_n)
-        axis_n, axis_e, half = math.cos(axis), math.sin(axis), row[K_HALF_LENGTH]
+        axis_n, axis_e = racetrack_axis(row, sun_n, sun_e)
+        half = row[K_HALF_LENGTH]
     lookahead = max(params.lookahead_m, v_cmd * interval_s)
     d_n, d_e, rate, _ = path_course(kind, row[K_CENTER_N], row[K_CENTER_E], axis_n, axis_e, half, row[K_RADIUS],
                                     row[K_TURN], lookahead, x_m, y_m)  # fmt: skip

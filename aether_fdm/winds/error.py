@@ -94,9 +94,18 @@ def _lattice(nodes, scale):
     return np.linspace(lo, hi, n) if hi > lo else np.array([lo, lo + 0.5 * scale])
 
 
-def unit_field(grid_axes, model, rng):
-    """A draw of u (zero mean, component variance 1/2, the model's correlation) at the
-    nodes of ``grid_axes``: (nt, nz, nx, ny, 2) float64."""
+class UnitDraw(NamedTuple):
+    """A draw of u on its coarse lattice: what ``unit_values`` interpolates onto a grid."""
+
+    nodes: tuple  # the grid's node coordinates (time [h], altitude, north, east [m])
+    coarse: tuple  # the lattice's nodes per axis
+    scales: tuple  # the correlation scales per axis (time in h)
+    field: np.ndarray  # the correlated draw on the lattice, float32
+
+
+def unit_draw(grid_axes, model, rng):
+    """Draw u (zero mean, component variance 1/2, the model's correlation) on the coarse
+    lattice over the nodes of ``grid_axes``; ``unit_values`` puts it on the grid."""
     nodes = grid_axes.nodes()  # time [h], altitude, north, east [m]
     scales = (
         model.correlation_time_s / 3600.0,
@@ -108,10 +117,20 @@ def unit_field(grid_axes, model, rng):
     field = rng.standard_normal((*(len(c) for c in coarse), 2)) * math.sqrt(0.5)
     for axis, (c, s) in enumerate(zip(coarse, scales)):
         field = np.moveaxis(np.tensordot(_sqrt_correlation(c, s), field, axes=([1], [axis])), 0, axis)
+    return UnitDraw(nodes, tuple(coarse), scales, field.astype(np.float32))
+
+
+def unit_values(draw, times=slice(None)):
+    """u of ``draw`` at the grid's nodes of the time nodes ``times`` (a slice): (nt', nz, nx,
+    ny, 2) float64. Interpolated multilinearly from the lattice and rescaled by the variance
+    that interpolation between correlated nodes loses, node by node, so any slice of the
+    grid gets exactly the values the whole grid has there."""
+    nodes = (draw.nodes[0][times], *draw.nodes[1:])
+    coarse, scales = draw.coarse, draw.scales
     lattice = GridAxes(*((c[0], c[1] - c[0], len(c)) for c in coarse))
     t, z, x, y = (a.ravel() for a in np.meshgrid(*nodes, indexing="ij"))
-    north, east = _velocity_array(GRID, NO_PARAMS, lattice.packed(), field.astype(np.float32), x, y, z, t)
-    u = np.stack([north, east], axis=-1).reshape(*grid_axes.shape, 2)
+    north, east = _velocity_array(GRID, NO_PARAMS, lattice.packed(), draw.field, x, y, z, t)
+    u = np.stack([north, east], axis=-1).reshape(*(len(n) for n in nodes), 2)
     # restore the variance that interpolation between correlated nodes loses, axis by axis
     for axis, (n, c, s) in enumerate(zip(nodes, coarse, scales)):
         f = np.clip((n - c[0]) / (c[1] - c[0]), 0.0, len(c) - 1)
@@ -124,9 +143,25 @@ def unit_field(grid_axes, model, rng):
     return u
 
 
+def unit_field(grid_axes, model, rng):
+    """A draw of u at the nodes of ``grid_axes``: (nt, nz, nx, ny, 2) float64."""
+    return unit_values(unit_draw(grid_axes, model, rng))
+
+
 def error_values(grid_axes, model, issued_h, rng):
     """A draw of the error e [m/s] of a forecast issued at ``issued_h`` (model time [h]) at
     the nodes of ``grid_axes``: (nt, nz, nx, ny, 2)."""
     u = unit_field(grid_axes, model, rng)
     lead_s = (grid_axes.nodes()[0] - issued_h) * 3600.0
     return u * model.sigma_mps(lead_s)[:, None, None, None, None]
+
+
+def error_blocks(grid_axes, model, issued_h, rng, block_nodes):
+    """The same draw as ``error_values``, a block of at most ``block_nodes`` time nodes at a
+    time: yields (time slice, e there), so a long grid's error never exists whole in float64."""
+    draw = unit_draw(grid_axes, model, rng)
+    n = grid_axes.shape[0]
+    for a in range(0, n, block_nodes):
+        times = slice(a, min(n, a + block_nodes))
+        lead_s = (draw.nodes[0][times] - issued_h) * 3600.0
+        yield times, unit_values(draw, times) * model.sigma_mps(lead_s)[:, None, None, None, None]

@@ -25,11 +25,11 @@ over the altitude band +-1 km and 50 km over +-400 km around the station.
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 
 import numpy as np
 
-from .error import error_values
+from .error import error_blocks
 from .fields import GRID, GridAxes, GridWind, WindSet
 
 TRUTH, MEMBER, REISSUE, REISSUE_MEMBER = 1, 2, 3, 4  # roles of a draw's random stream
@@ -39,6 +39,8 @@ ALTITUDE_STEP_M = 250.0
 HORIZONTAL_STEP_M = 50e3
 HALF_WIDTH_M = 400e3
 MARGIN_H = 1.0  # the grid reaches this far beyond the flight window [h]
+BLOCK_NODES = 48  # time nodes built at a time: two days of hourly nodes
+ISSUED_KEPT = 4  # issued forecasts kept for reuse
 
 
 def planning_axes(base, start_h, end_h, altitude_min_m, altitude_max_m):
@@ -81,17 +83,33 @@ class Weather:
     def has_error(self):
         return self.error_model is not None
 
-    def _draw(self, key, issued_h):
-        rng = np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
-        return error_values(self.axes, self.error_model, issued_h, rng)
+    def _rng(self, key):
+        return np.random.default_rng(np.random.SeedSequence(ENTROPY, spawn_key=key))
 
-    def _base_values(self):
-        if "base" not in self._cache:
-            self._cache["base"] = GridWind.sample(self.forecast, self.axes).grid.astype(np.float64)
-        return self._cache["base"]
+    def _base(self, axes, times=slice(None)):
+        """The central forecast at the nodes of ``axes``' time nodes ``times`` (float64, the
+        float32 values of its table, as ``GridWind.sample`` of the whole grid has them)."""
+        nodes = axes.nodes()
+        t, z, x, y = np.meshgrid(nodes[0][times], *nodes[1:], indexing="ij")
+        north, east = self.forecast.velocity_mps(x, y, z, t)
+        return np.stack([north, east], axis=-1).astype(np.float32).astype(np.float64)
 
-    def _field(self, values, name):
-        return GridWind(self.axes, values, name)
+    def _compose(self, axes, key, issued_h, base, sign, name):
+        """A field on ``axes``: ``base(times)`` plus ``sign`` x an error drawn with ``key``
+        from issue time ``issued_h``, built a block of time nodes at a time (a long mission's
+        grid never exists whole in float64; the values are those of one whole draw)."""
+        out = np.empty((*axes.shape, 2), dtype=np.float32)
+        for times, error in error_blocks(axes, self.error_model, issued_h, self._rng(key), BLOCK_NODES):
+            out[times] = base(times) + sign * error
+        return GridWind(axes, out, name)
+
+    def window(self, start_h, end_h):
+        """The grid's axes cut to the time nodes covering [start_h, end_h] (and MARGIN_H
+        beyond), with the slice of the whole grid they are."""
+        t0, dt, nt = self.axes.time_h
+        a = max(0, min(nt - 1, int(math.floor((start_h - MARGIN_H - t0) / dt + 1e-9))))
+        b = max(a + 1, min(nt, int(math.ceil((end_h + MARGIN_H - t0) / dt - 1e-9)) + 1))
+        return GridAxes((t0 + a * dt, dt, b - a), *astuple(self.axes)[1:]), slice(a, b)
 
     def truth(self, seed=0):
         """The wind the aircraft flies in, for truth ``seed`` (the forecast without an error model)."""
@@ -99,45 +117,71 @@ class Weather:
             return self.forecast
         key = ("truth", seed)
         if key not in self._cache:
-            error = self._draw((TRUTH, self.wind_seed, int(seed)), self.issued_h)
-            self._cache[key] = self._field(self._base_values() + error, f"truth {seed}")
+            draw = (TRUTH, self.wind_seed, int(seed))
+            base = lambda times: self._base(self.axes, times)  # noqa: E731
+            self._cache[key] = self._compose(self.axes, draw, self.issued_h, base, 1.0, f"truth {seed}")
         return self._cache[key]
 
     def truth_error(self, seed):
         """truth - forecast at the grid's nodes [m/s] (zeros without an error model)."""
-        return self.truth(seed).grid.astype(np.float64) - self._base_values()
+        return self.truth(seed).grid.astype(np.float64) - self._base(self.axes)
 
-    def forecast_issued(self, issued_h=None, truth_seed=0):
+    def forecast_issued(self, issued_h=None, truth_seed=0, horizon_h=None):
         """The central forecast issued at ``issued_h`` for truth ``truth_seed``: the
         mission's forecast at (or before) the mission start, later the truth minus a new
-        error drawn from issue time ``issued_h``."""
+        error drawn from issue time ``issued_h``. With ``horizon_h`` it covers only the
+        window from issue time to the horizon (the grid's nodes there): what a replanning
+        step needs, whatever the mission's length. The last few are kept."""
         if not self.has_error or issued_h is None or issued_h <= self.issued_h:
             return self.forecast
-        key = ("issued", float(issued_h), int(truth_seed))
+        key = ("issued", float(issued_h), int(truth_seed), horizon_h)
         if key not in self._cache:
-            error = self._draw((REISSUE, self.wind_seed, int(truth_seed), _time_key(issued_h)), issued_h)
-            values = self.truth(truth_seed).grid.astype(np.float64) - error
-            self._cache[key] = self._field(values, f"forecast issued {issued_h:g} h (truth {truth_seed})")
+            axes, cut = self._issue_axes(issued_h, horizon_h)
+            truth = self.truth(truth_seed).grid
+            field = self._compose(
+                axes, (REISSUE, self.wind_seed, int(truth_seed), _time_key(issued_h)), issued_h,
+                lambda times: truth[cut][times].astype(np.float64), -1.0,
+                f"forecast issued {issued_h:g} h (truth {truth_seed})",
+            )  # fmt: skip
+            self._remember(key, field)
         return self._cache[key]
 
-    def ensemble(self, members, issued_h=None, truth_seed=0):
+    def _issue_axes(self, issued_h, horizon_h):
+        if horizon_h is None:
+            return self.axes, slice(None)
+        return self.window(issued_h, issued_h + horizon_h)
+
+    def _remember(self, key, field):
+        """Keep ``field`` among the last ISSUED_KEPT issued forecasts (a long replanned flight
+        issues thousands)."""
+        issued = [k for k in self._cache if k[0] == "issued"]
+        for old in issued[: max(0, len(issued) - ISSUED_KEPT + 1)]:
+            del self._cache[old]
+        self._cache[key] = field
+
+    def ensemble(self, members, issued_h=None, truth_seed=0, horizon_h=None):
         """A ``WindSet`` of ``members`` forecasts: the central forecast for one member (or
-        without an error model), else independent draws of the error model around it."""
-        central = self.forecast_issued(issued_h, truth_seed)
+        without an error model), else independent draws of the error model around it (over
+        the window of ``horizon_h`` from a later issue time, as ``forecast_issued``)."""
+        central = self.forecast_issued(issued_h, truth_seed, horizon_h)
         if members <= 1 or not self.has_error:
             return central.as_set()
         later = issued_h is not None and issued_h > self.issued_h
         start = issued_h if later else self.issued_h
-        base = central.grid.astype(np.float64) if later else self._base_values()
-        grids = np.empty((members, *self.axes.shape, 2), dtype=np.float32)
+        axes = central.grid_axes if later else self.axes
+        grids = np.empty((members, *axes.shape, 2), dtype=np.float32)
         for m in range(members):
             key = (
                 (REISSUE_MEMBER, self.wind_seed, int(truth_seed), _time_key(issued_h), m)
                 if later
                 else (MEMBER, self.wind_seed, m)
             )
-            grids[m] = base + self._draw(key, start)
-        return WindSet(GRID, np.zeros(1), self.axes.packed(), grids)
+            if later:
+                base = lambda times, grid=central.grid: grid[times].astype(np.float64)  # noqa: E731
+            else:
+                base = lambda times: self._base(self.axes, times)  # noqa: E731
+            grids[m] = self._compose(axes, key, start, base, 1.0, "member").grid
+        return WindSet(GRID, np.zeros(1), axes.packed(), grids)
 
 
 def _time_key(time_h):
