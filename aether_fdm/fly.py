@@ -220,6 +220,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         if not flight.interrupted:
             return planned
         return simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=flight.flown_h)
+
     out_metrics = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,

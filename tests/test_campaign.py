@@ -121,7 +121,7 @@ def test_suites_are_fixed_weather_cases():
     assert {"season", "feasibility-map", "sensitivity", "tiny-6dof"} <= set(shipped_specs())
     for name in ("season", "feasibility-map", "sensitivity"):
         assert load_spec(name).count() > 0  # every scenario they need builds
-    assert load_spec("feasibility-map").count() == 6 * 12
+    assert load_spec("feasibility-map").count() == 6 * 12 * 3  # the plan and the two rules
 
 
 BAD = [
@@ -132,7 +132,7 @@ BAD = [
     ('controller = ["fast"]', 'axes.controller: "fast": expected one of nominal, robust, replanning'),
     ("wind_seed = [-1]", "axes.wind_seed: -1: expected a whole number"),
     ('aircraft.cd0 = ["abc"]', "axes.aircraft.cd0 = 'abc': zephyr-class.toml (shipped): aircraft.cd0: expected"),
-    ("aircraft.cd0 = [-0.01]", "aircraft.cd0: must be > 0"),
+    ("aircraft.cd0 = [-0.01]", "aircraft.cd0: -0.01 is outside [0.0001, 0.5]"),
     ("battery.usable_fraction = [85]", "axes.battery.usable_fraction = 85: zephyr-class.toml (shipped): battery"),
     ('battery.usable_fraction = [{ value = 0.8, unit = "1" }, { value = 90, unit = "%" }]', "in one unit"),
     ("day_of_year = []", "axes.day_of_year: no values: the campaign would have no cases"),
@@ -182,6 +182,7 @@ def test_dry_run_lists_the_cases_and_writes_nothing(tmp_path, capsys):
     assert status == 0 and "3 cases" in out and not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_listing_read_by_a_reader_that_stops_early_ends_quietly():
     # `--dry-run | head` with the reader already gone: every write to stdout fails (EPIPE)
     read_end, write_end = os.pipe()
@@ -203,8 +204,11 @@ def test_a_listing_read_by_a_reader_that_stops_early_ends_quietly():
 
 
 def _metrics(min_soc, final_soc, **kw):
+    # zephyr-class starts and (here) ends at the band's floor: its total energy is its battery's
+    cap_kwh = load_scenario("zephyr-class").battery.capacity_wh / 1000.0
     m = dict(min_soc_pct=min_soc, final_soc_pct=final_soc, battery_ok=min_soc >= 10, station_ok=True,
-             altitude_ok=True, stall_time_pct=0.0, unserved_energy_kwh=0.0)  # fmt: skip
+             altitude_ok=True, stall_time_pct=0.0, unserved_energy_kwh=0.0,
+             initial_total_energy_kwh=0.6 * cap_kwh, final_total_energy_kwh=final_soc / 100.0 * cap_kwh)  # fmt: skip
     m.update(kw)
     return m
 
@@ -238,6 +242,7 @@ def test_a_lost_aircraft_is_a_row_with_its_error():
     assert not j["survived"] and j["verdict"] == "lost"
 
 
+@pytest.mark.slow
 def test_the_cases_of_one_situation_share_its_plan(tmp_path, monkeypatch):
     spec = load_spec(spec_file(tmp_path, QUICK))
     by = {(c["axes"]["latitude_deg"], c["axes"]["controller"], c["axes"]["truth_seed"]): c for c in spec.cases()}
@@ -262,6 +267,7 @@ def test_the_cases_of_one_situation_share_its_plan(tmp_path, monkeypatch):
 QUICK = 'latitude_deg = [20, 40]\ncontroller = ["nominal", "robust", "replanning"]\ntruth_seed = [0, 1]\n'
 
 
+@pytest.mark.slow
 def test_a_2_worker_cluster_gives_the_rows_of_the_cases_run_directly(client, tmp_path):
     info = client.run(lambda: os.environ.get("NUMBA_NUM_THREADS"))
     assert len(info) == 2 and set(info.values()) == {"1"}  # one numba thread per worker process
@@ -280,6 +286,7 @@ def test_a_2_worker_cluster_gives_the_rows_of_the_cases_run_directly(client, tmp
     assert len({r["min_soc_pct"] for r in rows}) > 1  # the truths, controllers and latitudes differ
 
 
+@pytest.mark.slow
 def test_a_rerun_skips_finished_cases_and_runs_the_missing_ones(client, tmp_path):
     spec = load_spec(spec_file(tmp_path, QUICK))
     out = tmp_path / "out"
@@ -302,6 +309,7 @@ def test_a_rerun_skips_finished_cases_and_runs_the_missing_ones(client, tmp_path
         run_campaign(spec, out, client=client)
 
 
+@pytest.mark.slow
 def test_a_case_that_raises_is_a_row_with_its_error(client, tmp_path):
     mine = tmp_path / "mine.toml"
     mine.write_text('base = "zephyr-class"\nname = "mine"\n')
@@ -321,6 +329,7 @@ def test_a_case_that_raises_is_a_row_with_its_error(client, tmp_path):
     assert not any(r["error"] for r in read_results(tmp_path / "out" / "results.parquet")[0])
 
 
+@pytest.mark.slow
 def test_a_task_that_raises_on_the_worker_is_a_row(client, tmp_path):
     spec = load_spec(spec_file(tmp_path, "latitude_deg = [20, 40]"))
     got = []
@@ -329,6 +338,7 @@ def test_a_task_that_raises_on_the_worker_is_a_row(client, tmp_path):
     assert {r["case_id"] for r in got} == {c["case_id"] for c in spec.cases()}
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
     # a worker preload (tests/campaign_gate.py) lets exactly two cases run until the test
     # releases the rest: the signal comes while 28 cases wait, however fast the machine is
@@ -348,7 +358,7 @@ def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
         time.sleep(0.2)
     assert proc.poll() is None, proc.communicate()[1]
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=600)  # a hang guard: closing the cluster takes seconds
     rows, _ = read_results(out / "results.parquet")
     assert proc.returncode == 130, err
     assert err.splitlines()[-1] == (

@@ -20,6 +20,7 @@ def cli(module, args, capsys):
     return status, out, err
 
 
+@pytest.mark.slow
 def test_optimize_end_to_end_writes_every_output(tmp_path):
     out = tmp_path / "plan"
     proc = subprocess.run(
@@ -79,6 +80,7 @@ def test_optimize_end_to_end_writes_every_output(tmp_path):
     assert conv[0] == "iteration,phase,evaluations,best_cost,mean_cost" and len(conv) == 1 + 6 + 40
 
 
+@pytest.mark.slow
 def test_same_seed_gives_the_same_best_json(tmp_path, capsys):
     for name in ("a", "b", "c"):
         seed = "2" if name != "c" else "3"
@@ -106,6 +108,7 @@ def test_same_seed_gives_the_same_best_json(tmp_path, capsys):
     assert (tmp_path / "a" / "metrics.json").read_bytes() == (tmp_path / "b" / "metrics.json").read_bytes()
 
 
+@pytest.mark.slow
 def test_simulate_replays_best_json_and_open_loop_drifts(tmp_path, capsys):
     assert cli(optimize, ["--out", tmp_path / "p", "--quiet", "--no-figures", *FAST], capsys)[0] == 0
     plan_metrics = json.loads((tmp_path / "p" / "metrics.json").read_text())
@@ -130,6 +133,7 @@ def test_simulate_replays_best_json_and_open_loop_drifts(tmp_path, capsys):
     assert closed_m["station_ok"]
 
 
+@pytest.mark.slow
 def test_outputs_are_not_overwritten_without_force(tmp_path, capsys):
     out = tmp_path / "p"
     assert cli(optimize, ["--out", out, "--quiet", "--no-figures", *FAST], capsys)[0] == 0
@@ -201,6 +205,7 @@ def test_bad_optimize_options(tmp_path, capsys, args, message):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_bad_scenario_file_through_the_command(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "seed"\n[aircraft]\nmass = 75\n')

@@ -654,6 +654,7 @@ def test_an_era5_scenarios_forecast_is_the_files_wind_at_the_station(tmp_path):
         assert got == pytest.approx((north, east), abs=1e-4)
 
 
+@pytest.mark.slow
 def test_optimize_with_an_era5_wind_end_to_end(tmp_path):
     import json
     import subprocess
@@ -669,6 +670,7 @@ def test_optimize_with_an_era5_wind_end_to_end(tmp_path):
     assert json.loads((out / "metrics.json").read_text())["truths"]["count"] == 2
 
 
+@pytest.mark.slow
 def test_a_wind_file_without_the_plans_period_is_refused_by_the_command(tmp_path):
     import subprocess
     import sys

@@ -72,6 +72,7 @@ def test_trim_failure_names_the_condition(seed):
         model.trim(22000.0, 25.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wind_mps", [0.0, 12.0])
 def test_straight_leg_ends_within_2_pct_of_the_kinematic_position(seed, wind_mps):
     sc = steady_wind(seed, wind_mps)
@@ -89,6 +90,7 @@ def test_straight_leg_ends_within_2_pct_of_the_kinematic_position(seed, wind_mps
     assert not flight.lost and flight.flown_h == pytest.approx(0.5)
 
 
+@pytest.mark.slow
 def test_airspeed_and_flight_path_steps_are_followed_inside_the_band(seed):
     sc = steady_wind(seed, 0.0)
     sched = legs((25.0, 0.0, 0.0), (30.0, 0.0, 3.0), (30.0, 0.0, -1.5), (27.0, 0.0, 0.0), hours=0.25)
@@ -104,6 +106,7 @@ def test_airspeed_and_flight_path_steps_are_followed_inside_the_band(seed):
     assert f.altitude_m[-1] == pytest.approx(kin.altitude_m[-1], abs=60.0)
 
 
+@pytest.mark.slow
 def test_15_mps_at_20_km_does_not_stall_and_the_segment_is_flagged(seed):
     sched = legs((28.0, 180.0, 0.0), (15.0, 180.0, 0.0), hours=0.25)
     flight = fly_schedule(seed, sched)
@@ -121,6 +124,7 @@ def test_15_mps_at_20_km_does_not_stall_and_the_segment_is_flagged(seed):
     assert compute_metrics(seed, kin)["stall_time_pct"] > 40
 
 
+@pytest.mark.slow
 def test_energy_ledger_closes_and_an_empty_battery_at_night_starves_the_motors(seed):
     sc = replace(seed, battery=seed.battery._replace(capacity_wh=200.0, initial_soc=0.5))
     flight = fly_schedule(sc, legs((26.0, 180.0, 0.0), hours=0.5))
@@ -134,6 +138,7 @@ def test_energy_ledger_closes_and_an_empty_battery_at_night_starves_the_motors(s
     assert f.altitude_m[-1] < f.altitude_m[after][0] - 100.0  # it glides
 
 
+@pytest.mark.slow
 def test_fly_end_to_end_writes_every_output(tmp_path, seed):
     path = tmp_path / "s.json"
     save_schedule(path, legs((27.0, 180.0, 0.0), (24.0, 200.0, 1.0), hours=0.25), scenario="seed")
@@ -190,6 +195,7 @@ def test_fly_end_to_end_writes_every_output(tmp_path, seed):
     assert "6-DoF" in proc.stdout and "vs kinematic" in proc.stdout
 
 
+@pytest.mark.slow
 def test_a_lost_aircraft_ends_the_flight_with_exit_3_and_keeps_its_data(tmp_path):
     scenario = tmp_path / "low.toml"
     scenario.write_text(
@@ -229,6 +235,7 @@ def test_a_lost_aircraft_ends_the_flight_with_exit_3_and_keeps_its_data(tmp_path
     assert "LOST" in proc.stdout
 
 
+@pytest.mark.slow
 def test_fly_bad_input_is_one_line_and_exit_2(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "aether_fdm.fly", "--schedule", tmp_path / "none.json", "--out", tmp_path / "o"],

@@ -59,7 +59,10 @@ def test_units_convert_and_base_overrides(tmp_path):
         ),
         (lambda t: t + "\n[gusts]\nsigma = 1\n", "gusts: unknown section"),
         (lambda t: t.replace("cd0               = 0.015", ""), "aircraft.cd0: missing"),
-        (lambda t: t.replace("cd0               = 0.015", "cd0 = -0.01"), "aircraft.cd0: -0.01 is outside [0.0001, 0.5]"),
+        (
+            lambda t: t.replace("cd0               = 0.015", "cd0 = -0.01"),
+            "aircraft.cd0: -0.01 is outside [0.0001, 0.5]",
+        ),
         (lambda t: t.replace("cd0               = 0.015", "cd0 = nan"), "aircraft.cd0: expected a finite number"),
         (lambda t: t.replace("segments   = 12", "segments = 1.5"), "mission.segments: expected a whole number"),
         (lambda t: t.replace('value = 15.0, unit = "m/s"', 'value = 40.0, unit = "m/s"'), "bounds.airspeed_min"),

@@ -95,6 +95,7 @@ def argv_reading(kind_of_file, path, tmp_path, schedule):
     return ["aether_fdm.replay", path, "--mavlink", "udpout:127.0.0.1:9", "--quiet"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "kind_of_file, special",
     [
@@ -126,6 +127,7 @@ def test_a_folder_is_not_a_schedule(tmp_path, capsys):
     assert_one_line_error(status, err, f"{tmp_path}: is a folder, not a schedule file")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "kind_of_file, limit",
     [("schedule", "8 MiB"), ("scenario", "1 MiB"), ("base", "1 MiB"), ("signing key", "4 KiB"), ("tlog", "256 MiB")],
@@ -308,6 +310,7 @@ def test_out_on_a_read_only_filesystem_is_refused(tmp_path, tmpfs, capsys):
         assert_one_line_error(status, err, f"{out}: --out: cannot make a folder in {ro}: Read-only file system")
 
 
+@pytest.mark.slow
 def test_out_in_a_folder_without_write_permission_is_refused(tmp_path):
     """Root ignores mode bits: the command runs without CAP_DAC_OVERRIDE, as a user would."""
     if os.geteuid() != 0 or not os.path.exists("/usr/bin/setpriv"):
@@ -320,6 +323,7 @@ def test_out_in_a_folder_without_write_permission_is_refused(tmp_path):
     assert entries(locked) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("size, figures", [("200k", False), ("450k", True)])
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, tmpfs, capsys, size, figures):
     """200 kB is full before trajectory.csv is written, 450 kB before the figures are."""
@@ -330,6 +334,7 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, tmpfs, capsys, siz
     assert entries(full) == []
 
 
+@pytest.mark.slow
 def test_out_that_is_a_mount_point_is_written_and_rewritten(tmp_path, tmpfs, capsys):
     """The staging folder is made on the target's filesystem (inside it), so the final move
     is a rename, not a copy across devices."""
@@ -360,6 +365,7 @@ def contents(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [optimize, validate], ids=["optimize", "validate"])
 @pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
 def test_a_run_that_finds_another_runs_files_at_commit_fails_and_keeps_them(
@@ -386,6 +392,7 @@ def test_a_run_that_finds_another_runs_files_at_commit_fails_and_keeps_them(
     assert contents(out) == rival["files"] and hidden(out, tmp_path) == []
 
 
+@pytest.mark.slow
 def test_two_runs_started_together_into_one_new_folder(tmp_path):
     """Without the commit-time check both exited 0 in 4 of 10 tries, one replacing the
     other's files; now exactly one wins, whatever the interleaving."""
@@ -432,6 +439,7 @@ storage.OutputDir.write = write
 """
 
 
+@pytest.mark.slow
 def test_sigterm_while_writing_leaves_nothing(tmp_path):
     out = tmp_path / "run"
     proc = driven(SIGTERM_AFTER_FIRST_FILE, "--out", out, "--no-figures", *FAST)
@@ -457,6 +465,7 @@ os.rename, os.replace = after_first(os.rename), after_first(os.replace)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("existing", [False, True])
 def test_sigterm_during_the_commit_waits_for_it_to_finish(tmp_path, capsys, existing):
     """A folder is replaced whole or not at all: the signal is held until the last file is
@@ -478,6 +487,7 @@ os.kill(os.getpid(), signal.SIGKILL)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("existing", [False, True])
 def test_staging_folders_of_dead_runs_are_cleared_and_live_ones_kept(tmp_path, capsys, existing):
     out = tmp_path / "run"
@@ -502,6 +512,7 @@ def simulate_into(out, schedule_file, capsys, *extra):
     return cli(simulate, ["--schedule", schedule_file, "--out", out, "--no-figures", "--quiet", *extra], capsys)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("manifest", [True, False])
 def test_force_replaces_a_fuller_run_as_a_whole(tmp_path, capsys, schedule_file, manifest):
     """A plan with figures, then a replay without them: the folder holds the replay alone
@@ -518,6 +529,7 @@ def test_force_replaces_a_fuller_run_as_a_whole(tmp_path, capsys, schedule_file,
     assert json.loads((out / storage.MANIFEST).read_text())["files"] == ["metrics.json", "trajectory.csv"]
 
 
+@pytest.mark.slow
 def test_force_is_refused_where_the_folder_also_holds_a_users_files(tmp_path, capsys, schedule_file):
     out = tmp_path / "run"
     assert cli(optimize, ["--out", out, "--no-figures", *FAST], capsys)[0] == 0
@@ -530,6 +542,7 @@ def test_force_is_refused_where_the_folder_also_holds_a_users_files(tmp_path, ca
     assert {name: (out / name).read_bytes() for name in entries(out)} == before
 
 
+@pytest.mark.slow
 def test_a_folder_with_another_run_needs_force_even_without_a_clash(tmp_path, capsys, schedule_file):
     out = tmp_path / "run"
     assert cli(optimize, ["--out", out, "--no-figures", *FAST], capsys)[0] == 0
@@ -558,6 +571,7 @@ def test_a_commit_never_overwrites_a_file_that_is_not_a_runs(tmp_path):
     assert entries(tmp_path) == ["notes.txt"] and (tmp_path / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["optimize", "fly", "validate"])
 def test_force_replaces_the_run_its_check_saw_not_one_written_since(
     tmp_path, capsys, monkeypatch, schedule_file, command
@@ -604,6 +618,7 @@ def test_a_folder_named_like_an_output_is_never_replaced(tmp_path, capsys, sched
 # ---------------------------------------------------------------------------- physical ranges
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "section, line, message",
     [

@@ -13,6 +13,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a plan and two paced 6-DoF flights in subprocesses
+
 
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory):
@@ -39,7 +41,7 @@ def test_a_signal_during_the_flight_writes_what_was_flown(plan, tmp_path, sig, s
         for _ in range(20):  # the flight is under way once its telemetry arrives
             listener.recvfrom(4096)
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=120)
+        _, err = proc.communicate(timeout=600)  # a hang guard: writing what was flown takes seconds
     finally:
         listener.close()
         if proc.poll() is None:

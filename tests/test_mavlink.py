@@ -26,6 +26,7 @@ from aether_fdm.flight import fly_schedule
 from aether_fdm.geodesy import geodetic_from_local
 from aether_fdm.kinematics import simulate_schedule
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links, read_tlog, stream_rates
+from aether_fdm.mavlink.links import TCP_RETRY_S
 from aether_fdm.mavlink.messages import (
     MODE_ALT_HOLD,
     MODE_BATTERY_EMPTY,
@@ -35,7 +36,13 @@ from aether_fdm.mavlink.messages import (
     flight_mode,
     scenario_parameters,
 )
-from aether_fdm.mavlink.vehicle import MAX_PACKETS_PER_POLL, POLL_INTERVAL_S, REPLY_RATE_HZ, signing_key
+from aether_fdm.mavlink.vehicle import (
+    MAX_PACKETS_PER_POLL,
+    POLL_INTERVAL_S,
+    REPLY_BURST,
+    REPLY_RATE_HZ,
+    signing_key,
+)
 from aether_fdm.schedule import Schedule
 from aether_fdm.storage import save_schedule
 from aether_fdm.trajectory import FDM_CHANNELS
@@ -86,6 +93,20 @@ def free_port(kind=socket.SOCK_DGRAM):
         return s.getsockname()[1]
 
 
+class FakeClock:
+    """A wall clock that moves only when the code under test sleeps: pacing and stream rates then
+    follow simulated time alone, however fast or busy the machine is."""
+
+    def __init__(self, start_s=1000.0):
+        self.now = start_s
+
+    def __call__(self):
+        return self.now
+
+    def sleep(self, seconds):
+        self.now += seconds
+
+
 @pytest.fixture(scope="module")
 def streamed(seed):
     """A 0.5 h flight at unlimited speed streamed to a listening ground station."""
@@ -106,6 +127,7 @@ def row_at(flight, time_boot_ms):
     return flight.trajectory.data[k]
 
 
+@pytest.mark.slow
 def test_listener_receives_heartbeat_position_attitude_battery_matching_the_trajectory(seed, streamed):
     kinds = Counter(m.get_type() for m in streamed.msgs)
     for kind in (
@@ -251,6 +273,7 @@ def test_units_and_scalings_of_every_message(seed):
     assert b.build("GLOBAL_POSITION_INT", 7.0, lost).hdg == 65535 and b.build("VFR_HUD", 7.0, lost).throttle == 0
 
 
+@pytest.mark.slow
 def test_tlog_reads_back_with_mavutil_monotonic_and_same_counts(tmp_path, seed, streamed):
     path = tmp_path / "flight.tlog"
     path.write_bytes(streamed.tel.tlog.getvalue())
@@ -280,19 +303,33 @@ def test_tlog_reads_back_with_mavutil_monotonic_and_same_counts(tmp_path, seed, 
         assert p._timestamp - stamps[0] == pytest.approx(p.time_boot_ms / 1e3, abs=1e-3)
 
 
-def test_paced_flight_keeps_wall_clock_rates(seed):
+def test_a_paced_flight_keeps_its_speed_and_the_wall_clock_rates(seed):
+    clock = FakeClock()
     info, mission = setup_flight(seed, hours=0.25)
     gcs, port = ground_station()
-    vehicle = Vehicle(open_links([f"udpout:127.0.0.1:{port}"]), info)
-    tel = FlightTelemetry(seed, info, mission, vehicle=vehicle, speed=400.0)
-    flight = fly_schedule(seed, SCHEDULE, hours=0.25, on_tick=tel.on_tick)  # 900 s of flight in 2.25 s
+    vehicle = Vehicle(open_links([f"udpout:127.0.0.1:{port}"], clock=clock), info, clock=clock)
+    tel = FlightTelemetry(seed, info, mission, vehicle=vehicle, speed=300.0, clock=clock, sleep=clock.sleep)
+    ticks = []  # (simulated s, wall clock s) as each tick is handed on
+
+    def on_tick(t_s, row):
+        tel.on_tick(t_s, row)
+        ticks.append((t_s, clock.now))
+
+    flight = fly_schedule(seed, SCHEDULE, hours=0.25, on_tick=on_tick)  # 900 s of flight in 3 s of the clock
     vehicle.close()
-    kinds = Counter(m.get_type() for m in drain(gcs))
-    assert flight.real_time_factor <= 1.1 * 400  # paced: never faster (a loaded machine may lag behind)
-    wall = flight.wall_s  # the rates are of wall time, however long the flight took
-    assert wall - 1 <= kinds["HEARTBEAT"] <= wall + 2  # 1 Hz
-    assert 0.6 * 15 * wall <= kinds["ATTITUDE"] <= 1.2 * 15 * wall + 5  # 15 Hz
-    assert 0.6 * 5 * wall <= kinds["GLOBAL_POSITION_INT"] <= 1.2 * 5 * wall + 3  # 5 Hz
+    msgs = drain(gcs)
+    t_s, wall_s = np.array(ticks).T
+    # paced: every tick at start + t / 300, late by at most wait_until's shortest sleep (0.5 ms)
+    late_s = wall_s - (wall_s[0] + t_s / 300.0)
+    assert flight.flown_h == pytest.approx(0.25) and t_s[-1] == pytest.approx(900.0)
+    assert late_s.min() >= -1e-9 and late_s.max() <= 0.0005 + 1e-9
+    wall = wall_s[-1] - wall_s[0]
+    assert t_s[-1] / wall == pytest.approx(300.0, rel=2e-4)  # the real-time factor: 300, not about 300
+    # the streams keep their rates of the wall clock, to within one message: 1 Hz, 15 Hz, 5 Hz
+    kinds = Counter(m.get_type() for m in msgs)
+    assert sum(kinds.values()) == vehicle.report()["packets_sent"]  # every packet sent arrived
+    for kind, rate_hz in (("HEARTBEAT", 1.0), ("ATTITUDE", 15.0), ("GLOBAL_POSITION_INT", 5.0)):
+        assert rate_hz * wall - 1 < kinds[kind] <= rate_hz * wall + 1, kind
 
 
 def ask(vehicle, gcs, send, want, source, seconds=2.0):
@@ -330,6 +367,7 @@ def served(seed):
     gcs.close()
 
 
+@pytest.mark.slow
 def test_scripted_ground_station_gets_every_answer(seed, served):
     v, g, src = served.vehicle, served.gcs, served.source
     mm = g.mav
@@ -452,17 +490,30 @@ def test_garbage_and_floods_are_ignored_without_stalling(served):
     time.sleep(0.05)
     v.service(src)
     assert v.report()["inbound_accepted"] == heartbeat + MAX_PACKETS_PER_POLL  # one poll reads a bounded number
-    slowest, start = 0.0, time.monotonic()
-    while time.monotonic() - start < 0.5:
-        t = time.perf_counter()
-        v.service(src)
-        slowest = max(slowest, time.perf_counter() - t)
-    assert slowest < 0.2  # bounded work per call, whatever is queued (about 5 ms quiet; loose for a busy machine)
-    assert v.report()["replies_sent"] <= REPLY_RATE_HZ * 0.6 + 100  # and bounded replies per second
+    # bounded work per call, whatever is queued, on the vehicle's clock: a call every 15 ms (a poll is
+    # due) and one 5 ms after each (none is); a poll reads at most MAX_PACKETS_PER_POLL datagrams and
+    # sends what its token bucket holds (at most REPLY_BURST, refilled at REPLY_RATE_HZ of the clock)
+    polls = 50
+    start = now = time.monotonic()
+    read, replied = [], []
+    for _ in range(polls):
+        for dt in (POLL_INTERVAL_S, POLL_INTERVAL_S / 2):  # the second call comes before the next poll is due
+            now += dt
+            before = v.report()
+            v.service(src, now)
+            after = v.report()
+            read.append(
+                after["inbound_accepted"] - before["inbound_accepted"]
+                + sum(after["inbound_rejected"].values()) - sum(before["inbound_rejected"].values())
+            )  # fmt: skip
+            replied.append(after["replies_sent"] - before["replies_sent"])
+    assert max(read[::2]) == MAX_PACKETS_PER_POLL and max(read[1::2]) == 0 and max(replied[1::2]) == 0
+    assert max(replied) <= REPLY_BURST and 0 < sum(replied) <= REPLY_BURST + REPLY_RATE_HZ * (now - start)
     answer, _ = ask(v, g, lambda: g.mav.param_request_read_send(1, 1, b"BATT_CAP_WH", -1), "PARAM_VALUE", src, 5.0)
     assert answer is not None and answer.param_id == "BATT_CAP_WH"
 
 
+@pytest.mark.slow
 def test_signed_streams_verify_with_the_right_key_only(seed):
     info, mission = setup_flight(seed)
     right, right_port = ground_station(KEY)
@@ -582,6 +633,7 @@ def write_schedule(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     gcs, port = ground_station()
     out = tmp_path / "fly"
@@ -608,7 +660,7 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     )
     try:
         kinds, first, asked, answers = Counter(), None, False, {}
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 600  # a hang guard: about 5 s, 95 s measured with a cold numba cache
         while proc.poll() is None and time.monotonic() < deadline:
             msg = gcs.recv_match(blocking=True, timeout=0.1)
             if msg is None:
@@ -625,7 +677,7 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
                 gcs.mav.mission_request_list_send(1, 1, 0)
             if asked and msg.get_type() in ("AUTOPILOT_VERSION", "PARAM_VALUE", "MISSION_COUNT", "COMMAND_ACK"):
                 answers.setdefault(msg.get_type(), msg)
-        stdout, stderr = proc.communicate(timeout=300)
+        stdout, stderr = proc.communicate(timeout=600)
     finally:
         proc.kill()
         gcs.close()
@@ -635,14 +687,16 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     report = metrics["mavlink"]
     assert report["inbound_accepted"] >= 3 and report["replies_sent"] >= answers["PARAM_VALUE"].param_count + 3
-    assert report["packets_sent"] >= sum(kinds.values()) and metrics["run"]["real_time_factor"] == pytest.approx(
-        300, rel=0.15
-    )
+    assert report["packets_sent"] >= sum(kinds.values())
+    # paced, never faster than 300x (how much slower depends on the machine; the pacing itself:
+    # test_a_paced_flight_keeps_its_speed_and_the_wall_clock_rates)
+    assert metrics["run"]["real_time_factor"] <= 300 * (1 + 1e-6)
     tlog = read_tlog(out / "flight.tlog")
     assert len(tlog.records) == report["tlog"]["packets"] and not tlog.truncated
     assert "MAVLink" in stdout and "inbound" in stdout
 
 
+@pytest.mark.slow
 def test_unreachable_destinations_never_stop_the_flight(tmp_path):
     closed_tcp = free_port(socket.SOCK_STREAM)
     out = tmp_path / "fly"
@@ -669,11 +723,16 @@ def test_unreachable_destinations_never_stop_the_flight(tmp_path):
         text=True,
         timeout=600,
     )
+    life_s = time.monotonic() - start
     assert proc.returncode == 0, proc.stderr
-    assert time.monotonic() - start < 120
     metrics = json.loads((out / "metrics.json").read_text())
-    tcp = metrics["mavlink"]["outputs"][1]
+    udp, tcp = metrics["mavlink"]["outputs"]
     assert tcp["send_errors"] >= 1 and tcp["packets_sent"] == 0 and "ECONNREFUSED" in tcp["last_error"]
+    # nothing waited on a destination: every packet for the refused server was dropped on the spot,
+    # as many as went to the unreachable one, and a connection was tried once per TCP_RETRY_S of the
+    # run, not once per packet
+    assert tcp["send_dropped"] == udp["packets_sent"] + udp["send_dropped"] + udp["send_errors"] > 0
+    assert not tcp["connected"] and tcp["send_errors"] <= 1 + life_s / TCP_RETRY_S
     assert metrics["flown_h"] == pytest.approx(HOURS) and (out / "flight.tlog").stat().st_size > 10000
 
 
@@ -707,6 +766,7 @@ def test_speed_range_is_inclusive_and_max_is_unlimited():
     assert (parse_speed("0.01"), parse_speed("100000"), parse_speed("MAX")) == (0.01, 100000.0, math.inf)
 
 
+@pytest.mark.slow
 def test_replay_sends_the_tlog_and_answers_from_it(tmp_path, seed, streamed):
     path = tmp_path / "flight.tlog"
     path.write_bytes(streamed.tel.tlog.getvalue())

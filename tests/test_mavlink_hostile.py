@@ -152,6 +152,7 @@ def test_ipv6_addresses_go_in_brackets():
             parse_endpoint(text)
 
 
+@pytest.mark.slow
 @needs_ipv6
 def test_every_link_kind_but_broadcast_works_over_ipv6(flight_source):
     info, source = flight_source
@@ -215,6 +216,7 @@ def test_replay_clock_ignores_jumps_of_the_log_clock(tmp_path):
         assert read_tlog(path).timeline() == (times, jumps), stamps
 
 
+@pytest.mark.slow
 def test_replay_of_a_far_future_timestamp_finishes_with_a_warning(tmp_path):
     t, s = 1_700_000_000_000_000, 1_000_000
     path = tmp_path / "hostile.tlog"
@@ -278,6 +280,7 @@ def test_a_wrongly_signed_far_future_packet_does_not_lock_the_ground_station_out
     gcs.close()
 
 
+@pytest.mark.slow
 def test_a_captured_signed_packet_is_refused_from_any_port(flight_source):
     info, source = flight_source
     vehicle, address = signed_vehicle(info)
@@ -317,6 +320,7 @@ def test_a_new_signed_stream_may_start_at_most_a_minute_behind_the_vehicle(fligh
     vehicle.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["tcpin", "udpin"])
 def test_replies_go_to_the_asker_and_telemetry_to_every_client(flight_source, kind):
     info, source = flight_source
@@ -340,6 +344,7 @@ def test_replies_go_to_the_asker_and_telemetry_to_every_client(flight_source, ki
     other.close()
 
 
+@pytest.mark.slow
 def test_an_unproven_udpin_peer_is_answered_within_three_times_what_it_sent(flight_source):
     info, source = flight_source
     vehicle = Vehicle(open_links(["udpin:127.0.0.1:0"]), info)

@@ -70,7 +70,8 @@ CURRENT = [(0.0, 1800.0, 3), (1800.0, 2700.0, 6), (2700.0, 3600.0, 7), (3600.0, 
 
 @pytest.fixture(scope="module")
 def zephyr():
-    return load_scenario("zephyr-class")
+    # taking off at 20 km, above the band's floor the rules fly at: the mission descends first
+    return load_scenario("zephyr-class", {"station.initial_altitude": {"value": 20, "unit": "km"}})
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
-from test_mavlink import ask, drain, free_port, ground_station, legs
+from test_mavlink import FakeClock, ask, drain, free_port, ground_station, legs
 
 import aether_fdm.replay as replay
 from aether_fdm.cli import run
@@ -177,6 +177,7 @@ def connect(port):
 # ------------------------------------------------------------ live
 
 
+@pytest.mark.slow
 def test_a_ground_station_fetches_each_new_plan_and_a_failed_step_keeps_the_mission(tmp_path, seed, plans):
     info, mission, first, new, failed = plans
     port = free_port()
@@ -296,6 +297,7 @@ def recorded_flight(seed, plans, **telemetry):
     return tel
 
 
+@pytest.mark.slow
 def test_replay_serves_each_mission_from_where_the_tlog_announced_it(tmp_path, seed, plans):
     tel = recorded_flight(seed, plans)
     path = tmp_path / "replanned.tlog"
@@ -335,16 +337,16 @@ def test_replay_serves_each_mission_from_where_the_tlog_announced_it(tmp_path, s
 def test_a_plan_text_is_not_lost_to_the_state_texts_after_it(seed, plans):
     info, mission, first, new, _ = plans
     gcs, port = ground_station()
-    vehicle = Vehicle(open_links([f"udpout:127.0.0.1:{port}"]), info)
+    clock = FakeClock()
+    vehicle = Vehicle(open_links([f"udpout:127.0.0.1:{port}"], clock=clock), info, clock=clock)
     tel = FlightTelemetry(seed, info, mission, vehicle=vehicle, epoch_us=EPOCH_US)
     tel.on_tick(0.0, pad(first.data[0]))  # its first mode's text
     tel.on_plan(new)
     vehicle.statustext(statustext(mav.MAV_SEVERITY_INFO, "RETURN: pulling back toward the station"))
     vehicle.statustext(statustext(mav.MAV_SEVERITY_INFO, "SCHEDULE: following the schedule"))  # replaces RETURN
-    deadline = time.monotonic() + 3.5  # three texts at 1 s apart
-    while time.monotonic() < deadline:
+    for _ in range(350):  # 3.5 s of the vehicle's clock: three texts at 1 s apart
+        clock.sleep(0.01)
         vehicle.service(tel.source)
-        time.sleep(0.01)
     vehicle.close()
     texts = [t for _, t in whole_texts(drain(gcs))]
     gcs.close()

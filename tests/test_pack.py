@@ -94,8 +94,8 @@ def test_a_zephyr_day_closes_its_ledger_with_the_packs_losses():
         ('chemistry = "lead-acid"\ncells_series = 4\ncell_capacity = { value = 2, unit = "Ah" }\n'
          'cell_resistance = { value = 0.01, unit = "ohm" }\n', 'unknown chemistry "lead-acid"'),
         ('chemistry = "nmc"\ncells_series = 0\ncell_capacity = { value = 2, unit = "Ah" }\n'
-         'cell_resistance = { value = 0.01, unit = "ohm" }\n', "cells_series: must be in"),
-        ('usable_fraction = { value = 10, unit = "%" }\n', "usable_fraction: must be in"),
+         'cell_resistance = { value = 0.01, unit = "ohm" }\n', r"cells_series: 0 is outside \[1, 1000\]"),
+        ('usable_fraction = { value = 10, unit = "%" }\n', r"usable_fraction: 10 % is outside \[30, 100\] %"),
         ('chemistry = "nmc"\ncells_series = 4\ncell_capacity = 2\ncell_resistance = { value = 0.01, unit = "ohm" }\n',
          "cell_capacity: missing unit"),
     ],

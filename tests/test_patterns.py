@@ -74,6 +74,7 @@ def test_the_bank_of_a_steady_orbit_is_the_closed_form(zephyr):
     assert np.allclose(bank, math.atan(22.0**2 / (G0_MPS2 * 3000.0)), rtol=1e-6)  # tan(phi) = V^2 / (g R)
 
 
+@pytest.mark.slow
 def test_the_6dof_model_holds_the_circle_in_still_air_and_in_wind(zephyr):
     from aether_fdm.flight import fly_schedule
 
@@ -95,6 +96,7 @@ def test_a_wind_above_the_airspeed_raises_it_to_its_bound_and_holds_upwind(zephy
     assert np.allclose(drift, -(40.0 - zephyr.bounds.airspeed_max_mps), atol=1e-6)  # the least drift it can
 
 
+@pytest.mark.slow
 def test_the_6dof_and_the_kinematic_model_agree_on_an_orbits_energy(zephyr):
     from aether_fdm.flight import fly_schedule
 
@@ -179,7 +181,7 @@ def test_the_orbit_rule_flies_at_least_power_not_below_the_stall_floor(zephyr):
     assert v_mp < floor  # zephyr-class's least power lies below its stall floor: the floor is flown
     assert orbit_airspeed_mps(zephyr) == pytest.approx(floor, rel=1e-9)
     traj = ae.simulate_schedule(zephyr, rule_schedule(zephyr, "orbit"), hours=6.0)
-    level = traj.altitude_m == zephyr.station.altitude_min_m
+    level = (traj.altitude_m == zephyr.station.altitude_min_m) & (traj.time_h > traj.time_h[0] + 0.5)  # captured
     tan_phi = floor**2 / (G0_MPS2 * zephyr.station.orbit_radius_m)
     expected_w = flight_power_turn(a, rho, floor, 1.0, 0.0, math.sqrt(1 + tan_phi**2))[4]
     assert np.allclose(traj.out_w[level][:-1], expected_w, rtol=0.02)  # the wind's bank varies it a little
@@ -200,6 +202,7 @@ def test_the_gravity_rule_stores_mg_dh_and_climbs_only_with_what_would_be_curtai
     assert 0.6 * store_pp < gain_pp < store_pp / sc.airframe.prop_efficiency
 
 
+@pytest.mark.slow
 def test_an_unknown_controller_is_a_one_line_error(tmp_path):
     r = subprocess.run([sys.executable, "-m", "aether_fdm.simulate", "--controller", "spiral", "--out",
                         str(tmp_path / "o")], capture_output=True, text=True)  # fmt: skip
@@ -247,6 +250,7 @@ BAD_SEGMENTS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change, message", BAD_SEGMENTS)
 def test_a_bad_format_2_segment_is_one_line_naming_it(tmp_path, change, message):
     seg = {"pattern": "orbit", "center_north_m": 0.0, "center_east_m": 0.0, "radius_m": 3000.0, "turn": "cw",
@@ -260,6 +264,7 @@ def test_a_bad_format_2_segment_is_one_line_naming_it(tmp_path, change, message)
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "target, message",
     [("{folder}/none/z.plan", "no such folder"), ("{folder}", "is a folder"), ("{folder}/exists.plan", "exists")],

@@ -114,6 +114,7 @@ def axes_with(fig, xlabel):
     return ax
 
 
+@pytest.mark.slow
 def test_four_figures_of_an_optimisation_are_real_pngs(planned, tmp_path):
     scenario, plan, traj, metrics = planned
     figs = plots.figures(scenario, traj, metrics, plan=plan)
@@ -143,6 +144,7 @@ def test_indicators_follow_the_metrics(planned, drifting):
     assert [indicator(fig, k)[0] for k in ("battery_ok", "altitude_ok", "station_ok")] == ["OK"] * 3
 
 
+@pytest.mark.slow
 def test_drifting_open_loop_flight_keeps_the_station_circle_in_view(drifting, tmp_path):
     scenario, schedule, traj, metrics = drifting
     figs = plots.figures(scenario, traj, metrics, schedule=schedule)
@@ -175,6 +177,7 @@ def test_histograms_count_the_integrated_steps_in_hours(planned):
     assert hours == pytest.approx(traj.n_steps * traj.dt_s / 3600, rel=1e-9)  # T steps, not T + 1 rows
 
 
+@pytest.mark.slow
 def test_a_short_flight_and_the_comparison_fit_their_layout(seed, tmp_path):
     # 2 h: time ticks every 0.25 h ("2.00" at the right edge), altitude changes of metres
     scenario, schedule = seed, upwind_schedule(seed)
@@ -227,6 +230,7 @@ def test_drawing_leaves_the_garbage_collector_as_it_was(planned):
         gc.enable()
 
 
+@pytest.mark.slow
 def test_three_days_without_a_plan(seed, tmp_path):
     scenario = replace(seed, mission=seed.mission._replace(duration_h=72.0, n_segments=36))
     schedule = upwind_schedule(scenario)
@@ -243,6 +247,7 @@ def test_three_days_without_a_plan(seed, tmp_path):
         plots.plot_convergence(scenario, {})
 
 
+@pytest.mark.slow
 def test_figures_are_drawn_without_pyplot():
     code = (
         "import sys, io\n"

@@ -57,6 +57,7 @@ def test_compass_search_polishes_a_quadratic():
     assert fx < 1e-8 and nfev == 60 * 12 and np.all(np.diff(hist) <= 0)
 
 
+@pytest.mark.slow
 def test_planner_improves_a_poor_schedule_and_meets_every_constraint(seed):
     sc = seed.with_options(particles=24, iterations=40)
     lower, upper, _ = search_box(sc, 12)
@@ -70,6 +71,7 @@ def test_planner_improves_a_poor_schedule_and_meets_every_constraint(seed):
     assert m["avg_distance_km"] < 2.0 and m["cost"] == pytest.approx(plan.fun)
 
 
+@pytest.mark.slow
 def test_same_seed_same_plan_different_seed_different_plan(seed):
     sc = seed.with_options(particles=32, iterations=60)
     a, b, c = optimize_schedule(sc, seed=7), optimize_schedule(sc, seed=7), optimize_schedule(sc, seed=8)
@@ -77,6 +79,7 @@ def test_same_seed_same_plan_different_seed_different_plan(seed):
     assert not np.array_equal(a.x, c.x)
 
 
+@pytest.mark.slow
 def test_stall_penalty_keeps_the_plan_above_stall(seed):
     from dataclasses import replace
 

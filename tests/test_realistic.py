@@ -34,6 +34,7 @@ def test_stall_floor_at_18_20_22_km(seed, altitude_km, v_stall):
     assert stall_floor_mps(seed.guidance, h) == 0.0  # the seed plans without it
 
 
+@pytest.mark.slow
 def test_stall_aware_plan_never_flies_below_the_floor(seed):
     sc = seed.with_options(stall_aware=True, particles=24, iterations=30)
     lower, _, _ = search_box(sc, 12)
@@ -61,6 +62,7 @@ def test_zephyr_class_mass_and_energy_budgets_add_up(zephyr):
     assert night_h * flight_power(zephyr.airframe, density_kgpm3(20000.0), v, 0.0)[4] > 0.6 * zephyr.battery.capacity_wh
 
 
+@pytest.mark.slow
 def test_zephyr_class_plan_is_feasible_periodic_and_flyable(zephyr):
     plan = optimize_schedule(zephyr, seed=0)
     m = compute_metrics(zephyr, kin.simulate_schedule(zephyr, plan.schedule))
@@ -69,6 +71,7 @@ def test_zephyr_class_plan_is_feasible_periodic_and_flyable(zephyr):
     assert m["min_soc_pct"] < 30  # the dawn minimum is real
 
 
+@pytest.mark.slow
 def test_multi_day_horizon_keeps_the_ledger_closed(zephyr):
     sc = zephyr.with_options(hours=72, particles=12, iterations=5)
     assert sc.mission.n_segments == 72 and sc.segment_h == pytest.approx(1.0)  # the segment length kept
@@ -91,7 +94,7 @@ def test_multi_day_horizon_keeps_the_ledger_closed(zephyr):
             'base = "zephyr-class"\n[solar]\nsunrise = { value = 6.0, unit = "h" }\n',
             "solar.sunrise: not used by the geometric model",
         ),
-        ('base = "zephyr-class"\n[solar]\nday_of_year = 400\n', "solar.day_of_year: must be in [1, 366]"),
+        ('base = "zephyr-class"\n[solar]\nday_of_year = 400\n', "solar.day_of_year: 400 is outside [1, 366.999]"),
         (
             'base = "zephyr-class"\n[battery]\ncapacity = { value = 10.0, unit = "kWh" }\n',
             "give either capacity, or cell_mass",
@@ -130,6 +133,7 @@ def test_day_and_latitude_overrides_need_the_geometric_sun(seed, zephyr):
     assert daily_energy_wh(winter.sun) < 0.4 * daily_energy_wh(zephyr.sun)
 
 
+@pytest.mark.slow
 def test_validate_command_end_to_end(tmp_path, seed):
     import json
     import subprocess

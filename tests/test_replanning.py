@@ -85,6 +85,7 @@ def test_the_warm_start_is_the_last_plan_shifted_by_the_elapsed_segments(seed):
     np.testing.assert_array_equal(tail, plan.controls()[[10, 11, 11, 11]])
 
 
+@pytest.mark.slow
 def test_without_forecast_error_replanning_reproduces_the_fixed_plan(seed):
     sc = quick(seed)
     plan = ae.optimize_schedule(sc.with_options(particles=48, iterations=60), seed=0)
@@ -98,6 +99,7 @@ def test_without_forecast_error_replanning_reproduces_the_fixed_plan(seed):
     assert flown["energy_ledger_error_pct"] < 1e-9
 
 
+@pytest.mark.slow
 def test_a_replanned_flight_continues_the_state_across_replans(seed):
     sc = quick(seed).with_wind(error_model="lead-time")
     plan = ae.upwind_schedule(sc)
@@ -190,6 +192,7 @@ def seed_plan(tmp_path_factory):
     return out / "p" / "best.json"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -207,6 +210,7 @@ def test_bad_replanning_options_are_one_line_errors(seed_plan, tmp_path, args, m
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_simulate_replanning_end_to_end(seed_plan, tmp_path):
     out = tmp_path / "rep"
     r = run_cli(
@@ -219,6 +223,7 @@ def test_simulate_replanning_end_to_end(seed_plan, tmp_path):
     assert (out / "fig7_replans.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_fly_replans_on_the_6dof_state(seed_plan, tmp_path):
     out = tmp_path / "fly"
     r = run_cli("aether_fdm.fly", "--schedule", str(seed_plan), "--hours", "2", "--replan-every", "1h",

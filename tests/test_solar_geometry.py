@@ -367,6 +367,7 @@ def test_tilting_panels_in_level_flight_tilt_back_by_the_angle_of_attack():
     assert 0.97 < tilted.solar_w[day].sum() / level.solar_w[day].sum() < 1.03  # a few degrees change the day little
 
 
+@pytest.mark.slow
 def test_a_nose_up_panel_gains_facing_the_low_sun_and_loses_facing_away():
     import aether_fdm as ae
     from aether_fdm.schedule import Schedule

@@ -7,7 +7,6 @@ The reference values come from BLE's own jax/flax decoder (scripts/vae_reference
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -118,11 +117,13 @@ def test_decode_ne_is_decode_with_axis_0_north_and_u_east(decoder):
         assert east[t, p, i, j] == field[i, j, p, t, 0]  # u: toward east
 
 
-def test_the_loaded_decoder_is_cached_per_process(decoder):
-    start = time.perf_counter()
-    again = vae.load_decoder()
-    assert again is decoder
-    assert time.perf_counter() - start < 0.05  # [s]; the first load reads 26 MB from the zip
+def test_the_loaded_decoder_is_cached_per_process(decoder, monkeypatch):
+    def read_again(*args, **kwargs):
+        raise AssertionError("the weights were read again")  # the first load reads 26 MB from the zip
+
+    monkeypatch.setattr(vae.zipfile, "ZipFile", read_again)
+    monkeypatch.setattr(vae, "_read_flax_msgpack", read_again)
+    assert vae.load_decoder() is decoder
 
 
 # --- the grid ---------------------------------------------------------------------------------
@@ -152,6 +153,7 @@ def test_field_is_nondivergent_in_our_frame(decoder):
     assert rms(divergence) < 1e-12 * rms(vorticity)
 
 
+@pytest.mark.slow
 def test_weights_support_our_reading_of_the_axes(decoder):
     """uv[0] is the large zonal component and it changes along axis 0 (latitude), as jets
     do; read the other way round (BLE's simulator: axis 0 east) the field's divergence
@@ -168,6 +170,7 @@ def test_weights_support_our_reading_of_the_axes(decoder):
     assert rms(divergence_if_axis0_east) > 2 * rms(vorticity_if_axis0_east)  # measured 3.7
 
 
+@pytest.mark.slow
 def test_statistics_at_the_centre_reproduce_the_notes(decoder):
     """notes/wind.md: 200 samples at the grid centre (all 9 times): at 50 hPa mean speed
     7.6 m/s, p90 14.3, max 23.9; at 140 hPa mean 10.9. They were drawn as here
@@ -181,6 +184,7 @@ def test_statistics_at_the_centre_reproduce_the_notes(decoder):
     assert bottom.mean() == pytest.approx(10.9, abs=0.05)
 
 
+@pytest.mark.slow
 def test_statistics_of_another_seed_agree_with_the_notes_within_sampling_error(decoder):
     """200 samples from another seed: tolerances are 3 x the seed-to-seed standard
     deviation measured over 30 seeds (mean at 50 hPa 0.43, p90 0.80, mean at 140 hPa
@@ -381,6 +385,7 @@ def test_cli_help_has_examples(capsys):
     assert "examples:" in out and "--cache-dir" in out and "exit status" in out
 
 
+@pytest.mark.slow
 def test_cli_as_a_module(tmp_path, real_wheel):
     """The real entry point: exit 0 with the path on stdout, exit 2 without a traceback."""
     shutil.copy(real_wheel, tmp_path / vae.WHEEL_NAME)

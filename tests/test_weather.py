@@ -81,6 +81,7 @@ def test_a_linear_shear_sampled_on_a_grid_is_linear_in_altitude():
     assert err.max() < 5.0 * (1 - math.cos(math.pi / 24)) + 1e-4  # chord error of a sine sampled hourly
 
 
+@pytest.mark.slow
 def test_a_wind_set_flies_each_member_as_a_single_field(seed):
     sc = seed.with_wind(error_model="lead-time")
     members = sc.weather.ensemble(3)
@@ -327,6 +328,7 @@ def test_risk_measures():
             parse_risk(bad)
 
 
+@pytest.mark.slow
 def test_robust_planner_with_one_member_is_the_nominal_planner(seed):
     sc = seed.with_options(particles=8, iterations=5).with_wind(error_model="lead-time")
     nominal = optimize_schedule(sc, seed=1)
@@ -373,6 +375,7 @@ def run_cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_optimize_robust_then_simulate_in_a_truth_end_to_end(tmp_path):
     out = tmp_path / "plan"
     r = run_cli(
@@ -398,6 +401,7 @@ def test_optimize_robust_then_simulate_in_a_truth_end_to_end(tmp_path):
     assert s["forecast"]["avg_distance_km"] == pytest.approx(m["avg_distance_km"])  # the plan on its forecast
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -415,6 +419,7 @@ def test_bad_wind_options_are_one_line_errors_and_write_nothing(tmp_path, args, 
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_wind_file_that_is_not_netcdf_is_refused_by_the_command(tmp_path):
     fake = tmp_path / "w.nc"
     fake.write_text("time,u,v\n0,1,2\n")
@@ -422,6 +427,7 @@ def test_a_wind_file_that_is_not_netcdf_is_refused_by_the_command(tmp_path):
     assert r.returncode == 2 and str(fake) in r.stderr and r.stderr.count("\n") == 1, r.stderr
 
 
+@pytest.mark.slow
 def test_missing_vae_weights_name_the_fetch_command(tmp_path):
     env = {"AETHER_FDM_CACHE_DIR": str(tmp_path / "empty"), "PATH": "/usr/bin:/bin"}
     r = subprocess.run(
