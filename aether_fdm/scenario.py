@@ -10,6 +10,7 @@ scenario and overrides what the file gives.
 
 import math
 import os
+import sys
 import tomllib
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -22,6 +23,7 @@ from .atmosphere import G0_MPS2, RHO0_KGPM3, pressure_pa
 from .battery import OCV_CURVES, Battery, pack
 from .errors import InputError
 from .guidance import GuidanceParams
+from .schedule import MAX_HORIZON_H
 from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
 from .storage import parse_error, read_input, shown
 
@@ -150,8 +152,8 @@ SCHEMA = {
         "turn_hysteresis": ("angle", "rad", 0, 90 * DEG),
     },
     "mission": {
-        "start_utc": (TEXT, None), "start_time": ("time", "h", -1e4, 1e4), "duration": ("time", "h", 1 / 60, 744),
-        "segments": (INTEGER, None, 1, 1000), "time_step": ("time", "s", 1, 3600),
+        "start_utc": (TEXT, None), "start_time": ("time", "h", -1e4, 1e4), "duration": ("time", "h", 1 / 60, 2160),
+        "segments": (INTEGER, None, 1, 10_000), "time_step": ("time", "s", 1, 3600),
     },
     "forecast": {
         "error_model": (TEXT, None), "sigma_issue": ("speed", "m/s", 0, 100),
@@ -451,8 +453,8 @@ class Scenario:
             ("guidance.beta_full", 0 <= g.beta_start_m < g.beta_full_m, "needs 0 <= beta_start < beta_full"),
             ("guidance.kp", g.kp_rad_per_m >= 0, "must be >= 0"),
             ("guidance.turn_hysteresis", 0 <= g.turn_hysteresis_rad <= math.pi / 2, "must be in [0, 90] deg"),
-            ("mission.duration", 0 < m.duration_h <= 24 * 31, "must be in (0, 744] h"),
-            ("mission.segments", 1 <= m.n_segments <= 1000, "must be in [1, 1000]"),
+            ("mission.duration", 0 < m.duration_h <= MAX_HORIZON_H, f"must be in (0, {MAX_HORIZON_H:g}] h"),
+            ("mission.segments", 1 <= m.n_segments <= 10_000, "must be in [1, 10000]"),
             ("mission.time_step", 1 <= m.time_step_s <= 3600, "must be in [1, 3600] s"),
             ("station.latitude", -90 < st.latitude_deg < 90, "must be in (-90, 90) deg"),
             ("station.longitude", -180 <= st.longitude_deg <= 360, "must be in [-180, 360] deg"),
@@ -511,7 +513,7 @@ def _read_toml(name_or_path, referrer=None):
         from_shipped = referrer in {_shipped_label(n) for n in shipped}  # a shipped base is shipped too
         path = os.path.join(os.path.dirname(referrer), name_or_path)
         if from_shipped or not os.path.lexists(path):
-            raise InputError(f'{where}: no such scenario "{name_or_path}" (shipped: {", ".join(shipped)})')
+            raise InputError(f"{where}: no such scenario {shown(name_or_path)} (shipped: {', '.join(shipped)})")
         label = path
         text = read_input(path, "scenario", label=f"{where}: {path}", text=True)
     try:
@@ -539,7 +541,7 @@ def _file_unit(kind, unit, raw):
 def _in_file_unit(value, kind, unit, raw):
     """``value`` (in the model's ``unit``) as the file wrote it: number and unit."""
     if unit is None:
-        return f"{value:g}"
+        return f"{value:g}" if abs(value) <= sys.float_info.max else shown(value)  # an integer beyond the float range
     given = _file_unit(kind, unit, raw)
     return f"{value * UNITS[unit][1] / UNITS[given][1]:g} {given}"
 
@@ -567,8 +569,9 @@ def _converted(label, key, kind, unit, raw):
         if isinstance(raw, bool) or not isinstance(raw, int):
             raise InputError(f"{where}: expected a whole number")
         return raw
+    # here and below, not abs(x) <= max: NaN, an infinity or an integer beyond the float range (TOML's are unbounded)
     if kind == NUMBER:
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not abs(raw) <= sys.float_info.max:
             raise InputError(f"{where}: expected a finite number")
         return float(raw)
     # a physical quantity: { value = ..., unit = "..." }
@@ -578,10 +581,10 @@ def _converted(label, key, kind, unit, raw):
     if set(raw) != {"value", "unit"}:
         raise InputError(f"{where}: expected exactly the fields value and unit, got {sorted(raw)}")
     value, given = raw["value"], raw["unit"]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= sys.float_info.max:
         raise InputError(f"{where}: value must be a finite number")
-    if given not in UNITS or UNITS[given][0] != kind:
-        raise InputError(f'{where}: unit "{given}" is not a unit of {kind} (use one of {accepted})')
+    if not isinstance(given, str) or given not in UNITS or UNITS[given][0] != kind:
+        raise InputError(f"{where}: unit {shown(given)} is not a unit of {kind} (use one of {accepted})")
     return value * UNITS[given][1] / UNITS[unit][1]
 
 
@@ -645,7 +648,7 @@ def _default_error_model(kind):
 def _wind(label, values):
     """The [wind] section: its kind, with the keys that kind needs and no others."""
     if "wind.model" in values:
-        raise InputError(f'{label}: wind.model: renamed to wind.kind (kind = "{values["wind.model"]}")')
+        raise InputError(f"{label}: wind.model: renamed to wind.kind (kind = {shown(values['wind.model'])})")
     kind = values.get("wind.kind")
     if kind is None:
         raise InputError(f"{label}: wind.kind: missing")
@@ -671,7 +674,7 @@ def _wind(label, values):
         return winds.WindSpec(kind, wind_seed=v("wind.wind_seed"))
     path = v("wind.path")
     if not os.path.exists(path):
-        raise InputError(f"{label}: wind.path: no such wind file {path}")
+        raise InputError(f"{label}: wind.path: no such wind file {path if path.isprintable() else shown(path)}")
     return winds.WindSpec(kind, path=path)
 
 
@@ -688,7 +691,7 @@ def _forecast(label, values, kind):
     model = values.get("forecast.error_model", _default_error_model(kind))
     if model not in winds.ERROR_MODELS:
         known = ", ".join(f'"{m}"' for m in winds.ERROR_MODELS)
-        raise InputError(f'{label}: forecast.error_model: unknown model "{model}" (known: {known})')
+        raise InputError(f"{label}: forecast.error_model: unknown model {shown(model)} (known: {known})")
     given = {field: values[f"forecast.{key}"] for key, field in FORECAST_KEYS.items() if f"forecast.{key}" in values}
     error = winds.DEFAULT_LEAD_TIME._replace(**given)
     bad = error.check()
@@ -719,6 +722,8 @@ def _parse_utc(label, key, text):
         raise InputError(f'{label}: {key}: expected an ISO 8601 time such as "2024-06-20T07:38:00Z"') from None
     if utc.tzinfo is None:
         raise InputError(f'{label}: {key}: give the time zone (e.g. "2024-06-20T07:38:00Z" for UTC)')
+    if not 2 <= utc.year <= 9998:  # a day off the ends of datetime's years 1-9999 (in UTC, on the solar clock)
+        raise InputError(f"{label}: {key}: the year must be in 2-9998")
     return utc.astimezone(dt.UTC)
 
 
@@ -742,7 +747,7 @@ def _sun(label, values):
     """The [solar] section's model, with the keys that model needs and no others."""
     model = values["solar.model"]
     if model not in SOLAR_MODEL_KEYS:
-        raise InputError(f'{label}: solar.model: unknown model "{model}" (known: "half-sine", "geometric")')
+        raise InputError(f'{label}: solar.model: unknown model {shown(model)} (known: "half-sine", "geometric")')
     for key in SOLAR_MODEL_KEYS[model]:
         if f"solar.{key}" not in values:
             raise InputError(f"{label}: solar.{key}: missing (the {model} model needs it)")
@@ -805,7 +810,7 @@ def _battery(label, values, cells_wh):
     chemistry = v("battery.chemistry")
     if chemistry not in OCV_CURVES:
         known = ", ".join(f'"{c}"' for c in OCV_CURVES)
-        raise InputError(f'{label}: battery.chemistry: unknown chemistry "{chemistry}" (known: {known})')
+        raise InputError(f"{label}: battery.chemistry: unknown chemistry {shown(chemistry)} (known: {known})")
     checks = [
         ("cells_series", 1 <= v("battery.cells_series") <= 1000, "must be in [1, 1000]"),
         ("cell_capacity", 0.01 <= v("battery.cell_capacity") <= 1000, "must be in [0.01, 1000] Ah"),
@@ -857,7 +862,8 @@ def load_scenario(name_or_path="seed", overrides=None):
     for dotted, raw in (overrides or {}).items():
         section, _, key = str(dotted).rpartition(".")
         if section not in SCHEMA or key not in SCHEMA[section] or not section:
-            raise InputError(f"{label}: {dotted}: unknown scenario parameter (section.key, e.g. aircraft.cd0)")
+            where = dotted if str(dotted).isprintable() and len(str(dotted)) <= 60 else shown(dotted)  # one line
+            raise InputError(f"{label}: {where}: unknown scenario parameter (section.key, e.g. aircraft.cd0)")
         tables.setdefault(section, {})[key] = raw
     values = {}
     for section, keys in SCHEMA.items():

@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
+from ..storage import shown
 from .error import DEFAULT_LEAD_TIME, ERROR_MODELS, LEAD_TIME, NONE, LeadTimeError
 from .fields import GridAxes, GridWind, LinearShearWind, WindField, WindSet
 from .weather import Weather, planning_axes
@@ -56,7 +57,7 @@ class WindSpec(NamedTuple):
 
 def kind_error(label, kind):
     known = ", ".join(f'"{k}"' for k in KINDS)
-    return InputError(f'{label}: wind.kind: unknown kind "{kind}" (known: {known})')
+    return InputError(f"{label}: wind.kind: unknown kind {shown(kind)} (known: {known})")
 
 
 def wind_spec(source, wind_seed=None, base=None, label="--wind"):
