@@ -11,7 +11,9 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .endurance import LONG_FLIGHT_H
 from .errors import InputError, Terminated
+from .schedule import MAX_HORIZON_H, MAX_MISSION_DAYS
 from .storage import OutputDir, check_output_dir, json_text, trajectory_csv_text
 
 EXIT_INPUT = 2  # bad input: one-line error, nothing written
@@ -278,8 +280,8 @@ def schedule_inputs(args):
     from .schedule import schedule_from_dict
 
     hours = getattr(args, "hours", None)
-    if hours is not None and hours > 24 * 31:
-        raise InputError(f"--hours: {hours:g} h is longer than the 744 h limit")
+    if hours is not None and hours > MAX_HORIZON_H:
+        raise InputError(f"--hours: {hours:g} h is longer than the {MAX_HORIZON_H:g} h limit (90 days)")
     if getattr(args, "controller", None):
         from .control import rule_schedule
         from .scenario import load_scenario
@@ -421,6 +423,15 @@ def summary_table(scenario, metrics):
     )
 
 
+def endurance_line(metrics, days):
+    """The summary's line of a flight's days: endurance, the failure, the worst day."""
+    f = metrics["failure"]
+    ended = f"{f['kind']} failure at {f['time_h']:.2f} h: {f['detail']}" if f else "no failure"
+    worst = min(days, key=lambda d: d["min_soc_pct"]) if days else None
+    low = f", lowest SoC {worst['min_soc_pct']:.1f} % on day {worst['day']}" if worst and len(days) > 1 else ""
+    return f"  Endurance              {metrics['endurance_days']:.2f} days, {ended}{low}"
+
+
 def rule_line(rule):
     """The summary's line of the better operator's rule on the same weather
     (``evaluation.rule_report``) and what the plan gained over it."""
@@ -474,6 +485,47 @@ def add_replan_options(parser):
     g.add_argument(
         "--risk", default="cvar:0.9", metavar="mean|cvar:A|worst", help="risk over the members (default: cvar:0.9)"
     )
+    g.add_argument(
+        "--replan-when",
+        choices=("always", "changed"),
+        help="replan at every interval, or only when the plan no longer holds (its horizon runs out, the state "
+        "drifted from it, or in the new forecast it ends worse); default: changed for flights over 48 h, else always",
+    )
+
+
+def mission_days(text):
+    """--days: a number of days in (0, MAX_MISSION_DAYS]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of days, got {text!r}") from None
+    if not 0 < value <= MAX_MISSION_DAYS:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be in (0, {MAX_MISSION_DAYS}] days, got {text}")
+    return value
+
+
+def add_length_options(parser, what="flight"):
+    """--hours H or --days N: how long the flight is (default: its schedule's horizon); a
+    longer flight flies a day's schedule day after day and, with --days, ends at its first
+    failure (``endurance``)."""
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--hours", type=positive_float, help=f"{what} length [h] (default: the schedule's horizon)")
+    g.add_argument(
+        "--days",
+        type=mission_days,
+        metavar="N",
+        help=f"a mission of N days (up to {MAX_MISSION_DAYS}) that ends at its first failure: the schedule flown day "
+        "after day, days.csv and the days figure (see docs/endurance.md)",
+    )
+
+
+def flight_hours(args, schedule):
+    """The flight's length [h] from --days / --hours, or the schedule's horizon; --days also
+    sets args.hours, which the replanner and the reports read."""
+    if getattr(args, "days", None) is not None:
+        args.hours = 24.0 * args.days
+    hours = getattr(args, "hours", None)
+    return schedule.duration_h if hours is None else float(hours)
 
 
 def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
@@ -481,7 +533,11 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
     --replan-every); InputError when they do not fit the mission. Its optimiser seed is the
     schedule file's ``seed`` (0 when it has none)."""
     if args.replan_every is None:
-        for flag, value, default in (("--horizon", args.horizon, 24.0), ("--members", args.members, 1)):
+        for flag, value, default in (
+            ("--horizon", args.horizon, 24.0),
+            ("--members", args.members, 1),
+            ("--replan-when", args.replan_when, None),
+        ):
             if value != default:
                 raise InputError(f"{flag}: needs --replan-every")
         return None
@@ -500,6 +556,7 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
         seed=seed,
         closed_loop=closed_loop,
         hours=getattr(args, "hours", None) or schedule.duration_h,
+        when=args.replan_when or ("changed" if (getattr(args, "hours", None) or 0) > LONG_FLIGHT_H else "always"),
     )
 
 

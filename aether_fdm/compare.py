@@ -209,3 +209,21 @@ def verdict_table(result):
     else:
         lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
     return lines
+
+
+def compare_days(scenario, kinematic, fdm):
+    """The two flights day by day (``endurance.day_rows`` of each, over the days both flew):
+    per day the lowest SoC and the end-of-day total energy of each, and the 6-DoF minus
+    kinematic gap; does the gap grow over the weeks?"""
+    from .endurance import day_rows
+
+    rows = []
+    for k, f in zip(day_rows(scenario, kinematic), day_rows(scenario, fdm)):
+        rows.append({
+            "day": k["day"],
+            "min_soc_pct": {"kinematic": k["min_soc_pct"], "fdm": f["min_soc_pct"],
+                            "fdm_minus_kinematic": f["min_soc_pct"] - k["min_soc_pct"]},
+            "end_total_energy_kwh": {"kinematic": k["end_total_energy_kwh"], "fdm": f["end_total_energy_kwh"],
+                                     "fdm_minus_kinematic": f["end_total_energy_kwh"] - k["end_total_energy_kwh"]},
+        })  # fmt: skip
+    return rows

@@ -18,7 +18,10 @@ start, given the state it measured. Two sources:
   mission's end has the scenario's own cost (its periodic term when it has one), so
   without forecast error a replan has nothing to change. A replanning step that fails (an
   error, or no finite cost) keeps the last plan and says so in its record; it never stops
-  the flight.
+  the flight. With ``when = "changed"`` (long missions) a replanning time replans only when
+  the plan no longer holds (``Replanner.change``: its horizon runs out, the state drifted
+  from what it predicted, or flown in the forecast issued now it would end worse than it was
+  made to); else it keeps the plan.
 
 Every plan is a ``PlanRecord`` (issue time, the state it started from, its schedule with
 ``start_time_h``, cost, success); ``plans.jsonl`` holds one per line.
@@ -46,11 +49,16 @@ from .atmosphere import density_scalar
 from .errors import InputError
 from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule
 from .planner import Terminal, optimize_schedule, parse_risk
-from .schedule import PatternSchedule, command_row, schedule_from_dict
+from .schedule import PatternSchedule, command_row, repeated, schedule_from_dict
 from .trajectory import CHANNELS, FlightState, Trajectory, summarize
 
 PLANS_FORMAT = "aether-plans/1"
 CONTROLLERS = ("orbit", "gravity")  # the operator's rules: --controller NAME
+REPLAN_WHEN = ("always", "changed")  # --replan-when: every interval, or when the plan no longer holds
+DRIFT_SOC = 0.01  # the battery 1 point of SoC off the plan's prediction: replan
+DRIFT_ALTITUDE_M = 200.0  # the altitude this far off the plan's
+DRIFT_DISTANCE_M = 2000.0  # the distance from the station this far off the plan's
+OUTCOME_PP = 0.5  # the plan flown in the new forecast this much worse (SoC, total energy) than planned
 EPS_S = 1e-6  # clock tolerance when a replanning time is reached [s]
 
 
@@ -190,8 +198,13 @@ class Replanner:
         closed_loop=None,
         planner=optimize_schedule,
         hours=None,
+        when="always",
     ):
         check_replanning(scenario, every_h, horizon_h)
+        if when not in REPLAN_WHEN:
+            raise InputError(f"--replan-when: {when!r}: expected one of {', '.join(REPLAN_WHEN)}")
+        self.when = when
+        self.kept = 0  # replanning times at which ``when = "changed"`` kept the plan
         self.scenario = scenario
         self.every_s = every_h * 3600.0
         self.horizon_h = float(horizon_h)
@@ -206,7 +219,9 @@ class Replanner:
         self.flight_end_h = self.flight_start_h + (scenario.mission.duration_h if hours is None else float(hours))
         opt = scenario.optimizer
         self.iterations, self.refine_rounds = opt.replan_iterations, opt.replan_refine_rounds
-        # the plan made before take-off: the reference whose SoC the terminal cost asks for
+        # the plan made before take-off (a day's, flown day after day on a longer mission): the
+        # reference whose SoC the terminal cost asks for
+        schedule = repeated(schedule, self.flight_end_h - schedule.start_h(self.flight_start_h))
         self.reference = simulate_schedule(
             scenario, schedule, closed_loop=closed_loop, hours=scenario.mission.duration_h
         )
@@ -255,12 +270,54 @@ class Replanner:
         idx = np.minimum(((t_s - cur.offset_s) / cur.segment_s).astype(int), len(cur.controls) - 1)
         return cur.controls[np.maximum(idx, 0)]
 
+    def change(self, t_h, state, horizon_h):
+        """Why the plan should be made again at ``t_h`` (a text), or "" when it still holds:
+        its horizon ends within half a horizon; the state has drifted from what it predicted
+        (SoC by DRIFT_SOC, altitude by DRIFT_ALTITUDE_M, distance from the station by
+        DRIFT_DISTANCE_M: where on its orbit the aircraft is does not matter); or,
+        flown from the state reached in the forecast issued now (one kinematic flight), it no
+        longer does what it was made to: a lowest SoC or a total energy at the horizon more
+        than OUTCOME_PP points below what it predicted, or a step beyond the station radius."""
+        sc = self.scenario
+        last = next((r for r in reversed(self.records) if r.success and r.planned is not None), None)
+        if last is None:
+            return "no plan to compare with"
+        end_h = min(last.issued_h + last.horizon_h, t_h + horizon_h)
+        if last.issued_h + last.horizon_h - t_h < 0.5 * self.horizon_h:
+            return "the plan's horizon runs out"
+        p = last.planned
+        at = lambda a, t=t_h: float(np.interp(t, p.time_h, a))  # noqa: E731
+        if abs(state.energy_wh / sc.battery.capacity_wh - at(p.soc)) > DRIFT_SOC:
+            return "the battery drifted from the plan"
+        if abs(state.altitude_m - at(p.altitude_m)) > DRIFT_ALTITUDE_M:
+            return "the altitude drifted from the plan"
+        if abs(math.hypot(state.x_m, state.y_m) - at(p.distance_m)) > DRIFT_DISTANCE_M:  # a pattern's phase is free
+            return "the distance from the station drifted from the plan"
+        cur = self.current
+        new = sc.weather.forecast_issued(t_h, self.truth_seed, horizon_h)
+        ahead = simulate_schedule(sc, cur.schedule, self.closed_loop, end_h - t_h, wind=new, start=state,
+                                  offset_h=t_h - self.flight_start_h - cur.offset_s / 3600.0)  # fmt: skip
+        window = (p.time_h >= t_h - 1e-9) & (p.time_h <= end_h + 1e-9)
+        total = lambda tr: (tr.energy_wh + tr.potential_wh) / sc.battery.capacity_wh  # noqa: E731
+        if 100.0 * (ahead.soc.min() - p.soc[window].min()) < -OUTCOME_PP:
+            return "in the new forecast the plan's lowest SoC is lower"
+        if 100.0 * (total(ahead)[-1] - at(total(p), end_h)) < -OUTCOME_PP:
+            return "in the new forecast the plan ends with less energy"
+        if ahead.distance_m.max() > sc.station.radius_m:
+            return "in the new forecast the plan leaves the station"
+        return ""
+
     def replan(self, t_s, state):
-        """Re-optimise from ``state`` at ``t_s``; keep the last plan when the step fails."""
+        """Re-optimise from ``state`` at ``t_s``; keep the last plan when the step fails (and,
+        with ``when = "changed"``, when ``change`` finds nothing to replan for: None)."""
         sc = self.scenario
         t_h = self.flight_start_h + t_s / 3600.0
         state = FlightState(t_h, *state[1:])
         horizon_h = min(self.horizon_h, self.mission_end_h - t_h)
+        if self.when == "changed" and not self.change(t_h, state, horizon_h):
+            self.kept += 1
+            self.next_s += self.every_s
+            return None
         seg_h = sc.segment_h
         # segments stay on the mission's segment clock: the new plan's first segment began at
         # the last boundary (part of it is flown already), so an unchanged plan is the old one
@@ -340,11 +397,12 @@ def check_replanning(scenario, every_h, horizon_h):
         )
 
 
-def fly_replanned(scenario, replanner, wind=None, hours=None, closed_loop=None):
+def fly_replanned(scenario, replanner, wind=None, hours=None, closed_loop=None, stop=None):
     """The kinematic model flown with a command source that replans: between replanning
     times the current plan is flown from the state reached (one swarm-kernel call per
     interval), the replanner is asked at each replanning time with the state the flight
-    measured. Returns the stitched Trajectory (one row per time step)."""
+    measured. Returns the stitched Trajectory (one row per time step). ``stop(rows)``, asked
+    with each interval's rows (CHANNELS) as they are flown, ends the flight early when true."""
     mission = scenario.mission
     hours = mission.duration_h if hours is None else float(hours)
     closed_loop = mission.closed_loop if closed_loop is None else bool(closed_loop)
@@ -368,9 +426,10 @@ def fly_replanned(scenario, replanner, wind=None, hours=None, closed_loop=None):
         state = FlightState(last[CHANNELS.index("time_h")], last[CHANNELS.index("x_m")], last[CHANNELS.index("y_m")],
                             last[CHANNELS.index("altitude_m")], last[CHANNELS.index("energy_wh")])  # fmt: skip
         t_s = stop_s
+        if stop is not None and stop(data[:-1]):
+            break
     data = np.concatenate(chunks + [last[None]])
-    summary = summarize(data, dt_s, scenario.station, scenario.airframe.cl_max)
-    return Trajectory(data, summary, dt_s, closed_loop)
+    return Trajectory(data, summarize(data, dt_s, scenario.station, scenario.airframe.cl_max), dt_s, closed_loop)
 
 
 def orbit_airspeed_mps(scenario, altitude_m=None, radius_m=None):

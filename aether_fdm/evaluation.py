@@ -93,30 +93,45 @@ def evaluate_on_members(scenario, schedule, members, closed_loop=None, hours=Non
 RULE_KEYS = ("min_soc_pct", "final_total_energy_kwh", "avg_distance_km", "time_in_station_pct", "final_soc_pct")
 
 
-def best_rule(scenario, wind=None, hours=None):
+def best_rule(scenario, wind=None, hours=None, endurance=False):
     """The better of the operator's rules (``control.CONTROLLERS``: orbit, gravity) flown in
     the kinematic model in ``wind`` (default: the scenario's forecast) for ``hours``: the one
-    with the higher minimum SoC, then the more total energy at the end. Returns (name,
+    with the higher minimum SoC, then the more total energy at the end; with ``endurance``
+    each flight ends at its first failure and the longer one is better. Returns (name,
     metrics of that flight, {name: metrics} of both)."""
     from .control import CONTROLLERS, rule_schedule
+    from .endurance import endurance_metrics, first_failure, fly_mission
     from .kinematics import simulate_schedule
 
     hours = scenario.mission.duration_h if hours is None else float(hours)
     flown = {}
     for name in CONTROLLERS:
-        traj = simulate_schedule(scenario, rule_schedule(scenario, name, hours), hours=hours, wind=wind)
-        flown[name] = compute_metrics(scenario, traj)
-    name = max(CONTROLLERS, key=lambda n: (round(flown[n]["min_soc_pct"], 9), flown[n]["final_total_energy_kwh"]))
+        rule = rule_schedule(scenario, name, hours)
+        if endurance:
+            traj, failure = fly_mission(scenario, rule, hours, wind=wind)
+        else:
+            traj = simulate_schedule(scenario, rule, hours=hours, wind=wind)
+            failure = first_failure(scenario, traj)
+        flown[name] = {**compute_metrics(scenario, traj), **endurance_metrics(traj, failure)}
+
+    def rank(n):
+        m = flown[n]
+        return (round(m["endurance_days"], 9) if endurance else 0.0, round(m["min_soc_pct"], 9),
+                m["final_total_energy_kwh"])  # fmt: skip
+
+    name = max(CONTROLLERS, key=rank)
     return name, flown[name], flown
 
 
-def rule_report(scenario, metrics, wind=None, hours=None):
+def rule_report(scenario, metrics, wind=None, hours=None, endurance=False):
     """metrics.json's ``"rule"``: the better operator's rule (``best_rule``) on the same
     weather, its metrics (``RULE_KEYS``) and what the plan's ``metrics`` gained over it."""
-    name, rule, _ = best_rule(scenario, wind, hours)
+    name, rule, _ = best_rule(scenario, wind, hours, endurance)
+    keys = RULE_KEYS + (("endurance_days",) if endurance and "endurance_days" in metrics else ())
     return {
         "controller": name,
         "model": "kinematic",
-        **{k: rule[k] for k in RULE_KEYS},
-        "gain": {k: metrics[k] - rule[k] for k in ("min_soc_pct", "final_total_energy_kwh")},
+        **{k: rule[k] for k in keys},
+        "failure": rule["failure"],
+        "gain": {k: metrics[k] - rule[k] for k in ("min_soc_pct", "final_total_energy_kwh", *keys[len(RULE_KEYS) :])},
     }

@@ -38,6 +38,7 @@ from .aerodynamics import (
 )
 from .atmosphere import G0_MPS2, density_scalar
 from .battery import battery_step, motor_power_limit
+from .endurance import Failure, FailureWatch
 from .errors import Terminated
 from .geodesy import local_from_geodetic
 from .guidance import guidance, stall_floor_at_density
@@ -76,6 +77,7 @@ class FlightResult:
     trim_airspeed_mps: float
     interrupted: str = ""  # "SIGINT" (Ctrl-C) or "SIGTERM" when a signal ended it early
     plans: tuple = ()  # the PlanRecords of a replanned flight
+    failure: object = None  # endurance.Failure that ended it (stop_at_failure), or the loss of the aircraft
 
     @property
     def real_time_factor(self):
@@ -179,6 +181,9 @@ _DIRECT = {
     "ground_east_mps": ("v_east_fps", jm.FT_M),
 }  # fmt: skip
 _DIRECT_COLS = np.array([FDM_INDEX[k] for k in _DIRECT])
+# the powers a record row of several ticks averages (the rest is the state at its first tick)
+_POWER_COLS = np.array([FDM_INDEX[k] for k in ("solar_w", "prop_w", "motor_w", "out_w", "curtailed_w", "loss_w",
+                                                "unserved_w", "shaft_w")])  # fmt: skip
 _DIRECT_READ = np.array([jm.READ_INDEX[v[0]] for v in _DIRECT.values()])
 _DIRECT_SCALE = np.array([v[1] for v in _DIRECT.values()])
 
@@ -204,9 +209,16 @@ def fly(
     progress=None,
     on_tick=None,
     wind=None,
+    record_every=1,
+    stop_at_failure=False,
 ):
     """Fly ``hours`` in JSBSim, asking ``commands`` (a command source, ``control``) for the
     schedule's command at every guidance tick with the state the 6-DoF model is in.
+
+    ``record_every`` ticks make one row of the record (a long flight keeps a row a minute, not
+    a row a second): the state at the block's first tick and the powers averaged over the
+    block, so the energy ledger stays exact. ``stop_at_failure`` ends the flight at its first
+    ``endurance`` failure (FlightResult.failure), as a real one would end.
 
     ``progress(sim_s, wall_s)`` is called every simulated minute; ``on_tick(sim_s, row)``
     after every guidance tick with the record row just written (``FDM_CHANNELS`` order;
@@ -235,7 +247,12 @@ def fly(
     model.engage(v0, psi0, gamma0)
 
     R, c = jm.READ_INDEX, FDM_INDEX
-    record = np.full((n_ticks + 1, len(FDM_CHANNELS)), np.nan)
+    every = max(1, int(record_every))
+    record = np.full((n_ticks // every + 2, len(FDM_CHANNELS)), np.nan)
+    # this tick's row (two buffers in turn: the telemetry keeps the tick before); the record keeps one per block
+    rows = (np.full(len(FDM_CHANNELS), np.nan), np.full(len(FDM_CHANNELS), np.nan))
+    failures = FailureWatch(scenario, tick_s) if stop_at_failure else None
+    failure = None
     energy = bat.initial_soc * bat.capacity_wh
     watch = _EventWatch(scenario)
     power_available = 1.0
@@ -282,7 +299,7 @@ def fly(
             energy_next, curt_w, loss_w, unserved_w, volt, amp = battery_step(bat, energy, solar_w, out_w, tick_h)
             pattern.spent(curt_w, motor_w)
 
-            row = record[k]
+            row = rows[k % 2]
             row[_DIRECT_COLS] = np.take(r, _DIRECT_READ) * _DIRECT_SCALE
             row[c["time_h"]], row[c["x_m"]], row[c["y_m"]], row[c["altitude_m"]] = t_h, x, y, z
             row[c["distance_m"]], row[c["airspeed_mps"]] = math.hypot(x, y), tas
@@ -300,12 +317,21 @@ def fly(
             row[c["power_available"]] = power_available
             row[c["bank_rad"]] = r[R["roll_rad"]]
             row[c["potential_wh"]] = potential_energy_wh(air, z, st.altitude_min_m)
+            block, first = divmod(k, every)
+            if first == 0:  # a block's first tick: its state and, so far, its powers
+                record[block] = row
+            else:
+                record[block, _POWER_COLS] += row[_POWER_COLS]
+                if first == every - 1:
+                    record[block, _POWER_COLS] /= every
             done = k
 
             watch.check(t_h, row, r, energy_next)
             if on_tick is not None:
                 on_tick(t_s, row)
-            if watch.lost or k == n_ticks:
+            if failures is not None:
+                failure = failures.update(t_h, energy / bat.capacity_wh, z, row[c["distance_m"]], cl)
+            if watch.lost or k == n_ticks or failure is not None:
                 break
 
             # set-points, power and wind for the next tick, then step the physics
@@ -323,18 +349,24 @@ def fly(
     except Terminated:
         interrupted = "SIGTERM"
     wall = time.perf_counter() - start
-    data = record[: done + 1]
+    last_block, first = divmod(max(done, 0), every)
+    if every > 1 and 0 < first < every - 1:  # a block the flight's end cut short: the mean of its ticks
+        record[last_block, _POWER_COLS] /= first + 1
+    data = record[: last_block + 1] if every > 1 else record[: done + 1]
+    dt_s = tick_s * every
     traj = Trajectory(
         data,
-        summarize(data, tick_s, scenario.station, scenario.airframe.cl_max, FDM_CHANNELS),
-        tick_s,
+        summarize(data, dt_s, scenario.station, scenario.airframe.cl_max, FDM_CHANNELS),
+        dt_s,
         closed_loop,
         FDM_CHANNELS,
     )
-    flown_h = (data.shape[0] - 1) * tick_s / 3600.0
+    flown_h = max(done, 0) * tick_s / 3600.0
+    lost = [Failure("lost", e.time_h, e.detail) for e in watch.events if e.ends_flight]
+    failure = failure or (lost[0] if lost else None)
     return FlightResult(
         traj, tuple(watch.events), watch.lost, planned_h, flown_h, wall, rate_hz, 1.0 / tick_s, v_trim, interrupted,
-        tuple(commands.records),
+        tuple(commands.records), failure,
     )  # fmt: skip
 
 

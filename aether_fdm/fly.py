@@ -5,12 +5,15 @@ import sys
 
 from .cli import (
     add_common,
+    add_length_options,
     add_mavlink_options,
     add_replan_options,
     add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
+    endurance_line,
+    flight_hours,
     flown_label,
     make_parser,
     make_replanner,
@@ -28,9 +31,11 @@ from .cli import (
     write_outputs,
 )
 from .compare import verdict_table
+from .endurance import LONG_FLIGHT_H, LONG_RECORD_S, day_rows, days_csv_text, endurance_metrics
 from .evaluation import rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
+from .schedule import repeated
 from .storage import json_text
 
 EXIT_LOST = 3
@@ -43,11 +48,12 @@ examples:
   python -m aether_fdm.fly --schedule best.json --mavlink udpout:127.0.0.1:14550 --signing-key gcs.key
   python -m aether_fdm.fly --schedule best.json --truth-seed 3 --replan-every 1h --horizon 24h
   python -m aether_fdm.fly --controller orbit --scenario zephyr-class --hours 2   # the operator's rule
+  python -m aether_fdm.fly --schedule best.json --days 7 --replan-every 1h   # a week, to its first failure
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed. writes metrics.json, trajectory.csv (every --csv-interval s), the
-four figures, compare.json and fig5_compare.png (6-DoF vs the kinematic replay), and
-flight.tlog (MAVLink telemetry in simulated time: python -m aether_fdm.replay streams it to
+four figures, compare.json and fig5_compare.png (6-DoF vs the kinematic replay), days.csv,
+and flight.tlog (MAVLink telemetry in simulated time: python -m aether_fdm.replay streams it to
 ground stations). --mavlink mirrors the flight to ground stations while it flies
 (QGroundControl listens on udp 14550); see docs/mavlink.md.
 exit status: 0 flown to the end, 3 aircraft lost before the end (all data up to then is
@@ -65,7 +71,7 @@ def parser():
     )
     add_schedule_options(p)
     add_common(p)
-    p.add_argument("--hours", type=positive_float, help="flight length [h] (default: the schedule's horizon)")
+    add_length_options(p)
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed, for turbulence (default: 0)")
     p.add_argument(
@@ -80,9 +86,9 @@ def parser():
     p.add_argument(
         "--csv-interval",
         type=positive_float,
-        default=10.0,
         metavar="S",
-        help="seconds between trajectory.csv rows (default: 10; metrics use every guidance tick)",
+        help=f"seconds between trajectory.csv rows (default: 10, and {LONG_RECORD_S:g} for flights over "
+        f"{LONG_FLIGHT_H:g} h; metrics use every recorded row)",
     )
     add_weather_options(p, truth=True, evaluate=False)
     add_replan_options(p)
@@ -94,16 +100,19 @@ def main(argv=None):
     args = parser().parse_args(argv)
     endpoints, key, speed = mavlink_settings(args)
     scenario, schedule = schedule_inputs(args)
+    hours = flight_hours(args, schedule)
+    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
+        scenario = scenario.with_options(hours=hours)
+    schedule = repeated(schedule, hours)
     scenario = apply_weather_options(scenario, args)
     truth = scenario.weather.truth(args.truth_seed)
     out_dir = args.out or default_out(scenario.name, "fly")
-    from .mavlink import FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
+    from .mavlink import LONG_TLOG, FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
     from .storage import check_output_dir
 
-    names = ["metrics.json", "trajectory.csv", "compare.json", "flight.tlog"]
+    names = ["metrics.json", "trajectory.csv", "compare.json", "days.csv", "flight.tlog"]
     expected = check_output_dir(out_dir, names, args.force)
     closed_loop = False if args.open_loop else scenario.mission.closed_loop
-    hours = schedule.duration_h if args.hours is None else args.hours
     # the kinematic replays first: the path planned on the forecast is the mission the vehicle
     # serves; the replay in the same truth is what the 6-DoF flight is compared with
     planned = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
@@ -146,6 +155,7 @@ def main(argv=None):
             speed=speed,
             high_latency=args.high_latency is not None,
             tlog_file=staging.file("flight.tlog"),
+            **(LONG_TLOG if hours > LONG_FLIGHT_H else {}),
         )
     except BaseException:
         staging.discard()
@@ -193,11 +203,12 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         lost = [e.detail for e in flight.events if e.ends_flight]
         telemetry.finish(flight.lost, lost[0] if lost else None)
 
+    long_flight = hours > LONG_FLIGHT_H
     try:
         v = validate_schedule(
             scenario,
             schedule,
-            hours=args.hours,
+            hours=hours,
             rate_hz=args.rate_hz,
             closed_loop=closed_loop,
             seed=args.seed,
@@ -208,6 +219,8 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
             finish=finish,
             wind=truth,
             replanner=replanner,
+            record_s=LONG_RECORD_S if long_flight else None,
+            stop_at_failure=args.days is not None,
         )
     finally:
         if bar is not None:
@@ -216,8 +229,9 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     traj = flight.trajectory
 
     def planned_over(flight):
-        """The plan on its forecast over what was flown (all of it unless a signal cut it short)."""
-        if not flight.interrupted:
+        """The plan on its forecast over what was flown (all of it unless a signal or, with
+        --days, a failure cut it short)."""
+        if flight.lost or flight.flown_h >= flight.planned_h - 1e-9:
             return planned
         return simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=flight.flown_h)
 
@@ -228,6 +242,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         "model": "6-DoF JSBSim " + scenario.fdm.aircraft,
         "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed, "truth_is_forecast": not has_error},
         **metrics,
+        **endurance_metrics(traj, flight.failure),
         **extra,
         "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
         "interrupted": bool(flight.interrupted),
@@ -235,22 +250,28 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         "mavlink": telemetry.report(),
         **({"replanning": replanning_report(made[0].records, args)} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned_over(flight)), v.kinematic_metrics, metrics),
-        "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h),
+        "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h, endurance=args.days is not None),
     }
 
     def comparison_figure():
         from .plots import plot_comparison
 
         figs = {"fig5_compare.png": plot_comparison(scenario, report, series)}
+        if len(days) > 1:
+            from .plots import plot_days
+
+            figs["fig9_days.png"] = plot_days(scenario, days, out_metrics["failure"])
         if replanner is not None:
             from .plots import plot_replans
 
             figs["fig7_replans.png"] = plot_replans(scenario, traj, made[0].records)
         return figs
 
-    every = max(1, int(round(args.csv_interval / traj.dt_s)))
+    csv_s = args.csv_interval if args.csv_interval is not None else (LONG_RECORD_S if long_flight else 10.0)
+    every = max(1, int(round(csv_s / traj.dt_s)))
     telemetry.close()
-    files = {"compare.json": json_text(report)}
+    days = day_rows(scenario, traj)
+    files = {"compare.json": json_text(report), "days.csv": days_csv_text(days)}
     if replanner is not None:
         from .control import plans_jsonl_text
 
@@ -277,6 +298,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
             f"{flight.real_time_factor:.0f}x real time"
         )
         print(summary_table(scenario, metrics))
+        print(endurance_line(out_metrics, days))
         print(rule_line(out_metrics["rule"]))
         if has_error:
             e = out_metrics["expected"]

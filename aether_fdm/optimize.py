@@ -22,10 +22,11 @@ from .cli import (
     wind_record,
     write_outputs,
 )
+from .errors import InputError
 from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
-from .planner import optimize_schedule
+from .planner import MAX_PLAN_SEGMENTS, optimize_schedule
 from .scenario import load_scenario
 from .solar import GEOMETRIC
 from .storage import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
@@ -118,6 +119,12 @@ def main(argv=None):
         latitude_deg=args.latitude,
     )
     scenario = apply_weather_options(scenario, args)
+    if scenario.mission.n_segments > MAX_PLAN_SEGMENTS:  # a mission of days flies a day's plan (or replans)
+        flag = f"--segments {args.segments}" if args.segments is not None else scenario.source or scenario.name
+        raise InputError(
+            f"{flag}: mission.segments: the optimiser plans at most {MAX_PLAN_SEGMENTS} segments at once, got "
+            f"{scenario.mission.n_segments} (plan a day and fly it for days: simulate --days N)"
+        )
     from .planner import parse_risk
 
     risk = parse_risk(args.risk)

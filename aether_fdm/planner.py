@@ -44,6 +44,7 @@ from .schedule import PatternSchedule, Schedule
 from .trajectory import S_ALTITUDE_FINAL
 from .winds.fields import WindSet
 
+MAX_PLAN_SEGMENTS = 1000  # the most segments one optimisation plans (a longer mission flies a day's plan or replans)
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range
 RATIO_MAX = 2.5  # energy plans: the largest toward-sun airspeed ratio searched (capped by the airspeed bound) [-]
 RACETRACK_RATIO_MIN = 0.01  # energy plans: a segment whose ratio is at most 1.01 flies the operator's orbit

@@ -843,3 +843,41 @@ def plot_replans(scenario, flown, records):
         _set_title(ax, f"{label.split(' [')[0]}: each plan (colour) and the flight (black)")
     _title(fig, scenario, "replanned flight", flown)
     return fig
+
+
+# ---------------------------------------------------------------------------- days aloft
+
+
+def plot_days(scenario, days, failure=None):
+    """A mission day by day (``endurance.day_rows``): the lowest SoC and its margin over the
+    floor, the total energy at each day's end, TWR50; the failure, if any, marked."""
+    fig = Figure(figsize=(10.0, 6.4), dpi=DPI)
+    gs = _gridspec(fig, 3, 1, left=1.1, right=0.3, top=0.6, bottom=0.6, hgap=0.35)
+    axes = [fig.add_subplot(gs[i, 0]) for i in range(3)]
+    d = np.array([r["day"] for r in days])
+    floor = 100.0 * scenario.battery.min_soc
+    low = np.array([r["min_soc_pct"] for r in days])
+    colors = np.where(low >= floor, PATH_COLOR, LIMIT_COLOR)
+    axes[0].bar(d, low - floor, bottom=floor, color=colors, width=0.8)
+    axes[0].axhline(floor, color=LIMIT_COLOR, ls="--", lw=1.2)
+    axes[0].set_ylabel("Lowest SoC [%]")
+    axes[0].set_ylim(0, max(100.0, 1.1 * float(low.max())) if low.max() > 60 else 1.15 * max(float(low.max()), floor))
+    _set_title(axes[0], f"{scenario.name}: {len(days)} days; bars from the {floor:g} % floor (the margin)")
+    energy = [r["end_total_energy_kwh"] for r in days]
+    axes[1].plot(d, energy, "o-", color=PATH_COLOR, ms=3)
+    axes[1].set_ylim(0, 1.15 * max(max(energy), 1e-3))
+    axes[1].set_ylabel("Total energy at\nthe day's end [kWh]")
+    axes[2].plot(d, [r["time_in_station_pct"] for r in days], "o-", color=PATH_COLOR, ms=3)
+    axes[2].set_ylabel("TWR50 [%]")
+    axes[2].set_ylim(-5, 105)
+    axes[2].set_xlabel("Day of the mission")
+    for ax in axes:
+        _grid(ax)
+        ax.set_xlim(0.3, max(1, len(days)) + 0.7)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        if failure is not None:
+            ax.axvline(1 + (failure["time_h"] - days[0]["start_h"]) / 24.0, color=LIMIT_COLOR, lw=1.5)
+    if failure is not None:
+        axes[0].text(0.99, 0.92, f"{failure['kind']} failure: {failure['detail']}", transform=axes[0].transAxes,
+                     ha="right", fontsize=9, color=LIMIT_COLOR)  # fmt: skip
+    return fig

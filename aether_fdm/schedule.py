@@ -28,6 +28,7 @@ segments are command rows (``guidance.K_...``); degrees exist only in the file.
 """
 
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +50,8 @@ PATTERN_FIELDS = {
     "racetrack": ("center_north_m", "center_east_m", "radius_m", "turn", "length_m", "axis_deg"),
 }
 OPTIONAL_FIELDS = {"racetrack": ("axis_reference", "toward_sun_airspeed_mps")}
-MAX_HORIZON_H = 24.0 * 31  # longest horizon a schedule may span [h]
+MAX_MISSION_DAYS = 90  # the longest mission: a schedule, a flight, a campaign case [d]
+MAX_HORIZON_H = 24.0 * MAX_MISSION_DAYS  # longest horizon a schedule may span [h]
 
 
 @dataclass(frozen=True)
@@ -102,7 +104,7 @@ class Schedule:
 def _number(label, where, value):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{label}: {where}: expected a number, got {shown(value)}")
-    if not math.isfinite(value):
+    if not abs(value) <= sys.float_info.max:  # NaN, an infinity, or an integer beyond the float range (JSON has any)
         raise InputError(f"{label}: {where}: must be finite")
     return float(value)
 
@@ -363,3 +365,15 @@ def pattern_schedule_from_dict(doc, label, segment_h, start):
     segments = doc["segments"]
     rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(segments)])
     return PatternSchedule(segment_h, rows, start)
+
+
+def repeated(schedule, hours):
+    """``schedule`` flown day after day (its segments again and again) for ``hours``: a plan
+    of one day is the plan of every day of a longer mission. A schedule that already covers
+    ``hours`` is returned as it is."""
+    copies = max(1, math.ceil(hours / schedule.duration_h - 1e-9))
+    if copies == 1:
+        return schedule
+    if isinstance(schedule, PatternSchedule):
+        return PatternSchedule(schedule.segment_h, np.tile(schedule.rows, (copies, 1)), schedule.start_time_h)
+    return Schedule.from_controls(np.tile(schedule.controls(), (copies, 1)), schedule.segment_h, schedule.start_time_h)

@@ -4,12 +4,15 @@ import sys
 
 from .cli import (
     add_common,
+    add_length_options,
     add_replan_options,
     add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
+    endurance_line,
     evaluation_lines,
+    flight_hours,
     flown_label,
     make_parser,
     make_replanner,
@@ -23,9 +26,11 @@ from .cli import (
     wind_record,
     write_outputs,
 )
+from .endurance import day_rows, days_csv_text, endurance_metrics, first_failure, fly_mission
 from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
 from .kinematics import simulate_schedule
 from .metrics import compute_metrics
+from .schedule import repeated
 
 EXAMPLES = """
 examples:
@@ -36,6 +41,7 @@ examples:
   python -m aether_fdm.simulate --schedule best.json --replan-every 1h --horizon 24h
   python -m aether_fdm.simulate --schedule best.json --replan-every 1h --members 16 --risk cvar:0.9
   python -m aether_fdm.simulate --controller gravity --scenario zephyr-class   # the operator's rule
+  python -m aether_fdm.simulate --schedule best.json --days 30 --replan-every 1h   # a month, to its first failure
 
 the scenario is --scenario, else the schedule's "scenario" key when it names a shipped
 scenario, else seed; a schedule planned stall-aware ("planning": {"stall_aware": true})
@@ -60,6 +66,7 @@ def parser():
     )
     add_schedule_options(p)
     add_common(p)
+    add_length_options(p)
     p.add_argument("--open-loop", action="store_true", help="fly the commands as they are, without the guidance layer")
     add_weather_options(p, truth=True)
     add_replan_options(p)
@@ -76,6 +83,9 @@ def planned_members(doc):
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
+    hours = flight_hours(args, schedule)
+    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
+        scenario = scenario.with_options(hours=hours)
     scenario = apply_weather_options(scenario, args)
     doc = schedule_document(args)
     n_members = planned_members(doc)
@@ -83,13 +93,18 @@ def main(argv=None):
     replanner = make_replanner(scenario, schedule, args, doc, closed_loop)
     weather = scenario.weather
     truth = weather.truth(args.truth_seed)
-    if replanner is None:
-        traj = simulate_schedule(scenario, schedule, closed_loop=closed_loop, wind=truth)
+    if args.days is not None:  # a mission measured in days: it ends at its first failure
+        traj, failure = fly_mission(scenario, schedule, hours, wind=truth, replanner=replanner, closed_loop=closed_loop)
+    elif replanner is None:
+        traj = simulate_schedule(scenario, repeated(schedule, hours), closed_loop=closed_loop, hours=hours, wind=truth)
     else:
         from .control import fly_replanned
 
-        traj = fly_replanned(scenario, replanner, wind=truth, hours=schedule.duration_h, closed_loop=closed_loop)
-    metrics = compute_metrics(scenario, traj)
+        traj = fly_replanned(scenario, replanner, wind=truth, hours=hours, closed_loop=closed_loop)
+    if args.days is None:
+        failure = first_failure(scenario, traj)
+    days = day_rows(scenario, traj)
+    metrics = {**compute_metrics(scenario, traj), **endurance_metrics(traj, failure)}
     planned = compute_metrics(scenario, simulate_schedule(scenario, schedule, closed_loop=closed_loop))
     members = evaluate_on_members(scenario, schedule, n_members, closed_loop) if n_members > 1 else None
     truths = (
@@ -109,9 +124,9 @@ def main(argv=None):
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
         **({"replanning": replanning_report(replanner.records, args)} if replanner else {}),
-        "rule": rule_report(scenario, metrics, wind=truth, hours=schedule.duration_h),
+        "rule": rule_report(scenario, metrics, wind=truth, hours=hours, endurance=args.days is not None),
     }
-    files = {}
+    files = {"days.csv": days_csv_text(days)}
     if replanner is not None:
         from .control import plans_jsonl_text
 
@@ -119,6 +134,10 @@ def main(argv=None):
 
     def truth_figure():
         figs = truth_figures(scenario, truths, traj)
+        if len(days) > 1:
+            from .plots import plot_days
+
+            figs["fig9_days.png"] = plot_days(scenario, days, metrics["failure"])
         if replanner is not None:
             from .plots import plot_replans
 
@@ -140,8 +159,9 @@ def main(argv=None):
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
         flown = f"truth {args.truth_seed}" if weather.has_error else "the forecast (no forecast error)"
-        print(f"Aether replay: {flown_label(args)} on {scenario.name}, {schedule.duration_h:g} h, {loop}, in {flown}")
+        print(f"Aether replay: {flown_label(args)} on {scenario.name}, {hours:g} h, {loop}, in {flown}")
         print(summary_table(scenario, metrics))
+        print(endurance_line(metrics, days))
         print(rule_line(report["rule"]))
         if weather.has_error:
             f = report["forecast"]

@@ -258,7 +258,7 @@ MANIFEST = ".aether-run.json"  # every run writes it: the names of its files
 RUN_FILES = (
     "best.json", "metrics.json", "trajectory.csv", "convergence.csv", "compare.json", "flight.tlog",
     "fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png",
-    "fig5_compare.png", "fig6_truths.png", "fig7_replans.png", "plans.jsonl",
+    "fig5_compare.png", "fig6_truths.png", "fig7_replans.png", "plans.jsonl", "days.csv", "fig9_days.png",
 )  # fmt: skip
 
 

@@ -4,11 +4,13 @@ import sys
 
 from .cli import (
     add_common,
+    add_length_options,
     add_replan_options,
     add_schedule_options,
     add_weather_options,
     apply_weather_options,
     default_out,
+    flight_hours,
     flown_label,
     make_parser,
     make_replanner,
@@ -22,7 +24,9 @@ from .cli import (
     wind_record,
 )
 from .compare import verdict_table
+from .endurance import LONG_FLIGHT_H, LONG_RECORD_S, endurance_metrics, first_failure
 from .evaluation import rule_report
+from .schedule import repeated
 from .storage import OutputDir, check_output_dir, json_text
 
 EXIT_NOT_FLYABLE = 4
@@ -33,12 +37,14 @@ examples:
   python -m aether_fdm.validate --schedule best.json --hours 6 --quiet
   python -m aether_fdm.validate --schedule best.json --truth-seed 2 --replan-every 1h
   python -m aether_fdm.validate --controller gravity --scenario zephyr-class
+  python -m aether_fdm.validate --schedule best.json --days 7 --replan-every 1h   # a week, day by day
 
 flies the schedule in the kinematic model and in JSBSim's 6-DoF dynamics over the same
 horizon, prints the verdict table and writes compare.json (with the verdict),
 metrics.json (both models) and fig5_compare.png. The schedule survives 6-DoF when the
 aircraft flies to the end and TWR50 and minimum SoC agree within 2 percentage points and
-the average distance within 10 %.
+the average distance within 10 %. With --days the flights end at their first failure
+(docs/endurance.md) and compare.json's "days" holds each day's lowest SoC in both models.
 exit status: 0 survives, 4 does not survive, 3 aircraft lost, 2 bad input (nothing written).
 """
 
@@ -49,7 +55,7 @@ def parser():
     )
     add_schedule_options(p)
     add_common(p)
-    p.add_argument("--hours", type=positive_float, help="horizon [h] (default: the schedule's)")
+    add_length_options(p)
     p.add_argument("--rate-hz", type=positive_float, help="JSBSim physics rate [Hz] (default: the scenario's, 30)")
     p.add_argument("--seed", type=nonnegative_int, default=0, help="JSBSim random seed (default: 0)")
     add_weather_options(p, truth=True, evaluate=False)
@@ -60,6 +66,10 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
+    hours = flight_hours(args, schedule)
+    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
+        scenario = scenario.with_options(hours=hours)
+    schedule = repeated(schedule, hours)
     scenario = apply_weather_options(scenario, args)
     out_dir = args.out or default_out(scenario.name, "validate")
     expected = check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
@@ -74,16 +84,26 @@ def main(argv=None):
             return make_replanner(scenario, schedule, args, doc)
 
     v = validate_schedule(
-        scenario, schedule, hours=args.hours, rate_hz=args.rate_hz, seed=args.seed, wind=truth, replanner=replanner
+        scenario,
+        schedule,
+        hours=hours,
+        rate_hz=args.rate_hz,
+        seed=args.seed,
+        wind=truth,
+        replanner=replanner,
+        record_s=LONG_RECORD_S if hours > LONG_FLIGHT_H else None,
+        stop_at_failure=args.days is not None,
     )
     metrics = {
         "scenario": scenario.name,
         "schedule": flown_label(args),
         "weather": {"wind": wind_record(scenario), "truth_seed": args.truth_seed},
         **({"replanning": replanning_report(v.flight.plans, args)} if replanner else {}),
-        "kinematic": v.kinematic_metrics,
-        "fdm": {**v.metrics, **v.fdm_metrics},
-        "rule": rule_report(scenario, v.kinematic_metrics, wind=truth, hours=v.flight.flown_h),
+        "kinematic": {**v.kinematic_metrics, **endurance_metrics(v.kinematic, first_failure(scenario, v.kinematic))},
+        "fdm": {**v.metrics, **endurance_metrics(v.flight.trajectory, v.flight.failure), **v.fdm_metrics},
+        "rule": rule_report(
+            scenario, v.kinematic_metrics, wind=truth, hours=v.flight.flown_h, endurance=args.days is not None
+        ),
     }
     with OutputDir(out_dir, expected) as out:
         out.write("compare.json", json_text(v.report))

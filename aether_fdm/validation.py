@@ -3,7 +3,7 @@ the verdict (does the schedule survive 6-DoF?). Used by ``fly`` and ``validate``
 
 from dataclasses import dataclass
 
-from .compare import compare_flights, verdict
+from .compare import compare_days, compare_flights, verdict
 from .control import ScheduleCommands, fly_replanned
 from .flight import fdm_metrics, fly
 from .kinematics import simulate_schedule
@@ -35,6 +35,8 @@ def validate_schedule(
     finish=None,
     wind=None,
     replanner=None,
+    record_s=None,
+    stop_at_failure=False,
 ):
     """Fly ``schedule`` in 6-DoF and in the kinematic model over the same horizon and compare.
 
@@ -43,12 +45,19 @@ def validate_schedule(
     ``finish(flight)`` runs right after the 6-DoF flight (telemetry closes its log there).
     ``replanner()`` makes a fresh Replanner (``control``): each model then replans on its own
     flown state, and the two replanned flights are compared. A flight a signal cut short is
-    compared with the kinematic replay of the span it flew, and the report says so."""
+    compared with the kinematic replay of the span it flew, and the report says so.
+
+    A long flight keeps a record row every ``record_s`` seconds (default: every guidance
+    tick); ``stop_at_failure`` ends it at its first ``endurance`` failure, and the replay
+    is then the span it flew. The report's ``days`` compares the two day by day."""
     if replanner is None:
         commands = ScheduleCommands(schedule)
     else:
         commands = replanner()
     hours = schedule.duration_h if hours is None else hours
+    record_every = 1
+    if record_s is not None:
+        record_every = max(1, int(round(record_s * scenario.fdm.guidance_rate_hz)))
     flight = fly(
         scenario,
         commands,
@@ -60,14 +69,17 @@ def validate_schedule(
         progress=progress,
         on_tick=on_tick,
         wind=wind,
+        record_every=record_every,
+        stop_at_failure=stop_at_failure,
     )
     if finish is not None:
         finish(flight)
     traj = flight.trajectory
     metrics = compute_metrics(scenario, traj)
-    # an interrupted flight is judged on what it flew: the replay over the same span
-    span_h = flight.flown_h if flight.interrupted else flight.planned_h
-    if flight.interrupted:
+    # an interrupted flight (or one a failure ended) is judged on what it flew: the replay over the same span
+    cut_short = bool(flight.interrupted) or (stop_at_failure and flight.failure is not None and not flight.lost)
+    span_h = flight.flown_h if cut_short else flight.planned_h
+    if cut_short:
         kinematic = None
     if kinematic is None and replanner is not None:
         kinematic = fly_replanned(scenario, replanner(), wind=wind, hours=span_h, closed_loop=traj.closed_loop)
@@ -78,4 +90,5 @@ def validate_schedule(
     report["interrupted"] = flight.interrupted or None
     report["compared_h"] = span_h
     report["verdict"] = verdict(report)
+    report["days"] = compare_days(scenario, kinematic, traj)
     return Validation(flight, metrics, fdm_metrics(scenario, flight), kinematic, kin_metrics, report, series)

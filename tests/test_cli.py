@@ -191,9 +191,10 @@ def test_bad_schedule_input(tmp_path, capsys, content, message):
         (["--particles", "0"], "--particles: must be >= 1"),
         (["--iterations", "many"], "--iterations: expected a whole number"),
         (["--particles", "1"], "--particles 1: optimizer.particles must be in [2, 100000]"),
-        (["--segments", "5000"], "--segments 5000: mission.segments must be in [1, 1000]"),
-        (["--hours", "2400"], "--hours 2400: mission.duration must be in (0, 744] h"),
-        (["--hours", "700", "--segments", "2000"], "--segments 2000: mission.segments must be in [1, 1000]"),
+        (["--segments", "20000"], "--segments 20000: mission.segments must be in [1, 10000]"),
+        (["--segments", "5000"], "--segments 5000: mission.segments: the optimiser plans at most 1000 segments"),
+        (["--hours", "2400"], "--hours 2400: mission.duration must be in (0, 2160] h"),
+        (["--hours", "700", "--segments", "2000"], "--segments 2000: mission.segments: the optimiser plans at most"),
         (["--bogus"], "unrecognized arguments"),
     ],
 )

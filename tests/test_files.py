@@ -127,7 +127,7 @@ GOOD = {
         ),
         ({**GOOD, "segments": [{**GOOD["segments"][0], "pitch_deg": 9.0}]}, "segments[0].pitch_deg: 9 deg is outside"),
         ({**GOOD, "segments": [{**GOOD["segments"][0], "heading_deg": 400.0}]}, "segments[0].heading_deg: 400 deg"),
-        ({**GOOD, "segments": GOOD["segments"] * 400}, "exceeds the 744 h limit"),
+        ({**GOOD, "segments": GOOD["segments"] * 600}, "exceeds the 2160 h limit"),
     ],
 )
 def test_bad_schedules_name_the_field(doc, message, seed):

@@ -525,8 +525,8 @@ def test_force_replaces_a_fuller_run_as_a_whole(tmp_path, capsys, schedule_file,
         (out / storage.MANIFEST).unlink()
     status, _, err = simulate_into(out, schedule_file, capsys, "--force")
     assert status == 0, err
-    assert entries(out) == [storage.MANIFEST, "metrics.json", "trajectory.csv"]
-    assert json.loads((out / storage.MANIFEST).read_text())["files"] == ["metrics.json", "trajectory.csv"]
+    assert entries(out) == [storage.MANIFEST, "days.csv", "metrics.json", "trajectory.csv"]
+    assert json.loads((out / storage.MANIFEST).read_text())["files"] == ["days.csv", "metrics.json", "trajectory.csv"]
 
 
 @pytest.mark.slow

@@ -15,11 +15,12 @@ from ..errors import InputError
 from ..storage import read_input
 from .links import open_links, parse_endpoint
 from .messages import autopilot_version, home_position, mavlink, mission_plan, scenario_parameters
-from .telemetry import FlightTelemetry, parse_speed
+from .telemetry import LONG_TLOG, FlightTelemetry, parse_speed
 from .tlog import read_tlog
 from .vehicle import Vehicle, VehicleInfo, signing_key, stream_rates
 
 __all__ = [
+    "LONG_TLOG",
     "FlightTelemetry",
     "Vehicle",
     "VehicleInfo",

@@ -7,7 +7,8 @@ the live vehicle send whatever is due at its wall-clock rates.
 tlog contents (simulated time, see docs/mavlink.md): at t = 0 AUTOPILOT_VERSION, the
 parameters, the fence and the mission (each a MISSION_COUNT with its opaque id, then its
 items) and HOME_POSITION; every TLOG_FAST_S the FAST messages (and HIGH_LATENCY2 with
-``high_latency``), every TLOG_SLOW_S the SLOW ones; on a change of flight mode, system
+``high_latency``), every TLOG_SLOW_S the SLOW ones (LONG_TLOG: 30 s and 120 s for a flight of
+days, ``tlog_fast_s`` and ``tlog_slow_s``); on a change of flight mode, system
 status or battery charge state a HEARTBEAT, a BATTERY_STATUS and, for mode and status, a
 STATUSTEXT; on a new plan in flight (``on_plan``) its mission (MISSION_COUNT and items), a
 MISSION_CURRENT with its id and a STATUSTEXT, on a failed replanning step a STATUSTEXT; at
@@ -39,6 +40,8 @@ from .tlog import BUFFER_BYTES, TlogWriter
 
 TLOG_FAST_S = 5.0
 TLOG_SLOW_S = 30.0
+# a flight of days: the tlog at about HIGH_LATENCY2's rate (a 64-day tlog of ~30 MB, not ~260 MB)
+LONG_TLOG = {"tlog_fast_s": 30.0, "tlog_slow_s": 120.0}
 FAST = ("HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD")
 SLOW = (
     "SYS_STATUS",
@@ -122,6 +125,8 @@ class FlightTelemetry:
         sleep=time.sleep,
         tlog_file=None,
         tlog_buffer_bytes=BUFFER_BYTES,
+        tlog_fast_s=TLOG_FAST_S,
+        tlog_slow_s=TLOG_SLOW_S,
     ):
         self.scenario = scenario
         self.battery = scenario.battery
@@ -134,6 +139,7 @@ class FlightTelemetry:
         self.tlog = TlogWriter(epoch_us, tlog_file, tlog_buffer_bytes)
         self._text_id = 0  # the last id given to a long (chunked) STATUSTEXT
         self.fast = FAST + (("HIGH_LATENCY2",) if high_latency else ())
+        self.fast_s, self.slow_s = float(tlog_fast_s), float(tlog_slow_s)
         self.t_s, self.row, self.prev = 0.0, None, None
         self.state = None
         self._next_fast = self._next_slow = self._next_write = 0.0
@@ -193,9 +199,9 @@ class FlightTelemetry:
             if msg is not None:
                 self.tlog.record(t_s, msg)
         if fast:
-            self._next_fast, self._fast_at = (math.floor(t_s / TLOG_FAST_S + 1e-9) + 1) * TLOG_FAST_S, t_s
+            self._next_fast, self._fast_at = (math.floor(t_s / self.fast_s + 1e-9) + 1) * self.fast_s, t_s
         if slow:
-            self._next_slow, self._slow_at = (math.floor(t_s / TLOG_SLOW_S + 1e-9) + 1) * TLOG_SLOW_S, t_s
+            self._next_slow, self._slow_at = (math.floor(t_s / self.slow_s + 1e-9) + 1) * self.slow_s, t_s
         self._next_write = min(self._next_fast, self._next_slow) - 1e-9
 
     def _state_change(self, t_s, old, new):

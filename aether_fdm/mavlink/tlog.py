@@ -3,7 +3,8 @@
 ``TlogWriter`` records in simulated time (no socket, no clock): the timestamp of a packet
 is the flight's epoch plus its simulated time, so a 24 h flight computed in a minute
 replays as 24 h. It keeps the log in memory, or streams it to a file through a bounded
-buffer (a 744 h flight's log is about 120 MB). ``read_tlog`` frames a tlog (ours or another
+buffer (a 744 h flight's log at the full rate is about 120 MB; a flight of days logs at
+``telemetry.LONG_TLOG``'s lower rate). ``read_tlog`` frames a tlog (ours or another
 tool's) for the replay, and ``Tlog.timeline`` gives the clock it is replayed by.
 """
 
