@@ -2,6 +2,7 @@
 directly, resuming, failures as rows, Ctrl-C, bad specs (exit 2, one line), the report."""
 
 import json
+import math
 import operator
 import os
 import signal
@@ -122,6 +123,13 @@ def test_suites_are_fixed_weather_cases():
     for name in ("season", "feasibility-map", "sensitivity"):
         assert load_spec(name).count() > 0  # every scenario they need builds
     assert load_spec("feasibility-map").count() == 6 * 12 * 3  # the plan and the two rules
+    # missions of days: the envelope (7 latitudes x 12 launch months x 3 weathers x 2
+    # controllers, 90 days) and Zephyr's 2022 mission (20 weathers x 2 controllers, 64 days)
+    envelope, zephyr = load_spec("envelope"), load_spec("zephyr-2022")
+    assert envelope.count() == 7 * 12 * 3 * 2 and envelope.settings["days"] == 90
+    assert zephyr.count() == 20 * 2 and zephyr.settings["days"] == 64
+    assert zephyr.axis("day_of_year").values == (166,) and zephyr.axis("latitude_deg").values == (32.7,)
+    assert load_spec("zephyr-2022-6dof").cases()[0]["axes"]["model"] == "6dof"
 
 
 BAD = [
@@ -339,10 +347,13 @@ def test_a_task_that_raises_on_the_worker_is_a_row(client, tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("days", [None, 3], ids=["2h", "3days"])
+def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path, days):
     # a worker preload (tests/campaign_gate.py) lets exactly two cases run until the test
-    # releases the rest: the signal comes while 28 cases wait, however fast the machine is
-    path = spec_file(tmp_path, "latitude_deg = { range = [0, 60, 2] }", settings="[settings]\nhours = 2\n")
+    # releases the rest: the signal comes while 28 cases wait, however fast the machine is;
+    # with days, each case is a 2 h plan flown for 3 days to its first failure
+    settings = "[settings]\nhours = 2\n" + (f"days = {days}\n" if days else "")
+    path = spec_file(tmp_path, "latitude_deg = { range = [0, 60, 2] }", settings=settings)
     out, gate = tmp_path / "out", tmp_path / "gate"
     gate.mkdir()
     preload = os.path.join(os.path.dirname(__file__), "campaign_gate.py")
@@ -372,6 +383,10 @@ def test_ctrl_c_keeps_every_finished_row_and_the_rerun_resumes(tmp_path):
     assert done.returncode == 0, done.stderr
     after, _ = read_results(out / "results.parquet")
     assert len(after) == 30 and all(r in after for r in rows)
+    assert len({r["case_id"] for r in after}) == 30  # none lost, none repeated
+    if days:
+        assert all(r["error"] == "" and 0 < r["endurance_days"] <= days + 1e-9 for r in after)
+        assert all(len(json.loads(r["day_min_soc_pct"])) == math.ceil(r["endurance_days"] - 1e-9) for r in after)
     assert (out / "spec.toml").read_text() == path.read_text()
     assert (out / "report" / "report.md").exists()
 

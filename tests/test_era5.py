@@ -680,3 +680,15 @@ def test_a_wind_file_without_the_plans_period_is_refused_by_the_command(tmp_path
                         "--no-figures"], capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 2 and "jan.nc" in r.stderr and "not the plan" in r.stderr and r.stderr.count("\n") == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_a_wind_file_shorter_than_the_mission_of_days_is_refused(tmp_path, capsys):
+    from aether_fdm import simulate
+    from aether_fdm.cli import run
+
+    out = tmp_path / "o"
+    args = ["--controller", "orbit", "--scenario", str(era5_scenario(tmp_path)), "--days", "3", "--out", str(out)]
+    assert run(simulate.main, args) == 2  # the file holds 48 h; the mission is 72 h
+    err = capsys.readouterr().err
+    assert "jan.nc" in err and "not the plan" in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()

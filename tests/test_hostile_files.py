@@ -557,7 +557,7 @@ def test_a_run_goes_beside_a_users_files_and_keeps_them(tmp_path, capsys, schedu
     out.mkdir()
     (out / "notes.txt").write_text("mine")
     assert simulate_into(out, schedule_file, capsys)[0] == 0
-    assert entries(out) == [storage.MANIFEST, "metrics.json", "notes.txt", "trajectory.csv"]
+    assert entries(out) == [storage.MANIFEST, "days.csv", "metrics.json", "notes.txt", "trajectory.csv"]
     assert (out / "notes.txt").read_text() == "mine"
 
 

@@ -86,6 +86,15 @@ def build_scenario(case):
     return scenario
 
 
+def flight_scenario(scenario, settings):
+    """The scenario the case flies: the planned one, or with ``days`` its mission (and weather)
+    stretched over those days."""
+    days = settings.get("days")
+    if days is None or 24.0 * days <= scenario.mission.duration_h + 1e-9:
+        return scenario
+    return scenario.with_options(hours=24.0 * days)
+
+
 def replan_horizon_h(scenario, settings):
     """The replanning horizon: the setting, else the mission's length."""
     h = settings.get("replan_horizon_h")
@@ -226,19 +235,23 @@ def planned(case, scenario):
     return _PLANS[key]
 
 
-def _replanner_factory(scenario, schedule, case):
+def _replanner_factory(scenario, schedule, case, horizon_h):
     from ..control import Replanner
+    from ..endurance import LONG_FLIGHT_H
 
     s, a = case["settings"], case["axes"]
+    days = s.get("days")
     return lambda: Replanner(
         scenario,
         schedule,
         every_h=s["replan_every_h"],
-        horizon_h=replan_horizon_h(scenario, s),
+        horizon_h=horizon_h,
         members=s["replan_members"],
         risk=s["replan_risk"],
         truth_seed=a["truth_seed"],
         seed=a["seed"],
+        hours=scenario.mission.duration_h,
+        when="changed" if days is not None and 24.0 * days > LONG_FLIGHT_H else "always",
     )
 
 
@@ -322,36 +335,81 @@ def _fdm_outcome(validation, planned_h):
     return m, out
 
 
-def _fly(scenario, schedule, case, truth):
-    """(metrics, extra columns, lost) of the case's flight."""
+def _fly(planning, scenario, schedule, case, truth):
+    """(metrics, extra columns, lost) of the case's flight in ``scenario`` (``flight_scenario``
+    of the ``planning`` one); a mission of days ends at its first failure (``endurance``)."""
     from ..control import fly_replanned
+    from ..endurance import LONG_FLIGHT_H, LONG_RECORD_S, fly_mission
     from ..kinematics import simulate_schedule
     from ..metrics import compute_metrics
+    from ..schedule import repeated
 
     a, s = case["axes"], case["settings"]
-    replanner = _replanner_factory(scenario, schedule, case) if a["controller"] == "replanning" else None
+    days = s.get("days")
+    hours = scenario.mission.duration_h
+    replanner = None
+    if a["controller"] == "replanning":
+        replanner = _replanner_factory(scenario, schedule, case, replan_horizon_h(planning, s))
     if a["model"] == "kinematic":
-        if replanner is None:
+        r = None if replanner is None else replanner()
+        if days is not None:
+            traj, failure = fly_mission(scenario, schedule, hours, wind=truth, replanner=r)
+        elif r is None:
             traj = simulate_schedule(scenario, schedule, wind=truth)
-            return compute_metrics(scenario, traj), {}, False
-        r = replanner()
-        traj = fly_replanned(scenario, r, wind=truth)
-        return compute_metrics(scenario, traj), _replan_columns(r.records), False
+        else:
+            traj = fly_replanned(scenario, r, wind=truth)
+        extra = {} if r is None else _replan_columns(r)
+        if days is not None:
+            extra.update(_day_columns(scenario, traj, failure))
+        return compute_metrics(scenario, traj), extra, False
     from ..validation import validate_schedule
 
-    v = validate_schedule(scenario, schedule, wind=truth, rate_hz=s.get("rate_hz"), replanner=replanner)
-    metrics, extra = _fdm_outcome(v, schedule.duration_h)
+    v = validate_schedule(
+        scenario,
+        repeated(schedule, hours),
+        hours=hours,
+        wind=truth,
+        rate_hz=s.get("rate_hz"),
+        replanner=replanner,
+        record_s=LONG_RECORD_S if hours > LONG_FLIGHT_H else None,
+        stop_at_failure=days is not None,
+    )
+    metrics, extra = _fdm_outcome(v, hours)
     if replanner is not None:
-        extra.update(_replan_columns(v.flight.plans))
+        extra.update(_replan_columns(v.flight))
+    if days is not None:
+        failure = v.flight.failure
+        extra.update(_day_columns(scenario, v.flight.trajectory, failure))
+        kin = [round(d["min_soc_pct"]["kinematic"], 3) for d in v.report["days"]]
+        extra["kin_day_min_soc_pct"] = json.dumps(kin)
     return metrics, extra, v.flight.lost
 
 
-def _replan_columns(records):
-    steps = list(records)[1:]  # the first is the plan made before take-off
+def _day_columns(scenario, traj, failure):
+    """The endurance columns of a mission of days."""
+    from ..endurance import day_rows, endurance_days
+
+    days = day_rows(scenario, traj)
+    worst = min(days, key=lambda d: d["min_soc_pct"])
+    return {
+        "endurance_days": endurance_days(traj, failure),
+        "failure_kind": "" if failure is None else failure.kind,
+        "failure_time_h": None if failure is None else failure.time_h,
+        "failure_detail": "" if failure is None else failure.detail,
+        "worst_day": worst["day"],
+        "worst_day_min_soc_pct": worst["min_soc_pct"],
+        "day_min_soc_pct": json.dumps([round(d["min_soc_pct"], 3) for d in days]),
+    }
+
+
+def _replan_columns(source):
+    """Replanning columns of a Replanner (kinematic) or a FlightResult (6-DoF: its plans)."""
+    steps = list(getattr(source, "records", None) or source.plans)[1:]  # the first: the plan before take-off
     return {
         "replans": len(steps),
         "replans_failed": sum(not r.success for r in steps),
         "replan_s": float(sum(r.wall_s for r in steps)),
+        **({"replans_kept": source.kept} if hasattr(source, "kept") else {}),
     }
 
 
@@ -371,10 +429,16 @@ def run_case(case):
         result = planned(case, scenario)
         row.update(plan_s=time.perf_counter() - t, plan_cost=float(result.fun))
         t = time.perf_counter()
-        metrics, extra, lost = _fly(scenario, result.schedule, case, truth)
+        flying = flight_scenario(scenario, case["settings"])
+        truth = flying.weather.truth(case["axes"]["truth_seed"]) if flying is not scenario else truth
+        metrics, extra, lost = _fly(scenario, flying, result.schedule, case, truth)
         row["fly_s"] = time.perf_counter() - t
         row.update({k: metrics[k] for k in METRIC_COLUMNS})
         row.update(judge(scenario, metrics, lost))
+        if "endurance_days" in extra:  # a mission of days: feasible when it lasted, else what ended it
+            kind = extra["failure_kind"]
+            row.update(feasible=not kind and not lost, verdict=f"{kind} failure" if kind else "lasted",
+                       margin_pp=row["dawn_margin_pp"])  # fmt: skip
         row.update(extra)
     except Exception as exc:  # a failed case is a row, never the end of the campaign
         row["error"] = error_text(exc)

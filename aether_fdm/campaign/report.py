@@ -15,6 +15,7 @@
 - ``sensitivity.png`` when scenario parameters are swept: a tornado of the margin over each
   parameter, from the reference case (every other swept parameter at the scenario's own
   value, or at its most frequent value in a product design), ranked by the span;
+- ``days_aloft_map.png`` and the days-aloft tables for missions of days (``endurance``);
 - ``report.md``: these tables, the feasibility table, the sensitivity ranking, the cases
   (when there are few) and the failed cases with their errors.
 """
@@ -34,7 +35,7 @@ REPORT = "report"
 CASE_TABLE_MAX = 60  # report.md lists every case up to this many
 GROUP_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#17becf")
 LOW_COLOR, HIGH_COLOR = "#4c72b0", "#dd8452"
-FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png")
+FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png", "days_aloft_map.png")
 LABEL_BOX = dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.8)
 CLIP_RATIO = 4.0  # the map's colours go down to -4 x its largest margin
 
@@ -590,6 +591,9 @@ def report_markdown(name, description, rows, meta, entries, grids, sens):
             pts = ", ".join(f"{_value_text(v, unit)}: {m:+.2f}" for v, m in e["points"])
             body.append([str(i), e["parameter"], ref, pts, f"{e['span']:.2f}"])
         lines += _table(head, body, True) + [""]
+    from .endurance import markdown_lines
+
+    lines += markdown_lines(rows)
     fdm = _fdm_lines(rows)
     if fdm:
         lines += ["## 6-DoF against its kinematic replay", "",
@@ -626,6 +630,12 @@ def write_report(rows, meta, folder):
         figures["feasibility_map.png"] = plot_feasibility(name, grids)
     if sens:
         figures["sensitivity.png"] = plot_sensitivity(name, sens, units)
+    from . import endurance
+
+    days = endurance.endurance_rows(rows)
+    maps = endurance.grids(days) if days else {}
+    if maps:
+        figures[endurance.MAP] = endurance.plot_map(name, maps, endurance.mission_days(days))
     files = {
         "report.md": report_markdown(name, meta.get("description", ""), rows, meta, entries, grids, sens),
         "summary.csv": summary_csv(entries),

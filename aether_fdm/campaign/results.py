@@ -16,7 +16,10 @@ controller, model, then each parameter by its dotted name, empty where the case 
 scenario's own value), the flight's metrics (time_in_station_pct = TWR50, avg_distance_km,
 max_distance_km, min_soc_pct, final_soc_pct, ...), the verdict (margin_pp, feasible,
 verdict, survived, ...), 6-DoF extras (lost, flown_h, the kinematic replay's kin_*,
-flyable), replanning (replans, replans_failed, replan_s), timing (plan_s, fly_s, wall_s, cpu_s; the
+flyable), replanning (replans, replans_failed, replan_s, replans_kept), a mission of days
+(settings.days: endurance_days, failure_kind / _time_h / _detail, the worst day and its lowest
+SoC, each day's lowest SoC as a JSON list in day_min_soc_pct and, for 6-DoF, its kinematic
+replay's in kin_day_min_soc_pct), timing (plan_s, fly_s, wall_s, cpu_s; the
 task's submitted_unix, started_unix, finished_unix, received_unix), the worker, its peak
 memory, the code digest and the error (empty when none).
 """
@@ -52,7 +55,10 @@ OUTCOMES = (
     ("harvest_kwh", "float"), ("plan_cost", "float"),
     ("lost", "bool"), ("flown_h", "float"), ("kin_time_in_station_pct", "float"), ("kin_avg_distance_km", "float"),
     ("kin_min_soc_pct", "float"), ("flyable", "bool"),
-    ("replans", "int"), ("replans_failed", "int"), ("replan_s", "float"),
+    ("replans", "int"), ("replans_failed", "int"), ("replan_s", "float"), ("replans_kept", "int"),
+    ("endurance_days", "float"), ("failure_kind", "str"), ("failure_time_h", "float"), ("failure_detail", "str"),
+    ("worst_day", "int"), ("worst_day_min_soc_pct", "float"), ("day_min_soc_pct", "str"),
+    ("kin_day_min_soc_pct", "str"),
     ("plan_s", "float"), ("fly_s", "float"), ("fdm_s", "float"), ("wall_s", "float"), ("cpu_s", "float"),
     ("submitted_unix", "float"), ("started_unix", "float"), ("finished_unix", "float"), ("received_unix", "float"),
     ("worker", "str"), ("peak_rss_mb", "float"),

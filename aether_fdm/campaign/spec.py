@@ -22,6 +22,7 @@ A spec (format ``aether-campaign/1``)::
     [settings]                           # how every case is planned and flown (see SETTINGS)
     hours = 24
     periodic = true
+    days = 64                            # a mission of days: the day planned, flown to its first failure
 
 Values are written as a scenario file writes them (a quantity with its unit); a list of
 quantities gives every value in one unit. ``{ range = [start, stop, step] }`` is Python's
@@ -47,6 +48,7 @@ from typing import NamedTuple
 from ..errors import InputError
 from ..planner import parse_risk
 from ..scenario import SCHEMA
+from ..schedule import MAX_MISSION_DAYS
 from ..storage import parse_error, read_input, shown
 from ..winds import ERROR_MODELS
 
@@ -110,7 +112,13 @@ def _risk(v):
 
 
 SETTINGS = {
-    "hours": Setting("number", None, _within(0, 744, True), "mission length [h] (default: the scenario's)"),
+    "hours": Setting("number", None, _within(0, 744, True), "planned mission length [h] (default: the scenario's)"),
+    "days": Setting(
+        "number",
+        None,
+        _within(0, MAX_MISSION_DAYS, True),
+        "a mission of days: the planned day flown (or replanned) for this many days, to its first failure",
+    ),
     "periodic": Setting("bool", None, None, "plan a day that can repeat (default: the scenario's)"),
     "stall_aware": Setting("bool", None, None, "plan above the stall floor (default: the scenario's)"),
     "error_model": Setting(
