@@ -560,9 +560,11 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
     )
 
 
-def replanning_report(records, args):
+def replanning_report(records, args, replanner=None):
     """metrics.json's "replanning" object: the plans (``control.PlanRecord``, the first made
-    before take-off) of the command's --replan-every / --horizon / --members / --risk."""
+    before take-off) of the command's --replan-every / --horizon / --members / --risk; with
+    the ``replanner``, when it replanned and how many replanning times kept the plan."""
+    kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
     records = list(records)[1:]
     walls = [r.wall_s for r in records]
     return {
@@ -575,6 +577,7 @@ def replanning_report(records, args):
         "wall_s_total": float(sum(walls)),
         "wall_s_median": float(sorted(walls)[len(walls) // 2]) if walls else 0.0,
         "wall_s_max": float(max(walls)) if walls else 0.0,
+        **kept,
     }
 
 

@@ -248,7 +248,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         "interrupted": bool(flight.interrupted),
         "interrupted_by": flight.interrupted or None,
         "mavlink": telemetry.report(),
-        **({"replanning": replanning_report(made[0].records, args)} if replanner else {}),
+        **({"replanning": replanning_report(made[0].records, args, made[0])} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned_over(flight)), v.kinematic_metrics, metrics),
         "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h, endurance=args.days is not None),
     }
@@ -337,7 +337,8 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
             rep = out_metrics["replanning"]
             print(
                 f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
-                f"({rep['failed']} failed, kept the last plan), {rep['wall_s_median']:.2f} s median per step, "
+                f"({rep['failed']} failed, kept the last plan; {rep['kept']} times the plan still held), "
+                f"{rep['wall_s_median']:.2f} s median per step, "
                 f"{rep['wall_s_total']:.1f} s in all"
             )
         print(mavlink_summary(out_metrics["mavlink"]))

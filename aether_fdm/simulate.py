@@ -123,7 +123,7 @@ def main(argv=None):
         "forecast": {k: planned[k] for k in FORECAST_KEYS},
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
-        **({"replanning": replanning_report(replanner.records, args)} if replanner else {}),
+        **({"replanning": replanning_report(replanner.records, args, replanner)} if replanner else {}),
         "rule": rule_report(scenario, metrics, wind=truth, hours=hours, endurance=args.days is not None),
     }
     files = {"days.csv": days_csv_text(days)}
@@ -173,7 +173,8 @@ def main(argv=None):
             rep = report["replanning"]
             print(
                 f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
-                f"({rep['failed']} failed, kept the last plan), {rep['wall_s_median']:.2f} s median per step"
+                f"({rep['failed']} failed, kept the last plan; {rep['kept']} times the plan still held), "
+                f"{rep['wall_s_median']:.2f} s median per step"
             )
         for line in evaluation_lines(scenario, members, truths):
             print(line)
