@@ -564,6 +564,8 @@ def replanning_report(records, args, replanner=None):
     """metrics.json's "replanning" object: the plans (``control.PlanRecord``, the first made
     before take-off) of the command's --replan-every / --horizon / --members / --risk; with
     the ``replanner``, when it replanned and how many replanning times kept the plan."""
+    from .evaluation import distribution
+
     kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
     records = list(records)[1:]
     walls = [r.wall_s for r in records]
@@ -575,7 +577,7 @@ def replanning_report(records, args, replanner=None):
         "plans": len(records),
         "failed": sum(not r.success for r in records),
         "wall_s_total": float(sum(walls)),
-        "wall_s_median": float(sorted(walls)[len(walls) // 2]) if walls else 0.0,
+        "wall_s_median": distribution(walls, "high")["median"] if walls else 0.0,
         "wall_s_max": float(max(walls)) if walls else 0.0,
         **kept,
     }

@@ -263,6 +263,26 @@ class Replanner:
             soc = soc + ref.potential_wh / sc.battery.capacity_wh
         return float(np.interp(time_h, ref.time_h, soc))
 
+    def terminal_target(self, t_h, horizon_h, state, central):
+        """The terminal target of a horizon that ends before the mission does: the plan
+        before take-off's SoC (energy plans: total energy) at the horizon's end, or, for an
+        energy plan, what the better operator's rule flown from ``state`` in the ``central``
+        forecast ends the horizon with, when that is lower. The swarm starts from the rules
+        exactly, so the target is one a plan can meet: a target out of reach (the days
+        shortened since take-off, a windy week) would make its quadratic penalty outweigh
+        the lowest SoC, and the swarm would trade the night's energy for hundredths of a
+        point at the horizon's end."""
+        sc = self.scenario
+        target = self._reference_soc(t_h + horizon_h)
+        if sc.optimizer.plan != "energy":
+            return target
+        ends = []
+        for name in CONTROLLERS:
+            rule = PatternSchedule(horizon_h, rule_schedule(sc, name).rows, t_h)
+            flown = simulate_schedule(sc, rule, self.closed_loop, horizon_h, wind=central, start=state)
+            ends.append((flown.energy_wh[-1] + flown.potential_wh[-1]) / sc.battery.capacity_wh)
+        return min(target, max(ends))
+
     def _warm_start(self, t_h, n_segments, segment_h):
         """The current plan's commands at the new segments' starts (its last held beyond it)."""
         cur = self.current
@@ -324,11 +344,11 @@ class Replanner:
         plan_start_h = self.flight_start_h + seg_h * math.floor((t_h - self.flight_start_h) / seg_h + 1e-9)
         offset_h = t_h - plan_start_h
         n_seg = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9))
-        terminal = None
-        if t_h + horizon_h < self.mission_end_h - 1e-9:
-            terminal = Terminal(self._reference_soc(t_h + horizon_h), sc.cost.lambda_periodic)
         weather = sc.weather
         central = weather.forecast_issued(t_h, self.truth_seed, horizon_h)  # over the horizon only
+        terminal = None
+        if t_h + horizon_h < self.mission_end_h - 1e-9:
+            terminal = Terminal(self.terminal_target(t_h, horizon_h, state, central), sc.cost.lambda_periodic)
         wind = central if self.members <= 1 else weather.ensemble(self.members, t_h, self.truth_seed, horizon_h)
         index = len(self.records)
         wall = time.perf_counter()

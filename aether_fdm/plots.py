@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator, MultipleLocator
 from PIL import Image, PngImagePlugin
 
+from .evaluation import distribution
 from .metrics import compute_metrics
 
 DPI = 110  # the resolution the figures are laid out for and saved at
@@ -730,7 +731,7 @@ def _ecdf_panel(ax, values, planned, xlabel, bad, unit):
     frac = np.arange(1, len(v) + 1) / len(v)
     ax.step(v, frac, where="post", color=PATH_COLOR, lw=2, label="held-out truths")
     ax.axvline(planned, color=END_COLOR, lw=1.5, ls="--", label=f"on the forecast {planned:.2f} {unit}")
-    p10 = np.percentile(v, 10 if bad == "low" else 90)
+    p10 = distribution(v, bad)["p10"]
     ax.axvline(p10, color=LIMIT_COLOR, lw=1, ls=":", label=f"{'p10' if bad == 'low' else 'p90'} {p10:.2f} {unit}")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("Share of truths")

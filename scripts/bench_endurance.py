@@ -10,8 +10,11 @@ Prints, in one run (with a machine probe first: this machine's speed swings):
       time replanned, for the ratio;
   (b) with --fdm, the same mission's day plan flown day after day in 6-DoF by
       ``python -m aether_fdm.fly --days N`` (no replanning: the 6-DoF cost alone): wall time,
-      the child's peak memory (ru_maxrss), flight.tlog and trajectory.csv sizes.
-Usage: python scripts/bench_endurance.py [--days N] [--always] [--fdm] [--fdm-days N]
+      the child's peak memory (ru_maxrss), flight.tlog and trajectory.csv sizes;
+  (c) with --tlog, flight.tlog's size per flown hour at the full rate and at the long-flight
+      rate (``mavlink.LONG_TLOG``, flights over 48 h) over a 4 h 6-DoF flight, and the
+      64-day size each gives.
+Usage: python scripts/bench_endurance.py [--days N] [--always] [--fdm] [--fdm-days N] [--tlog] [--no-kinematic]
 """
 
 import argparse
@@ -95,18 +98,46 @@ def fdm(days):
         )
 
 
+def tlog_rates(hours=4.0):
+    import io
+
+    from aether_fdm.control import ScheduleCommands, rule_schedule
+    from aether_fdm.flight import fly
+    from aether_fdm.kinematics import simulate_schedule
+    from aether_fdm.mavlink import LONG_TLOG, FlightTelemetry, flight_info
+
+    sc = load_scenario("zephyr-class")
+    day = rule_schedule(sc, "gravity", 24.0)
+    info, plan = flight_info(sc, day, simulate_schedule(sc, day, hours=hours), hours, True, sc.fdm.rate_hz)
+    for name, rates in (("full rate", {}), ("long-flight rate", LONG_TLOG)):
+        buf = io.BytesIO()
+        telemetry = FlightTelemetry(sc, info, plan, tlog_file=buf, **rates)
+        fly(sc, ScheduleCommands(day), hours=hours, on_tick=telemetry.on_tick)
+        telemetry.finish(False, None)
+        per_h = buf.getbuffer().nbytes / hours
+        print(
+            f"  (c) flight.tlog at the {name}: {per_h / 1e3:.1f} kB per flown hour: {per_h * 24 * 64 / 1e6:.0f} MB "
+            "for 64 days"
+        )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--days", type=float, default=64.0)
     p.add_argument("--always", action="store_true", help="also replan at every replanning time, for the ratio")
     p.add_argument("--fdm", action="store_true", help="also fly the mission in 6-DoF")
     p.add_argument("--fdm-days", type=float, default=None, help="6-DoF mission length (default: --days)")
+    p.add_argument("--tlog", action="store_true", help="also measure the tlog's size per hour at both rates")
+    p.add_argument("--no-kinematic", action="store_true", help="skip (a)")
     args = p.parse_args()
     print(f"machine probe: {machine_probe()}")
-    t_changed = kinematic(args.days, "changed")
-    if args.always:
-        t_always = kinematic(args.days, "always")
-        print(f"      replanning at every time / when changed: {t_always / t_changed:.2f}x the wall time")
+    if not args.no_kinematic:
+        t_changed = kinematic(args.days, "changed")
+        if args.always:
+            t_always = kinematic(args.days, "always")
+            print(f"      replanning at every time / when changed: {t_always / t_changed:.2f}x the wall time")
+    if args.tlog:
+        tlog_rates()
     if args.fdm:
         fdm(args.fdm_days or args.days)
     print(f"machine probe: {machine_probe()}")

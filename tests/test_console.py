@@ -29,6 +29,7 @@ def test_help_lists_every_command_and_an_unknown_one_is_a_one_line_error():
     assert aether().returncode == 2
 
 
+@pytest.mark.slow
 def test_a_subcommand_is_the_module_command_bit_for_bit(tmp_path):
     args = ["--controller", "orbit", "--scenario", "zephyr-class", "--hours", "2", "--quiet", "--no-figures"]
     a = aether("simulate", *args, "--out", tmp_path / "a")

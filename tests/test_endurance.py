@@ -161,3 +161,27 @@ def test_a_long_6dof_flight_keeps_a_row_a_minute_and_its_memory_does_not_grow_wi
         assert m["energy_ledger_error_pct"] < 0.05
     per_tick = 48 * 8  # a full-rate record: one float64 row of FDM_CHANNELS a guidance tick
     assert peaks[6.0] - peaks[2.0] < 0.1 * 4 * 3600 * per_tick, peaks
+
+
+def test_an_energy_replan_never_asks_for_more_than_the_better_rule_reaches():
+    """The terminal target of a replanning step that ends before the mission: the plan
+    before take-off's energy at the horizon's end, capped by what the operator's rules reach
+    from the same state in the same forecast, so that no step chases a target out of reach."""
+    from aether_fdm.control import PatternSchedule, Replanner
+    from aether_fdm.kinematics import simulate_schedule
+    from aether_fdm.trajectory import FlightState
+
+    sc = load_scenario("zephyr-class").with_options(hours=72.0)
+    r = Replanner(sc, rule_schedule(sc, "gravity", 24.0), every_h=1.0, horizon_h=12.0)
+    central = sc.weather.forecast_issued(20.0, 0, 12.0)
+    total = lambda tr: (tr.energy_wh[-1] + tr.potential_wh[-1]) / sc.battery.capacity_wh  # noqa: E731
+    low = FlightState(20.0, 0.0, 0.0, sc.station.altitude_min_m, 0.4 * sc.battery.capacity_wh)  # a bad day behind it
+    target = r.terminal_target(20.0, 12.0, low, central)
+    reached = [total(simulate_schedule(sc, PatternSchedule(12.0, rule_schedule(sc, n).rows, 20.0), None, 12.0,
+                                       wind=central, start=low)) for n in ("orbit", "gravity")]  # fmt: skip
+    assert target == pytest.approx(max(reached)) and target < r._reference_soc(32.0) - 0.05
+    # on the plan's own path the reference stands: the rule flown from there reaches it
+    ref = r.reference
+    on_plan = FlightState(20.0, *(float(np.interp(20.0, ref.time_h, c)) for c in
+                                  (ref.x_m, ref.y_m, ref.altitude_m, ref.energy_wh)))  # fmt: skip
+    assert r.terminal_target(20.0, 12.0, on_plan, central) == pytest.approx(r._reference_soc(32.0), abs=0.005)
