@@ -528,6 +528,15 @@ def flight_hours(args, schedule):
     return schedule.duration_h if hours is None else float(hours)
 
 
+def flight_mission(args, scenario, schedule):
+    """(scenario, hours): the flight's length (``flight_hours``) and the scenario with its
+    mission, and so its weather, stretched over the flight when the flight is longer."""
+    hours = flight_hours(args, schedule)
+    if hours > scenario.mission.duration_h + 1e-9:
+        scenario = scenario.with_options(hours=hours)
+    return scenario, hours
+
+
 def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
     """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
     --replan-every); InputError when they do not fit the mission. Its optimiser seed is the

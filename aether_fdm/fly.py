@@ -13,7 +13,7 @@ from .cli import (
     apply_weather_options,
     default_out,
     endurance_line,
-    flight_hours,
+    flight_mission,
     flown_label,
     make_parser,
     make_replanner,
@@ -100,9 +100,7 @@ def main(argv=None):
     args = parser().parse_args(argv)
     endpoints, key, speed = mavlink_settings(args)
     scenario, schedule = schedule_inputs(args)
-    hours = flight_hours(args, schedule)
-    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
-        scenario = scenario.with_options(hours=hours)
+    scenario, hours = flight_mission(args, scenario, schedule)
     schedule = repeated(schedule, hours)
     scenario = apply_weather_options(scenario, args)
     truth = scenario.weather.truth(args.truth_seed)

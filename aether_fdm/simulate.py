@@ -12,7 +12,7 @@ from .cli import (
     default_out,
     endurance_line,
     evaluation_lines,
-    flight_hours,
+    flight_mission,
     flown_label,
     make_parser,
     make_replanner,
@@ -83,9 +83,7 @@ def planned_members(doc):
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
-    hours = flight_hours(args, schedule)
-    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
-        scenario = scenario.with_options(hours=hours)
+    scenario, hours = flight_mission(args, scenario, schedule)
     scenario = apply_weather_options(scenario, args)
     doc = schedule_document(args)
     n_members = planned_members(doc)

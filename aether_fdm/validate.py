@@ -10,7 +10,7 @@ from .cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    flight_hours,
+    flight_mission,
     flown_label,
     make_parser,
     make_replanner,
@@ -66,9 +66,7 @@ def parser():
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario, schedule = schedule_inputs(args)
-    hours = flight_hours(args, schedule)
-    if hours > scenario.mission.duration_h + 1e-9:  # the mission (and its weather) spans the flight
-        scenario = scenario.with_options(hours=hours)
+    scenario, hours = flight_mission(args, scenario, schedule)
     schedule = repeated(schedule, hours)
     scenario = apply_weather_options(scenario, args)
     out_dir = args.out or default_out(scenario.name, "validate")

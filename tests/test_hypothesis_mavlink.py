@@ -29,8 +29,9 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
+from hypothesis_ci import ci
 from pymavlink.dialects.v20 import common as mav
 from test_mavlink import KEY, SCHEDULE, WRONG_KEY, setup_flight
 
@@ -46,17 +47,6 @@ from aether_fdm.mavlink.vehicle import (
     SIGNING_WINDOW,
 )
 from aether_fdm.trajectory import FDM_CHANNELS
-
-SCALE = float(os.environ.get("AETHER_HYPOTHESIS_SCALE", "1"))
-
-
-def ci(max_examples):
-    """The settings of a property in CI: a fixed seed, a bounded number of examples, no example
-    database (no run depends on another), and neither a deadline nor the too_slow health check
-    (both time the machine, which is shared)."""
-    return settings(max_examples=max(1, int(max_examples * SCALE)), derandomize=True, database=None, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
-
 
 SENDERS = MAX_OUTPUTS + 4  # more peers than the vehicle keeps a parser and a destination for
 MIN_PACKET = mav.HEADER_LEN_V1 + 2  # bytes of the shortest packet (MAVLink 1, empty payload)

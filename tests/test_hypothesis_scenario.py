@@ -28,22 +28,12 @@ from dataclasses import fields
 from importlib import resources
 
 import pytest
-from hypothesis import HealthCheck, event, given, note, settings
+from hypothesis import event, given, note
 from hypothesis import strategies as st
+from hypothesis_ci import ci
 
 from aether_fdm.errors import InputError
 from aether_fdm.scenario import SCHEMA, UNITS, Scenario, _shipped_label, load_scenario, shipped_scenarios
-
-SCALE = float(os.environ.get("AETHER_HYPOTHESIS_SCALE", "1"))
-
-
-def ci(max_examples):
-    """The settings of a property in CI: a fixed seed, a bounded number of examples, no example
-    database (no run depends on another), and neither a deadline nor the too_slow health check
-    (both time the machine, which is shared)."""
-    return settings(max_examples=max(1, int(max_examples * SCALE)), derandomize=True, database=None, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
-
 
 SHIPPED = shipped_scenarios()
 SHIPPED_TEXT = {n: (resources.files("aether_fdm.scenarios") / f"{n}.toml").read_text(encoding="utf-8") for n in SHIPPED}

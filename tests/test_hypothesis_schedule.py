@@ -10,14 +10,14 @@ the counts for a longer search by hand.
 
 import json
 import math
-import os
 import re
 from functools import cache
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
+from hypothesis_ci import ci
 
 from aether_fdm import guidance as gd
 from aether_fdm.errors import InputError
@@ -33,16 +33,6 @@ from aether_fdm.schedule import (
     schedule_from_dict,
 )
 from aether_fdm.storage import json_text, parse_json
-
-SCALE = float(os.environ.get("AETHER_HYPOTHESIS_SCALE", "1"))
-
-
-def ci(max_examples):
-    """The settings of a property in CI: a fixed seed, a bounded number of examples, no example
-    database (no run depends on another), and neither a deadline nor the too_slow health check
-    (both time the machine, which is shared)."""
-    return settings(max_examples=max(1, int(max_examples * SCALE)), derandomize=True, database=None, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
 
 
 @cache

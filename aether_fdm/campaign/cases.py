@@ -358,7 +358,7 @@ def _fly(planning, scenario, schedule, case, truth):
             traj = simulate_schedule(scenario, schedule, wind=truth)
         else:
             traj = fly_replanned(scenario, r, wind=truth)
-        extra = {} if r is None else _replan_columns(r)
+        extra = {} if r is None else _replan_columns(r.records, r.kept)
         if days is not None:
             extra.update(_day_columns(scenario, traj, failure))
         return compute_metrics(scenario, traj), extra, False
@@ -376,7 +376,7 @@ def _fly(planning, scenario, schedule, case, truth):
     )
     metrics, extra = _fdm_outcome(v, hours)
     if replanner is not None:
-        extra.update(_replan_columns(v.flight))
+        extra.update(_replan_columns(v.flight.plans))
     if days is not None:
         failure = v.flight.failure
         extra.update(_day_columns(scenario, v.flight.trajectory, failure))
@@ -402,14 +402,14 @@ def _day_columns(scenario, traj, failure):
     }
 
 
-def _replan_columns(source):
-    """Replanning columns of a Replanner (kinematic) or a FlightResult (6-DoF: its plans)."""
-    steps = list(getattr(source, "records", None) or source.plans)[1:]  # the first: the plan before take-off
+def _replan_columns(records, kept=None):
+    """Replanning columns of a flight's PlanRecords (and the times its plan still held)."""
+    steps = list(records)[1:]  # the first is the plan made before take-off
     return {
         "replans": len(steps),
         "replans_failed": sum(not r.success for r in steps),
         "replan_s": float(sum(r.wall_s for r in steps)),
-        **({"replans_kept": source.kept} if hasattr(source, "kept") else {}),
+        **({} if kept is None else {"replans_kept": kept}),
     }
 
 

@@ -17,7 +17,7 @@ from collections import Counter
 import numpy as np
 
 from ..evaluation import distribution
-from .report import _edges, _figure, _place, _suptitle, _table, day_label, group_label, groups
+from .report import _edges, _figure, _place, _suptitle, _table, day_label, group_label, groups, latitude_day_cells
 
 MAP = "days_aloft_map.png"
 CONTOURS_D = (30.0, 90.0)
@@ -63,16 +63,9 @@ def grids(rows):
     """{group: (latitudes, launch days, median days aloft (L, D), most common failure per
     cell ("" when most lasted))} for the groups spanning >= 2 latitudes and >= 2 days."""
     out = {}
-    for key, rs in groups(rows).items():
-        lats = sorted({r["latitude_deg"] for r in rs if r.get("latitude_deg") is not None})
-        days = sorted({r["day_of_year"] for r in rs if r.get("day_of_year") is not None})
-        if len(lats) < 2 or len(days) < 2:
-            continue
+    for key, (lats, days, cells) in latitude_day_cells(rows).items():
         med = np.full((len(lats), len(days)), np.nan)
         ended = np.full((len(lats), len(days)), "", dtype=object)
-        cells = {}
-        for r in rs:
-            cells.setdefault((lats.index(r["latitude_deg"]), days.index(r["day_of_year"])), []).append(r)
         for (i, j), cell in cells.items():
             med[i, j] = np.median([r["endurance_days"] for r in cell])
             kinds = Counter(r.get("failure_kind") or "" for r in cell).most_common()

@@ -181,22 +181,31 @@ def day_label(day):
 # ---------------------------------------------------------------------------- feasibility map
 
 
-def feasibility_grids(rows):
-    """{group: (latitudes, days, margin (L, D) median per cell, feasible share (L, D))} for
-    the groups whose flown cases span >= 2 latitudes and >= 2 days (NaN where no case flew)."""
+def latitude_day_cells(rows):
+    """{group: (latitudes, days, {(i, j): the rows of latitude i and day j})} for the groups
+    whose cases span >= 2 latitudes and >= 2 days (rows without both are left out)."""
     out = {}
     for key, rs in groups(rows).items():
         lats = sorted({r["latitude_deg"] for r in rs if r.get("latitude_deg") is not None})
         days = sorted({r["day_of_year"] for r in rs if r.get("day_of_year") is not None})
         if len(lats) < 2 or len(days) < 2:
             continue
-        margin = np.full((len(lats), len(days)), np.nan)
-        share = np.full((len(lats), len(days)), np.nan)
         cells = {}
         for r in rs:
             if r.get("latitude_deg") is None or r.get("day_of_year") is None:
                 continue
             cells.setdefault((lats.index(r["latitude_deg"]), days.index(r["day_of_year"])), []).append(r)
+        out[key] = (lats, days, cells)
+    return out
+
+
+def feasibility_grids(rows):
+    """{group: (latitudes, days, margin (L, D) median per cell, feasible share (L, D))} for
+    the groups whose flown cases span >= 2 latitudes and >= 2 days (NaN where no case flew)."""
+    out = {}
+    for key, (lats, days, cells) in latitude_day_cells(rows).items():
+        margin = np.full((len(lats), len(days)), np.nan)
+        share = np.full((len(lats), len(days)), np.nan)
         for (i, j), cell in cells.items():
             flew = [r["margin_pp"] for r in cell if _flew(r)]
             margin[i, j] = np.median(flew) if flew else np.nan
