@@ -35,18 +35,18 @@ from ._cache import numba_cache_dir as _numba_cache_dir
 if not _numba.config.CACHE_DIR:
     _numba.config.CACHE_DIR = _numba_cache_dir(__version__)
 
-from .control import Replanner, fly_replanned
 from .errors import InputError
-from .evaluation import evaluate_on_members, evaluate_on_truths
-from .kinematics import fly_swarm, simulate_schedule
-from .metrics import compute_metrics
-from .planner import PlanResult, optimize_schedule, upwind_schedule
-from .plots import figures, plot_convergence, plot_distributions, plot_energy, plot_trajectory
-from .scenario import Scenario, load_scenario, shipped_scenarios
-from .schedule import Schedule, load_schedule
-from .storage import save_schedule
-from .trajectory import CHANNELS, FlightState, Trajectory
-from .winds import Weather, load_wind
+from .evaluation.metrics import compute_metrics
+from .evaluation.truths import evaluate_on_members, evaluate_on_truths
+from .io.figures import figures, plot_convergence, plot_distributions, plot_energy, plot_trajectory
+from .io.files import save_schedule
+from .io.scenario import Scenario, load_scenario, load_wind, shipped_scenarios
+from .planning.control import Replanner, fly_replanned
+from .planning.kinematics import fly_swarm, simulate_schedule
+from .planning.planner import PlanResult, optimize_schedule, upwind_schedule
+from .planning.schedule import Schedule, load_schedule
+from .planning.trajectory import CHANNELS, FlightState, Trajectory
+from .winds import Weather
 
 __all__ = [
     "CHANNELS",

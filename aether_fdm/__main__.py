@@ -42,7 +42,7 @@ def main(argv=None):
     if argv[0] not in COMMANDS:
         print(f"aether: error: unknown command {argv[0]!r} (commands: {', '.join(COMMANDS)})", file=sys.stderr)
         return EXIT_INPUT
-    from .cli import run
+    from .io.cli import run
 
     module = importlib.import_module(COMMANDS[argv[0]][0])
     return run(module.main, argv[1:])

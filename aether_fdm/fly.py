@@ -3,7 +3,10 @@
 import signal
 import sys
 
-from .cli import (
+from .evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, day_rows, days_csv_text, endurance_metrics
+from .evaluation.metrics import compute_metrics
+from .evaluation.truths import rule_report
+from .io.cli import (
     add_common,
     add_length_options,
     add_mavlink_options,
@@ -30,13 +33,10 @@ from .cli import (
     wind_record,
     write_outputs,
 )
-from .compare import verdict_table
-from .endurance import LONG_FLIGHT_H, LONG_RECORD_S, day_rows, days_csv_text, endurance_metrics
-from .evaluation import rule_report
-from .kinematics import simulate_schedule
-from .metrics import compute_metrics
-from .schedule import repeated
-from .storage import json_text
+from .io.files import json_text
+from .planning.kinematics import simulate_schedule
+from .planning.schedule import repeated
+from .sixdof.compare import verdict_table
 
 EXIT_LOST = 3
 EXAMPLES = """
@@ -105,8 +105,8 @@ def main(argv=None):
     scenario = apply_weather_options(scenario, args)
     truth = scenario.weather.truth(args.truth_seed)
     out_dir = args.out or default_out(scenario.name, "fly")
+    from .io.files import check_output_dir
     from .mavlink import LONG_TLOG, FlightTelemetry, Vehicle, flight_info, open_links, stream_rates
-    from .storage import check_output_dir
 
     names = ["metrics.json", "trajectory.csv", "compare.json", "days.csv", "flight.tlog"]
     expected = check_output_dir(out_dir, names, args.force)
@@ -140,7 +140,7 @@ def main(argv=None):
     vehicle = None
     if endpoints:
         vehicle = Vehicle(open_links([e.text for e in endpoints]), info, key=key, rates=stream_rates(args.high_latency))
-    from .storage import OutputDir
+    from .io.files import OutputDir
 
     # the output folder is staged before the flight: the tlog streams into it as the flight goes
     staging = OutputDir(out_dir, expected)
@@ -176,7 +176,7 @@ def main(argv=None):
 def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanner, made, telemetry, vehicle,
                    closed_loop, hours, has_error, expected, staging):  # fmt: skip
     """The flight, its comparison and its outputs, into the ``staging`` folder the tlog streams to."""
-    from .validation import validate_schedule
+    from .sixdof.validation import validate_schedule
 
     bar = None
     if not args.quiet:
@@ -252,15 +252,15 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     }
 
     def comparison_figure():
-        from .plots import plot_comparison
+        from .io.figures import plot_comparison
 
         figs = {"fig5_compare.png": plot_comparison(scenario, report, series)}
         if len(days) > 1:
-            from .plots import plot_days
+            from .io.figures import plot_days
 
             figs["fig9_days.png"] = plot_days(scenario, days, out_metrics["failure"])
         if replanner is not None:
-            from .plots import plot_replans
+            from .io.figures import plot_replans
 
             figs["fig7_replans.png"] = plot_replans(scenario, traj, made[0].records)
         return figs
@@ -271,7 +271,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     days = day_rows(scenario, traj)
     files = {"compare.json": json_text(report), "days.csv": days_csv_text(days)}
     if replanner is not None:
-        from .control import plans_jsonl_text
+        from .planning.control import plans_jsonl_text
 
         files["plans.jsonl"] = plans_jsonl_text(made[0].records)
     out = write_outputs(

@@ -4,7 +4,10 @@ import argparse
 import sys
 
 from . import __version__
-from .cli import (
+from .errors import InputError
+from .evaluation.metrics import compute_metrics
+from .evaluation.truths import evaluate_on_members, evaluate_on_truths, rule_report
+from .io.cli import (
     add_common,
     add_weather_options,
     apply_weather_options,
@@ -22,14 +25,11 @@ from .cli import (
     wind_record,
     write_outputs,
 )
-from .errors import InputError
-from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
-from .kinematics import simulate_schedule
-from .metrics import compute_metrics
-from .planner import MAX_PLAN_SEGMENTS, optimize_schedule
-from .scenario import load_scenario
-from .solar import GEOMETRIC
-from .storage import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
+from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
+from .io.scenario import load_scenario
+from .physics.solar import GEOMETRIC
+from .planning.kinematics import simulate_schedule
+from .planning.planner import MAX_PLAN_SEGMENTS, optimize_schedule
 
 EXAMPLES = """
 examples:
@@ -125,7 +125,7 @@ def main(argv=None):
             f"{flag}: mission.segments: the optimiser plans at most {MAX_PLAN_SEGMENTS} segments at once, got "
             f"{scenario.mission.n_segments} (plan a day and fly it for days: simulate --days N)"
         )
-    from .planner import parse_risk
+    from .planning.planner import parse_risk
 
     risk = parse_risk(args.risk)
     out_dir = args.out or default_out(scenario.name, "plan")

@@ -13,8 +13,8 @@ import argparse
 import sys
 import time
 
-from .cli import Parser, add_mavlink_options, mavlink_summary, run
 from .errors import InputError
+from .io.cli import Parser, add_mavlink_options, mavlink_summary, run
 
 EXAMPLES = """
 examples:
@@ -115,7 +115,7 @@ class TextChunks:
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    from .cli import mavlink_settings
+    from .io.cli import mavlink_settings
     from .mavlink import Vehicle, open_links, read_tlog, stream_rates
     from .mavlink.messages import with_extensions
     from .mavlink.telemetry import text_kind, wait_until

@@ -2,7 +2,10 @@
 
 import sys
 
-from .cli import (
+from .evaluation.endurance import day_rows, days_csv_text, endurance_metrics, first_failure, fly_mission
+from .evaluation.metrics import compute_metrics
+from .evaluation.truths import evaluate_on_members, evaluate_on_truths, rule_report
+from .io.cli import (
     add_common,
     add_length_options,
     add_replan_options,
@@ -26,11 +29,8 @@ from .cli import (
     wind_record,
     write_outputs,
 )
-from .endurance import day_rows, days_csv_text, endurance_metrics, first_failure, fly_mission
-from .evaluation import evaluate_on_members, evaluate_on_truths, rule_report
-from .kinematics import simulate_schedule
-from .metrics import compute_metrics
-from .schedule import repeated
+from .planning.kinematics import simulate_schedule
+from .planning.schedule import repeated
 
 EXAMPLES = """
 examples:
@@ -96,7 +96,7 @@ def main(argv=None):
     elif replanner is None:
         traj = simulate_schedule(scenario, repeated(schedule, hours), closed_loop=closed_loop, hours=hours, wind=truth)
     else:
-        from .control import fly_replanned
+        from .planning.control import fly_replanned
 
         traj = fly_replanned(scenario, replanner, wind=truth, hours=hours, closed_loop=closed_loop)
     if args.days is None:
@@ -126,18 +126,18 @@ def main(argv=None):
     }
     files = {"days.csv": days_csv_text(days)}
     if replanner is not None:
-        from .control import plans_jsonl_text
+        from .planning.control import plans_jsonl_text
 
         files["plans.jsonl"] = plans_jsonl_text(replanner.records)
 
     def truth_figure():
         figs = truth_figures(scenario, truths, traj)
         if len(days) > 1:
-            from .plots import plot_days
+            from .io.figures import plot_days
 
             figs["fig9_days.png"] = plot_days(scenario, days, metrics["failure"])
         if replanner is not None:
-            from .plots import plot_replans
+            from .io.figures import plot_replans
 
             figs["fig7_replans.png"] = plot_replans(scenario, traj, replanner.records)
         return figs

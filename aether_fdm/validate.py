@@ -2,7 +2,9 @@
 
 import sys
 
-from .cli import (
+from .evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, endurance_metrics, first_failure
+from .evaluation.truths import rule_report
+from .io.cli import (
     add_common,
     add_length_options,
     add_replan_options,
@@ -23,11 +25,9 @@ from .cli import (
     schedule_inputs,
     wind_record,
 )
-from .compare import verdict_table
-from .endurance import LONG_FLIGHT_H, LONG_RECORD_S, endurance_metrics, first_failure
-from .evaluation import rule_report
-from .schedule import repeated
-from .storage import OutputDir, check_output_dir, json_text
+from .io.files import OutputDir, check_output_dir, json_text
+from .planning.schedule import repeated
+from .sixdof.compare import verdict_table
 
 EXIT_NOT_FLYABLE = 4
 EXIT_LOST = 3
@@ -71,7 +71,7 @@ def main(argv=None):
     scenario = apply_weather_options(scenario, args)
     out_dir = args.out or default_out(scenario.name, "validate")
     expected = check_output_dir(out_dir, ["compare.json", "metrics.json", "fig5_compare.png"], args.force)
-    from .validation import validate_schedule
+    from .sixdof.validation import validate_schedule
 
     truth = scenario.weather.truth(args.truth_seed)
     doc = schedule_document(args)
@@ -107,7 +107,7 @@ def main(argv=None):
         out.write("compare.json", json_text(v.report))
         out.write("metrics.json", json_text(metrics))
         if not args.no_figures:
-            from .plots import plot_comparison, save_figure
+            from .io.figures import plot_comparison, save_figure
 
             save_figure(plot_comparison(scenario, v.report, v.series), out.file("fig5_compare.png"))
         written = out.commit()

@@ -28,10 +28,10 @@ import time
 
 import numba
 
-from aether_fdm.control import Replanner
-from aether_fdm.endurance import day_rows, fly_mission
-from aether_fdm.planner import optimize_schedule
-from aether_fdm.scenario import load_scenario
+from aether_fdm.evaluation.endurance import day_rows, fly_mission
+from aether_fdm.io.scenario import load_scenario
+from aether_fdm.planning.control import Replanner
+from aether_fdm.planning.planner import optimize_schedule
 
 sys.path.insert(0, os.path.dirname(__file__))
 from bench_planner import machine_probe  # noqa: E402
@@ -101,10 +101,10 @@ def fdm(days):
 def tlog_rates(hours=4.0):
     import io
 
-    from aether_fdm.control import ScheduleCommands, rule_schedule
-    from aether_fdm.flight import fly
-    from aether_fdm.kinematics import simulate_schedule
     from aether_fdm.mavlink import LONG_TLOG, FlightTelemetry, flight_info
+    from aether_fdm.planning.control import ScheduleCommands, rule_schedule
+    from aether_fdm.planning.kinematics import simulate_schedule
+    from aether_fdm.sixdof.flight import fly
 
     sc = load_scenario("zephyr-class")
     day = rule_schedule(sc, "gravity", 24.0)

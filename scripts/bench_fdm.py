@@ -20,12 +20,12 @@ import socket
 import statistics
 import time
 
-from aether_fdm import jsbsim_model as jm
-from aether_fdm.flight import fly_schedule
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.scenario import load_scenario
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links
-from aether_fdm.planner import optimize_schedule
-from aether_fdm.scenario import load_scenario
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.planner import optimize_schedule
+from aether_fdm.sixdof import jsbsim_model as jm
+from aether_fdm.sixdof.flight import fly_schedule
 
 
 def bare_loop(scenario, hours):
@@ -99,8 +99,8 @@ def bare_and_full(scenario, schedule, h, no_24h):
 
 def replanning_cost(runs=2):
     """(e): wall and CPU time of a 24 h 6-DoF flight with hourly replanning, and without."""
-    from aether_fdm.control import Replanner, ScheduleCommands
-    from aether_fdm.flight import fly
+    from aether_fdm.planning.control import Replanner, ScheduleCommands
+    from aether_fdm.sixdof.flight import fly
 
     sc = load_scenario("zephyr-class")
     schedule = optimize_schedule(sc, seed=0).schedule

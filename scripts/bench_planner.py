@@ -34,17 +34,17 @@ import time
 import numba
 import numpy as np
 
-from aether_fdm import kinematics as kin
-from aether_fdm import trajectory as tr
-from aether_fdm.aerodynamics import flight_power
-from aether_fdm.atmosphere import density_scalar
-from aether_fdm.battery import battery_step
-from aether_fdm.guidance import guidance
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import initial_swarm, optimize_schedule, search_box, swarm_cost, upwind_schedule
-from aether_fdm.pso import PSOOptions, minimize, project
-from aether_fdm.scenario import load_scenario
-from aether_fdm.solar import solar_power_w
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.io.scenario import load_scenario
+from aether_fdm.physics.aerodynamics import flight_power
+from aether_fdm.physics.atmosphere import density_scalar
+from aether_fdm.physics.battery import battery_step
+from aether_fdm.physics.solar import solar_power_w
+from aether_fdm.planning import kinematics as kin
+from aether_fdm.planning import trajectory as tr
+from aether_fdm.planning.guidance import guidance
+from aether_fdm.planning.planner import initial_swarm, optimize_schedule, search_box, swarm_cost, upwind_schedule
+from aether_fdm.planning.pso import PSOOptions, minimize, project
 from aether_fdm.winds.fields import wind_velocity
 
 
@@ -292,7 +292,7 @@ def bench_weather(repeats, seeds):
 
 def bench_replanning(repeats):
     """(f): one replanning step, as a flight makes it at 01:00 with a 24 h horizon."""
-    from aether_fdm.control import Replanner
+    from aether_fdm.planning.control import Replanner
 
     print(f"(f) one replanning step: warm start, 24 h horizon, 1-minute steps, median of {repeats}")
     for name in ("seed", "zephyr-class"):
@@ -316,8 +316,8 @@ def bench_replanning(repeats):
 
 def bench_patterns(repeats, baseline=None):
     """(g): pattern rows against format-1 rows in the kernel; the zephyr-class command against a release's."""
-    from aether_fdm import guidance as gd
-    from aether_fdm.planner import energy_box, energy_rows
+    from aether_fdm.planning import guidance as gd
+    from aether_fdm.planning.planner import energy_box, energy_rows
 
     sc = load_scenario("zephyr-class")
     rng = np.random.default_rng(0)

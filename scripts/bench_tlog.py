@@ -33,14 +33,14 @@ import tracemalloc
 
 import numpy as np
 
-from aether_fdm.control import PlanRecord
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.scenario import load_scenario
 from aether_fdm.mavlink import FlightTelemetry, flight_info
 from aether_fdm.mavlink.tlog import BUFFER_BYTES
-from aether_fdm.planner import upwind_schedule
-from aether_fdm.scenario import load_scenario
-from aether_fdm.schedule import Schedule
-from aether_fdm.trajectory import FDM_CHANNELS, FDM_INDEX, FlightState
+from aether_fdm.planning.control import PlanRecord
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.planner import upwind_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.planning.trajectory import FDM_CHANNELS, FDM_INDEX, FlightState
 
 EPOCH_US = 1_700_000_000_000_000
 PLAN_HORIZON_H = 24.0

@@ -15,9 +15,9 @@ from dataclasses import replace
 import numpy as np
 
 import aether_fdm as ae
-from aether_fdm.battery import open_circuit_voltage_v
-from aether_fdm.flight import fly_schedule
-from aether_fdm.metrics import energy_ledger
+from aether_fdm.evaluation.metrics import energy_ledger
+from aether_fdm.physics.battery import open_circuit_voltage_v
+from aether_fdm.sixdof.flight import fly_schedule
 
 
 def day(scenario, schedule, six_dof):
@@ -55,7 +55,7 @@ def main():
     if args.figure:
         from matplotlib.figure import Figure
 
-        from aether_fdm.plots import save_figure
+        from aether_fdm.io.figures import save_figure
 
         fig = Figure(figsize=(11, 6), dpi=110, layout="constrained")
         ax_v, ax_i = fig.subplots(2, 1, sharex=True)

@@ -40,11 +40,11 @@ from pathlib import Path
 
 import numpy as np
 
+from aether_fdm.io.files import save_schedule
+from aether_fdm.io.scenario import load_scenario
 from aether_fdm.mavlink import read_tlog
 from aether_fdm.mavlink.messages import UINT16_MAX, mavlink
-from aether_fdm.planner import upwind_schedule
-from aether_fdm.scenario import load_scenario
-from aether_fdm.storage import save_schedule
+from aether_fdm.planning.planner import upwind_schedule
 
 MV_A = 1e-3  # one unit of a voltage field [V] ...
 CA_A = 1e-2  # ... of a current [A] ...

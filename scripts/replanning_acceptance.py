@@ -24,8 +24,8 @@ import time
 import numpy as np
 
 import aether_fdm as ae
-from aether_fdm.control import Replanner, fly_replanned
-from aether_fdm.evaluation import DISTRIBUTION_KEYS, distribution, survived
+from aether_fdm.evaluation.truths import DISTRIBUTION_KEYS, distribution, survived
+from aether_fdm.planning.control import Replanner, fly_replanned
 
 CONTROLLERS = ("fixed nominal", "fixed robust", "replanning", "robust replanning")
 

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 import aether_fdm as ae
-from aether_fdm.evaluation import DISTRIBUTION_KEYS, distribution, evaluate_on_truths, survived
+from aether_fdm.evaluation.truths import DISTRIBUTION_KEYS, distribution, evaluate_on_truths, survived
 
 
 def pooled(rows):

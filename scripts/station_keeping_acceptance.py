@@ -25,8 +25,8 @@ import time
 import numpy as np
 
 import aether_fdm as ae
-from aether_fdm.control import Replanner, fly_replanned, rule_schedule
-from aether_fdm.evaluation import distribution
+from aether_fdm.evaluation.truths import distribution
+from aether_fdm.planning.control import Replanner, fly_replanned, rule_schedule
 
 NOON_FULL = {
     "mission.start_time": {"value": 12, "unit": "h"},
@@ -69,8 +69,8 @@ def periodic(args):
               f"+{r['min_soc_pct'] - rows['orbit']['min_soc_pct']:.2f} pp over orbit")  # fmt: skip
     if args.no_6dof:
         return
-    from aether_fdm.compare import verdict_table
-    from aether_fdm.validation import validate_schedule
+    from aether_fdm.sixdof.compare import verdict_table
+    from aether_fdm.sixdof.validation import validate_schedule
 
     for name, schedule in (("plan seed 0", plans[0].schedule), ("gravity", rule_schedule(sc, "gravity"))):
         t0 = time.perf_counter()

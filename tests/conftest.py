@@ -1,6 +1,6 @@
 import pytest
 
-from aether_fdm.scenario import load_scenario
+from aether_fdm.io.scenario import load_scenario
 
 
 @pytest.fixture(scope="session")

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from aether_fdm.aerodynamics import flight_power, lift_coefficient, stall_speed_mps
-from aether_fdm.atmosphere import density_kgpm3
+from aether_fdm.physics.aerodynamics import flight_power, lift_coefficient, stall_speed_mps
+from aether_fdm.physics.atmosphere import density_kgpm3
 
 
 def test_cl_at_20_mps_20_km_is_1_67_not_the_documents_0_85(seed):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from aether_fdm.atmosphere import density_kgpm3, density_scalar, pressure_pa, temperature_k
+from aether_fdm.physics.atmosphere import density_kgpm3, density_scalar, pressure_pa, temperature_k
 
 
 @pytest.mark.parametrize(

@@ -23,10 +23,10 @@ from aether_fdm.campaign.report import boundary_segments, feasibility_grids, sen
 from aether_fdm.campaign.results import CampaignFolder, read_results, table_bytes, table_schema
 from aether_fdm.campaign.runner import dask_client, run_campaign, run_cases
 from aether_fdm.campaign.spec import SUITES, load_spec, shipped_specs
-from aether_fdm.cli import run
 from aether_fdm.errors import InputError
-from aether_fdm.scenario import load_scenario
-from aether_fdm.storage import write_atomic
+from aether_fdm.io.cli import run
+from aether_fdm.io.files import write_atomic
+from aether_fdm.io.scenario import load_scenario
 
 # short kinematic cases: 2 h missions, small swarms, one replanning step
 FAST = """

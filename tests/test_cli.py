@@ -8,7 +8,7 @@ import pytest
 
 import aether_fdm.optimize as optimize
 import aether_fdm.simulate as simulate
-from aether_fdm.cli import run
+from aether_fdm.io.cli import run
 
 FAST = ["--particles", "12", "--iterations", "5"]
 FIGURES = ["fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png"]

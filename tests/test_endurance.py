@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from aether_fdm import simulate
-from aether_fdm.cli import run
-from aether_fdm.control import ScheduleCommands, rule_schedule
-from aether_fdm.endurance import BAND_S, STATION_S, FailureWatch, day_rows, endurance_days, fly_mission
-from aether_fdm.flight import fly
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.scenario import load_scenario
-from aether_fdm.schedule import Schedule
-from aether_fdm.solar import day_of_year_at, declination_rad, solar_clock_from_utc
+from aether_fdm.evaluation.endurance import BAND_S, STATION_S, FailureWatch, day_rows, endurance_days, fly_mission
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.io.cli import run
+from aether_fdm.io.scenario import load_scenario
+from aether_fdm.physics.solar import day_of_year_at, declination_rad, solar_clock_from_utc
+from aether_fdm.planning.control import ScheduleCommands, rule_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.sixdof.flight import fly
 
 
 def q(value, unit):
@@ -167,9 +167,9 @@ def test_an_energy_replan_never_asks_for_more_than_the_better_rule_reaches():
     """The terminal target of a replanning step that ends before the mission: the plan
     before take-off's energy at the horizon's end, capped by what the operator's rules reach
     from the same state in the same forecast, so that no step chases a target out of reach."""
-    from aether_fdm.control import PatternSchedule, Replanner
-    from aether_fdm.kinematics import simulate_schedule
-    from aether_fdm.trajectory import FlightState
+    from aether_fdm.planning.control import PatternSchedule, Replanner
+    from aether_fdm.planning.kinematics import simulate_schedule
+    from aether_fdm.planning.trajectory import FlightState
 
     sc = load_scenario("zephyr-class").with_options(hours=72.0)
     r = Replanner(sc, rule_schedule(sc, "gravity", 24.0), every_h=1.0, horizon_h=12.0)

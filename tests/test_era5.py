@@ -20,8 +20,8 @@ netCDF4 = pytest.importorskip("netCDF4")
 
 from xarray.backends import netCDF4_  # noqa: E402
 
-from aether_fdm.atmosphere import pressure_pa  # noqa: E402
 from aether_fdm.errors import InputError  # noqa: E402
+from aether_fdm.physics.atmosphere import pressure_pa  # noqa: E402
 from aether_fdm.winds.era5 import MEAN_EARTH_RADIUS_M, Era5Cut, geometric_altitude_m, read_era5  # noqa: E402
 
 G0 = 9.80665  # standard gravity [m/s^2]
@@ -627,8 +627,8 @@ def era5_scenario(tmp_path, extra=""):
 
 
 def test_an_era5_scenario_starts_at_the_files_first_hour_on_the_solar_clock(tmp_path):
-    from aether_fdm.scenario import load_scenario
-    from aether_fdm.solar import equation_of_time_min
+    from aether_fdm.io.scenario import load_scenario
+    from aether_fdm.physics.solar import equation_of_time_min
 
     sc = load_scenario(era5_scenario(tmp_path))
     assert sc.wind.kind == "era5" and sc.wind.path.endswith("winds/jan.nc")  # relative to the scenario file
@@ -641,7 +641,7 @@ def test_an_era5_scenario_starts_at_the_files_first_hour_on_the_solar_clock(tmp_
 
 
 def test_an_era5_scenarios_forecast_is_the_files_wind_at_the_station(tmp_path):
-    from aether_fdm.scenario import load_scenario
+    from aether_fdm.io.scenario import load_scenario
 
     sc = load_scenario(era5_scenario(tmp_path, '[mission]\nstart_utc = "2024-01-01T06:00:00Z"\n'))
     cut = read_era5(tmp_path / "winds" / "jan.nc", 45.0, 0.0, np.datetime64("2024-01-01T06:00:00"), 24.0)
@@ -684,7 +684,7 @@ def test_a_wind_file_without_the_plans_period_is_refused_by_the_command(tmp_path
 
 def test_a_wind_file_shorter_than_the_mission_of_days_is_refused(tmp_path, capsys):
     from aether_fdm import simulate
-    from aether_fdm.cli import run
+    from aether_fdm.io.cli import run
 
     out = tmp_path / "o"
     args = ["--controller", "orbit", "--scenario", str(era5_scenario(tmp_path)), "--days", "3", "--out", str(out)]

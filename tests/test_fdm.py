@@ -9,15 +9,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from aether_fdm import jsbsim_model as jm
-from aether_fdm.aerodynamics import flight_power, stall_speed_mps
-from aether_fdm.atmosphere import density_kgpm3
-from aether_fdm.compare import compare_flights
-from aether_fdm.flight import fdm_metrics, fly_schedule
-from aether_fdm.kinematics import simulate_schedule
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.schedule import Schedule
-from aether_fdm.storage import save_schedule
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.io.files import save_schedule
+from aether_fdm.physics.aerodynamics import flight_power, stall_speed_mps
+from aether_fdm.physics.atmosphere import density_kgpm3
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.sixdof import jsbsim_model as jm
+from aether_fdm.sixdof.compare import compare_flights
+from aether_fdm.sixdof.flight import fdm_metrics, fly_schedule
 from aether_fdm.winds.fields import LinearShearWind
 
 

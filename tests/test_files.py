@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from aether_fdm.errors import InputError
-from aether_fdm.planner import upwind_schedule
-from aether_fdm.scenario import load_scenario, shipped_scenarios
-from aether_fdm.schedule import FORMAT, load_schedule, schedule_from_dict
-from aether_fdm.storage import save_schedule
+from aether_fdm.io.files import save_schedule
+from aether_fdm.io.scenario import load_scenario, shipped_scenarios
+from aether_fdm.planning.planner import upwind_schedule
+from aether_fdm.planning.schedule import FORMAT, load_schedule, schedule_from_dict
 
 
 def seed_text():

@@ -12,11 +12,11 @@ import pytest
 import aether_fdm.optimize as optimize
 import aether_fdm.simulate as simulate
 import aether_fdm.validate as validate
-from aether_fdm import storage
-from aether_fdm.cli import run
 from aether_fdm.errors import InputError
+from aether_fdm.io import files as storage
+from aether_fdm.io.cli import run
+from aether_fdm.io.scenario import load_scenario, shipped_scenarios
 from aether_fdm.mavlink import load_signing_key
-from aether_fdm.scenario import load_scenario, shipped_scenarios
 
 SEGMENT = {"airspeed_mps": 25.0, "heading_deg": 180.0, "pitch_deg": 0.0}
 SCHEDULE = {"format": "aether-schedule/1", "segment_hours": 2.0, "segments": [SEGMENT] * 12}
@@ -416,8 +416,9 @@ def test_two_runs_started_together_into_one_new_folder(tmp_path):
 
 DRIVER = """
 import os, signal, sys
-from aether_fdm import optimize, storage
-from aether_fdm.cli import run
+from aether_fdm import optimize
+from aether_fdm.io import files as storage
+from aether_fdm.io.cli import run
 {patch}
 sys.exit(run(optimize.main, sys.argv[1:]))
 """
@@ -579,7 +580,7 @@ def test_force_replaces_the_run_its_check_saw_not_one_written_since(
     """--force over run X; while the command computes, another run replaces X with Y: Y is
     not what --force was given for, so the command fails and Y is kept."""
     import aether_fdm.fly as fly
-    import aether_fdm.validation as validation
+    import aether_fdm.sixdof.validation as validation
 
     module = {"optimize": optimize, "fly": fly, "validate": validate}[command]
     where, name = (optimize, "optimize_schedule") if command == "optimize" else (validation, "validate_schedule")
@@ -648,7 +649,7 @@ def test_a_scenario_number_outside_its_physical_range_is_one_line_and_nothing_ru
 
 
 def test_every_scenario_number_has_a_physical_range():
-    from aether_fdm.scenario import BOOL, SCHEMA, TEXT
+    from aether_fdm.io.scenario import BOOL, SCHEMA, TEXT
 
     for section, keys in SCHEMA.items():
         for key, entry in keys.items():

@@ -35,7 +35,6 @@ from hypothesis_ci import ci
 from pymavlink.dialects.v20 import common as mav
 from test_mavlink import KEY, SCHEDULE, WRONG_KEY, setup_flight
 
-from aether_fdm.kinematics import simulate_schedule
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, open_links
 from aether_fdm.mavlink.links import MAX_PEERS, TCP_READ_BYTES
 from aether_fdm.mavlink.vehicle import (
@@ -46,7 +45,8 @@ from aether_fdm.mavlink.vehicle import (
     SIGNING_EPOCH_S,
     SIGNING_WINDOW,
 )
-from aether_fdm.trajectory import FDM_CHANNELS
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.trajectory import FDM_CHANNELS
 
 SENDERS = MAX_OUTPUTS + 4  # more peers than the vehicle keeps a parser and a destination for
 MIN_PACKET = mav.HEADER_LEN_V1 + 2  # bytes of the shortest packet (MAVLink 1, empty payload)

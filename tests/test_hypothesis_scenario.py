@@ -33,7 +33,7 @@ from hypothesis import strategies as st
 from hypothesis_ci import ci
 
 from aether_fdm.errors import InputError
-from aether_fdm.scenario import SCHEMA, UNITS, Scenario, _shipped_label, load_scenario, shipped_scenarios
+from aether_fdm.io.scenario import SCHEMA, UNITS, Scenario, _shipped_label, load_scenario, shipped_scenarios
 
 SHIPPED = shipped_scenarios()
 SHIPPED_TEXT = {n: (resources.files("aether_fdm.scenarios") / f"{n}.toml").read_text(encoding="utf-8") for n in SHIPPED}

@@ -19,10 +19,11 @@ from hypothesis import event, given
 from hypothesis import strategies as st
 from hypothesis_ci import ci
 
-from aether_fdm import guidance as gd
 from aether_fdm.errors import InputError
-from aether_fdm.scenario import load_scenario
-from aether_fdm.schedule import (
+from aether_fdm.io.files import json_text, parse_json
+from aether_fdm.io.scenario import load_scenario
+from aether_fdm.planning import guidance as gd
+from aether_fdm.planning.schedule import (
     FORMAT,
     FORMAT_2,
     OPTIONAL_FIELDS,
@@ -32,7 +33,6 @@ from aether_fdm.schedule import (
     load_schedule,
     schedule_from_dict,
 )
-from aether_fdm.storage import json_text, parse_json
 
 
 @cache

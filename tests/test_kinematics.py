@@ -6,13 +6,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from aether_fdm import kinematics as kin
-from aether_fdm import trajectory as tr
-from aether_fdm.aerodynamics import flight_power
-from aether_fdm.atmosphere import density_kgpm3
-from aether_fdm.metrics import compute_metrics, energy_ledger
-from aether_fdm.planner import upwind_schedule
-from aether_fdm.schedule import Schedule
+from aether_fdm.evaluation.metrics import compute_metrics, energy_ledger
+from aether_fdm.physics.aerodynamics import flight_power
+from aether_fdm.physics.atmosphere import density_kgpm3
+from aether_fdm.planning import kinematics as kin
+from aether_fdm.planning import trajectory as tr
+from aether_fdm.planning.planner import upwind_schedule
+from aether_fdm.planning.schedule import Schedule
 from aether_fdm.winds.fields import LinearShearWind
 
 

@@ -21,10 +21,8 @@ from pymavlink.dialects.v20 import common as mav
 
 import aether_fdm.fly as fly
 import aether_fdm.replay as replay
-from aether_fdm.cli import run
-from aether_fdm.flight import fly_schedule
-from aether_fdm.geodesy import geodetic_from_local
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.cli import run
+from aether_fdm.io.files import save_schedule
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links, read_tlog, stream_rates
 from aether_fdm.mavlink.links import TCP_RETRY_S
 from aether_fdm.mavlink.messages import (
@@ -43,10 +41,12 @@ from aether_fdm.mavlink.vehicle import (
     REPLY_RATE_HZ,
     signing_key,
 )
-from aether_fdm.schedule import Schedule
-from aether_fdm.storage import save_schedule
-from aether_fdm.trajectory import FDM_CHANNELS
-from aether_fdm.trajectory import FDM_INDEX as _COL
+from aether_fdm.physics.geodesy import geodetic_from_local
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.planning.trajectory import FDM_CHANNELS
+from aether_fdm.planning.trajectory import FDM_INDEX as _COL
+from aether_fdm.sixdof.flight import fly_schedule
 
 KEY = bytes(range(32))
 WRONG_KEY = bytes(range(1, 33))
@@ -591,7 +591,7 @@ def test_high_latency_only_sends_high_latency2_from_the_state(seed):
 
 
 def test_a_lost_aircraft_ends_the_stream_with_an_emergency(tmp_path):
-    from aether_fdm.scenario import load_scenario
+    from aether_fdm.io.scenario import load_scenario
 
     path = tmp_path / "low.toml"  # the lost aircraft of test_fdm: an empty battery at 14.5 km
     path.write_text(

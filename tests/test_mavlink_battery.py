@@ -18,9 +18,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from aether_fdm.battery import Battery, pack
-from aether_fdm.flight import fly_schedule
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.scenario import load_scenario
 from aether_fdm.mavlink import FlightTelemetry, VehicleInfo, flight_info, read_tlog
 from aether_fdm.mavlink.messages import (
     INT16_MAX,
@@ -31,10 +29,12 @@ from aether_fdm.mavlink.messages import (
     centiamps,
     scenario_parameters,
 )
-from aether_fdm.scenario import load_scenario
-from aether_fdm.schedule import Schedule
-from aether_fdm.trajectory import FDM_CHANNELS
-from aether_fdm.trajectory import FDM_INDEX as _COL
+from aether_fdm.physics.battery import Battery, pack
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.planning.trajectory import FDM_CHANNELS
+from aether_fdm.planning.trajectory import FDM_INDEX as _COL
+from aether_fdm.sixdof.flight import fly_schedule
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEDULE = Schedule(0.25, np.array([27.0, 28.0]), np.radians([180.0, 200.0]), np.radians([0.0, 1.0]))

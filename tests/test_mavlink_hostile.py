@@ -16,11 +16,11 @@ from pymavlink.dialects.v20 import common as mav
 from test_mavlink import KEY, SCHEDULE, WRONG_KEY, free_port, setup_flight, write_schedule
 
 import aether_fdm.fly as fly
-from aether_fdm.cli import run
 from aether_fdm.errors import InputError
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.cli import run
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, open_links, parse_endpoint, read_tlog
-from aether_fdm.trajectory import FDM_CHANNELS
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.trajectory import FDM_CHANNELS
 
 GCS_HEARTBEAT = mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
 

@@ -20,14 +20,14 @@ from pymavlink.dialects.v20 import common as mav
 from test_mavlink import FakeClock, ask, drain, free_port, ground_station, legs
 
 import aether_fdm.replay as replay
-from aether_fdm.cli import run
-from aether_fdm.control import PlanRecord
-from aether_fdm.geodesy import geodetic_from_local
-from aether_fdm.kinematics import simulate_schedule
+from aether_fdm.io.cli import run
 from aether_fdm.mavlink import FlightTelemetry, Vehicle, flight_info, open_links, read_tlog
 from aether_fdm.mavlink.messages import mission_plan, statustext
-from aether_fdm.schedule import Schedule
-from aether_fdm.trajectory import CHANNELS, FDM_CHANNELS, FlightState
+from aether_fdm.physics.geodesy import geodetic_from_local
+from aether_fdm.planning.control import PlanRecord
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.schedule import Schedule
+from aether_fdm.planning.trajectory import CHANNELS, FDM_CHANNELS, FlightState
 
 HOURS = 0.5
 SEGMENT_H = 0.125  # 7.5 min: a waypoint per segment

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import aether_fdm as ae
-from aether_fdm.battery import OCV_CURVES, Battery, battery_step, open_circuit_voltage_v, pack
 from aether_fdm.errors import InputError
-from aether_fdm.metrics import energy_ledger
+from aether_fdm.evaluation.metrics import energy_ledger
+from aether_fdm.physics.battery import OCV_CURVES, Battery, battery_step, open_circuit_voltage_v, pack
 
 
 def nmc(resistance_ohm=0.05, usable=1.0):

@@ -10,19 +10,19 @@ import numpy as np
 import pytest
 
 import aether_fdm as ae
-from aether_fdm import guidance as gd
-from aether_fdm.aerodynamics import (
+from aether_fdm.errors import InputError
+from aether_fdm.physics.aerodynamics import (
     flight_power_turn,
     glide_sine,
     min_power_airspeed_mps,
     potential_energy_wh,
     stall_speed_mps,
 )
-from aether_fdm.atmosphere import G0_MPS2, density_scalar
-from aether_fdm.control import orbit_airspeed_mps, rule_schedule
-from aether_fdm.errors import InputError
-from aether_fdm.schedule import PatternSchedule, command_row, schedule_from_dict
-from aether_fdm.solar import incidence_factor
+from aether_fdm.physics.atmosphere import G0_MPS2, density_scalar
+from aether_fdm.physics.solar import incidence_factor
+from aether_fdm.planning import guidance as gd
+from aether_fdm.planning.control import orbit_airspeed_mps, rule_schedule
+from aether_fdm.planning.schedule import PatternSchedule, command_row, schedule_from_dict
 from aether_fdm.winds import LinearShearWind
 
 # the periodic day of zephyr-class: from solar noon with a full battery at the band's floor
@@ -76,7 +76,7 @@ def test_the_bank_of_a_steady_orbit_is_the_closed_form(zephyr):
 
 @pytest.mark.slow
 def test_the_6dof_model_holds_the_circle_in_still_air_and_in_wind(zephyr):
-    from aether_fdm.flight import fly_schedule
+    from aether_fdm.sixdof.flight import fly_schedule
 
     for wind_mps, tolerance in ((0.0, 0.04), (11.0, 0.06)):
         flight = fly_schedule(zephyr, orbit(), hours=1.0, wind=steady(wind_mps))
@@ -98,7 +98,7 @@ def test_a_wind_above_the_airspeed_raises_it_to_its_bound_and_holds_upwind(zephy
 
 @pytest.mark.slow
 def test_the_6dof_and_the_kinematic_model_agree_on_an_orbits_energy(zephyr):
-    from aether_fdm.flight import fly_schedule
+    from aether_fdm.sixdof.flight import fly_schedule
 
     sc = ae.load_scenario("zephyr-class", NOON_FULL)
     rule = rule_schedule(sc, "orbit")

@@ -15,11 +15,11 @@ from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 from PIL import Image
 
-from aether_fdm import plots
-from aether_fdm.kinematics import simulate_schedule
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import optimize_schedule, upwind_schedule
-from aether_fdm.schedule import Schedule
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.io import figures as plots
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.planner import optimize_schedule, upwind_schedule
+from aether_fdm.planning.schedule import Schedule
 
 NAMES = ["fig1_convergence.png", "fig2_energy.png", "fig3_trajectory.png", "fig4_distributions.png"]
 
@@ -251,11 +251,11 @@ def test_three_days_without_a_plan(seed, tmp_path):
 def test_figures_are_drawn_without_pyplot():
     code = (
         "import sys, io\n"
-        "from aether_fdm import plots\n"
-        "from aether_fdm.scenario import load_scenario\n"
-        "from aether_fdm.planner import upwind_schedule\n"
-        "from aether_fdm.kinematics import simulate_schedule\n"
-        "from aether_fdm.metrics import compute_metrics\n"
+        "from aether_fdm.io import figures as plots\n"
+        "from aether_fdm.io.scenario import load_scenario\n"
+        "from aether_fdm.planning.planner import upwind_schedule\n"
+        "from aether_fdm.planning.kinematics import simulate_schedule\n"
+        "from aether_fdm.evaluation.metrics import compute_metrics\n"
         "sc = load_scenario('seed'); s = upwind_schedule(sc); t = simulate_schedule(sc, s)\n"
         "for fig in plots.figures(sc, t, compute_metrics(sc, t), schedule=s).values():\n"
         "    plots.save_figure(fig, io.BytesIO())\n"

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from aether_fdm import kinematics as kin
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import optimize_schedule, search_box, swarm_cost
-from aether_fdm.pso import PSOOptions, compass_search, compute_position, difference, minimize
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.planning import kinematics as kin
+from aether_fdm.planning.planner import optimize_schedule, search_box, swarm_cost
+from aether_fdm.planning.pso import PSOOptions, compass_search, compute_position, difference, minimize
 
 CENTRE = np.linspace(-2.0, 2.0, 36)
 

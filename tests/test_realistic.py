@@ -6,15 +6,15 @@ import math
 import numpy as np
 import pytest
 
-from aether_fdm import kinematics as kin
-from aether_fdm.aerodynamics import flight_power, stall_speed_mps
-from aether_fdm.atmosphere import density_kgpm3
 from aether_fdm.errors import InputError
-from aether_fdm.guidance import stall_floor_mps
-from aether_fdm.metrics import compute_metrics
-from aether_fdm.planner import optimize_schedule, search_box
-from aether_fdm.scenario import load_scenario
-from aether_fdm.solar import GEOMETRIC, daily_energy_wh
+from aether_fdm.evaluation.metrics import compute_metrics
+from aether_fdm.io.scenario import load_scenario
+from aether_fdm.physics.aerodynamics import flight_power, stall_speed_mps
+from aether_fdm.physics.atmosphere import density_kgpm3
+from aether_fdm.physics.solar import GEOMETRIC, daily_energy_wh
+from aether_fdm.planning import kinematics as kin
+from aether_fdm.planning.guidance import stall_floor_mps
+from aether_fdm.planning.planner import optimize_schedule, search_box
 
 
 @pytest.fixture(scope="module")
@@ -139,8 +139,8 @@ def test_validate_command_end_to_end(tmp_path, seed):
     import subprocess
     import sys
 
-    from aether_fdm.planner import upwind_schedule
-    from aether_fdm.storage import save_schedule
+    from aether_fdm.io.files import save_schedule
+    from aether_fdm.planning.planner import upwind_schedule
 
     # the seed's upwind day flies 15 m/s at night: in 6-DoF stall protection holds 25 m/s
     # and the aircraft is carried off station relative to the plan: it does not survive

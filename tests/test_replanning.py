@@ -9,11 +9,18 @@ import numpy as np
 import pytest
 
 import aether_fdm as ae
-from aether_fdm.control import PlanRecord, Replanner, ScheduleCommands, fly_replanned, plans_jsonl_text, read_plans
 from aether_fdm.errors import InputError
-from aether_fdm.kinematics import simulate_schedule
-from aether_fdm.schedule import Schedule, schedule_from_dict
-from aether_fdm.trajectory import FlightState
+from aether_fdm.planning.control import (
+    PlanRecord,
+    Replanner,
+    ScheduleCommands,
+    fly_replanned,
+    plans_jsonl_text,
+    read_plans,
+)
+from aether_fdm.planning.kinematics import simulate_schedule
+from aether_fdm.planning.schedule import Schedule, schedule_from_dict
+from aether_fdm.planning.trajectory import FlightState
 from aether_fdm.winds import LinearShearWind
 
 
@@ -34,10 +41,10 @@ def test_a_flight_from_a_given_state_matches_a_hand_integration(seed):
     assert traj.y_m[-1] == pytest.approx(-3e3 + v * t, abs=1e-6)
     assert traj.altitude_m[-1] == pytest.approx(19500.0)
     # energy: the level-flight power at 19.5 km for 2 h against the half-sine sun from 07:30
-    from aether_fdm.aerodynamics import flight_power
-    from aether_fdm.atmosphere import density_scalar
-    from aether_fdm.battery import battery_step
-    from aether_fdm.solar import solar_power_w
+    from aether_fdm.physics.aerodynamics import flight_power
+    from aether_fdm.physics.atmosphere import density_scalar
+    from aether_fdm.physics.battery import battery_step
+    from aether_fdm.physics.solar import solar_power_w
 
     out_w = flight_power(sc.airframe, density_scalar(19500.0), v, 0.0)[4]
     e = 20000.0

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from aether_fdm.battery import Battery, battery_step
-from aether_fdm.solar import daily_energy_wh, peak_power_w, solar_power_w
+from aether_fdm.physics.battery import Battery, battery_step
+from aether_fdm.physics.solar import daily_energy_wh, peak_power_w, solar_power_w
 
 
 def test_peak_and_daily_harvest_of_the_seed(seed):

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from aether_fdm import solar
-from aether_fdm.atmosphere import pressure_pa
-from aether_fdm.solar import (
+from aether_fdm.physics import solar
+from aether_fdm.physics.atmosphere import pressure_pa
+from aether_fdm.physics.solar import (
     SOLAR_CONSTANT_WPM2,
     daily_irradiation_wh_per_m2,
     day_length_h,
@@ -370,8 +370,8 @@ def test_tilting_panels_in_level_flight_tilt_back_by_the_angle_of_attack():
 @pytest.mark.slow
 def test_a_nose_up_panel_gains_facing_the_low_sun_and_loses_facing_away():
     import aether_fdm as ae
-    from aether_fdm.schedule import Schedule
-    from aether_fdm.solar import sun_azimuth_rad
+    from aether_fdm.physics.solar import sun_azimuth_rad
+    from aether_fdm.planning.schedule import Schedule
 
     sc = ae.load_scenario("zephyr-class")
     t = 7.0  # morning: the sun is low in the east
@@ -388,8 +388,8 @@ def test_a_nose_up_panel_gains_facing_the_low_sun_and_loses_facing_away():
 
 def test_the_6dof_harvest_uses_the_aircrafts_attitude():
     import aether_fdm as ae
-    from aether_fdm.flight import fly_schedule
-    from aether_fdm.solar import sun_beam, sun_elevation_rad
+    from aether_fdm.physics.solar import sun_beam, sun_elevation_rad
+    from aether_fdm.sixdof.flight import fly_schedule
 
     sc = ae.load_scenario("zephyr-class", {"mission.start_time": {"value": 9.0, "unit": "h"}})  # the sun is up
     traj = fly_schedule(sc, ae.upwind_schedule(sc), hours=0.2).trajectory

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aether_fdm.cli import run
 from aether_fdm.errors import InputError
+from aether_fdm.io.cli import run
 from aether_fdm.winds import vae
 from aether_fdm.winds.__main__ import main as winds_main
 

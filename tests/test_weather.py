@@ -15,12 +15,12 @@ import pytest
 
 import aether_fdm as ae
 from aether_fdm.errors import InputError
-from aether_fdm.evaluation import distribution, evaluate_on_truths
-from aether_fdm.planner import optimize_schedule, parse_risk, risk_measure
-from aether_fdm.winds import GridAxes, GridWind, LinearShearWind, WindSet, build_weather, load_wind, vae
+from aether_fdm.evaluation.truths import distribution, evaluate_on_truths
+from aether_fdm.planning.planner import optimize_schedule, parse_risk, risk_measure
+from aether_fdm.winds import GridAxes, GridWind, LinearShearWind, WindSet, build_weather, vae
 from aether_fdm.winds import generative as gen
-from aether_fdm.winds.error import DEFAULT_LEAD_TIME, error_values
 from aether_fdm.winds.fields import wind_velocity
+from aether_fdm.winds.forecast_error import DEFAULT_LEAD_TIME, error_values
 from aether_fdm.winds.profile import read_profile
 from aether_fdm.winds.weather import MEMBER, TRUTH
 
@@ -306,7 +306,7 @@ def test_start_utc_sets_the_solar_clock_and_the_date(tmp_path):
 
 def test_load_wind_and_with_wind_from_a_notebook(tmp_path):
     sc = ae.load_scenario("zephyr-class")
-    field = load_wind("generative", sc, wind_seed=2)
+    field = ae.load_wind("generative", sc, wind_seed=2)
     assert field.grid.shape[1:] == (25, 21, 21, 2)
     assert sc.with_wind("generative", 2).weather.forecast.grid.tobytes() == field.grid.tobytes()
     with pytest.raises(InputError, match="neither a wind kind"):
@@ -341,7 +341,7 @@ def test_robust_cost_is_the_risk_over_member_costs(seed):
     sc = seed.with_wind(error_model="lead-time")
     members = sc.weather.ensemble(4)
     schedule = ae.upwind_schedule(sc)
-    from aether_fdm.planner import swarm_cost
+    from aether_fdm.planning.planner import swarm_cost
 
     x = schedule.controls().ravel()[None]
     per_member = [swarm_cost(sc, schedule.segment_h, wind=GridWind(sc.weather.axes, g))(x)[0] for g in members.grids]
@@ -442,7 +442,7 @@ def test_missing_vae_weights_name_the_fetch_command(tmp_path):
 
 def test_build_weather_grid_covers_the_mission(seed):
     sc = seed.with_wind(error_model="lead-time")
-    w = build_weather(sc)
+    w = build_weather(sc.wind, sc.wind_request(), sc.forecast_error)
     t0, dt, nt = w.axes.time_h
     assert t0 <= sc.mission.start_time_h - 1 and t0 + dt * (nt - 1) >= sc.mission.start_time_h + 25
     assert isinstance(w.ensemble(2), WindSet) and w.ensemble(2).size == 2

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from aether_fdm.guidance import blend_heading, guidance, wrap_pi
-from aether_fdm.metrics import circular_mean_rad
+from aether_fdm.evaluation.metrics import circular_mean_rad
+from aether_fdm.planning.guidance import blend_heading, guidance, wrap_pi
 from aether_fdm.winds.fields import LinearShearWind, wind_velocity
 
 WIND_FIELDS = [

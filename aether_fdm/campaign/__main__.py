@@ -4,8 +4,8 @@ import signal
 import sys
 from pathlib import Path
 
-from ..cli import Terminated, make_parser, output_folder, positive_int, run
 from ..errors import InputError
+from ..io.cli import Terminated, make_parser, output_folder, positive_int, run
 from .spec import SUITES, load_spec, shipped_specs
 
 EXAMPLES = f"""

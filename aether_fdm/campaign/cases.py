@@ -62,7 +62,7 @@ RULES = ("orbit", "gravity")  # the operator's rules (control.CONTROLLERS), flow
 def build_scenario(case):
     """The case's Scenario: the scenario with the case's parameter overrides, its options
     (hours, periodic, stall-aware, day, latitude) and its wind."""
-    from ..scenario import load_scenario
+    from ..io.scenario import load_scenario
 
     axes, s = case["axes"], case["settings"]
     units = case.get("units", {})
@@ -105,7 +105,7 @@ def check_spec(spec):
     """Build, once, every scenario the spec's cases need and check the controllers'
     settings against it; InputError naming the axis (or setting) at fault. Each parameter
     value is tried alone first, so that the message names it."""
-    from ..control import check_replanning
+    from ..planning.control import check_replanning
 
     label = spec.label
     cases = spec.cases()
@@ -187,12 +187,12 @@ class RulePlan:
 def plan(scenario, controller, seed, settings):
     """The PlanResult flown (fixed) or started from (replanning); the operator's rules
     (orbit, gravity) as a RulePlan with their cost on the central forecast."""
-    from ..planner import optimize_schedule
+    from ..planning.planner import optimize_schedule
 
     if controller in RULES:
-        from ..control import rule_schedule
-        from ..kinematics import simulate_schedule
-        from ..metrics import compute_metrics
+        from ..evaluation.metrics import compute_metrics
+        from ..planning.control import rule_schedule
+        from ..planning.kinematics import simulate_schedule
 
         schedule = rule_schedule(scenario, controller)
         return RulePlan(schedule, compute_metrics(scenario, simulate_schedule(scenario, schedule))["cost"])
@@ -236,8 +236,8 @@ def planned(case, scenario):
 
 
 def _replanner_factory(scenario, schedule, case, horizon_h):
-    from ..control import Replanner
-    from ..endurance import LONG_FLIGHT_H
+    from ..evaluation.endurance import LONG_FLIGHT_H
+    from ..planning.control import Replanner
 
     s, a = case["settings"], case["axes"]
     days = s.get("days")
@@ -268,7 +268,7 @@ def judge(scenario, metrics, lost=False):
         end = 100.0 * gained_kwh / (scenario.battery.capacity_wh / 1e3)
     shortfall = max(0.0, -(end + REPEAT_TOLERANCE_PP)) if periodic else 0.0
     margin = dawn if shortfall == 0.0 else min(dawn, -shortfall)
-    from ..evaluation import survived
+    from ..evaluation.truths import survived
 
     alive = survived(m) and not lost
     why = [
@@ -305,7 +305,7 @@ METRIC_COLUMNS = (
 
 
 def _sun_columns(scenario):
-    from ..solar import GEOMETRIC, daily_energy_wh, day_length_h
+    from ..physics.solar import GEOMETRIC, daily_energy_wh, day_length_h
 
     sun = scenario.sun
     if sun.model == GEOMETRIC:
@@ -338,11 +338,11 @@ def _fdm_outcome(validation, planned_h):
 def _fly(planning, scenario, schedule, case, truth):
     """(metrics, extra columns, lost) of the case's flight in ``scenario`` (``flight_scenario``
     of the ``planning`` one); a mission of days ends at its first failure (``endurance``)."""
-    from ..control import fly_replanned
-    from ..endurance import LONG_FLIGHT_H, LONG_RECORD_S, fly_mission
-    from ..kinematics import simulate_schedule
-    from ..metrics import compute_metrics
-    from ..schedule import repeated
+    from ..evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, fly_mission
+    from ..evaluation.metrics import compute_metrics
+    from ..planning.control import fly_replanned
+    from ..planning.kinematics import simulate_schedule
+    from ..planning.schedule import repeated
 
     a, s = case["axes"], case["settings"]
     days = s.get("days")
@@ -362,7 +362,7 @@ def _fly(planning, scenario, schedule, case, truth):
         if days is not None:
             extra.update(_day_columns(scenario, traj, failure))
         return compute_metrics(scenario, traj), extra, False
-    from ..validation import validate_schedule
+    from ..sixdof.validation import validate_schedule
 
     v = validate_schedule(
         scenario,
@@ -387,7 +387,7 @@ def _fly(planning, scenario, schedule, case, truth):
 
 def _day_columns(scenario, traj, failure):
     """The endurance columns of a mission of days."""
-    from ..endurance import day_rows, endurance_days
+    from ..evaluation.endurance import day_rows, endurance_days
 
     days = day_rows(scenario, traj)
     worst = min(days, key=lambda d: d["min_soc_pct"])

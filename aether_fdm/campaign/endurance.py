@@ -16,7 +16,7 @@ from collections import Counter
 
 import numpy as np
 
-from ..evaluation import distribution
+from ..evaluation.truths import distribution
 from .report import _edges, _figure, _place, _suptitle, _table, day_label, group_label, groups, latitude_day_cells
 
 MAP = "days_aloft_map.png"

@@ -28,7 +28,7 @@ from collections import Counter
 
 import numpy as np
 
-from ..evaluation import distribution
+from ..evaluation.truths import distribution
 from .spec import CONTROLLERS, MODELS
 
 REPORT = "report"
@@ -239,7 +239,7 @@ def boundary_segments(share):
 def _figure(width_in, height_in):
     from matplotlib.figure import Figure
 
-    from ..plots import DPI
+    from ..io.figures import DPI
 
     return Figure(figsize=(width_in, height_in), dpi=DPI)
 
@@ -251,7 +251,7 @@ def _place(fig, left, bottom, width, height):
 
 
 def _suptitle(fig, text):
-    from ..plots import PAD_IN
+    from ..io.figures import PAD_IN
 
     fig.suptitle(text, y=1 - PAD_IN / fig.get_figheight(), fontsize=13, weight="bold")
 
@@ -260,7 +260,7 @@ def plot_feasibility(name, grids):
     """The feasibility map(s): one panel per group in ``feasibility_grids``."""
     from matplotlib.colors import TwoSlopeNorm
 
-    from ..plots import FAIL_COLOR
+    from ..io.figures import FAIL_COLOR
 
     n = len(grids)
     panel_w, panel_h = 10.0, 5.2
@@ -374,7 +374,7 @@ def plot_sensitivity(name, sens, units):
     """Tornado chart(s) of the margin over the swept parameters, one panel per group: from the
     reference margin a bar to the margin at the parameter's lowest value and one to its
     highest (the shorter drawn thinner over the longer), dots at the values between."""
-    from ..plots import LIMIT_COLOR
+    from ..io.figures import LIMIT_COLOR
 
     n = len(sens)
     heights = [0.5 * len(entries) + 1.25 for _, entries in sens.values()]  # each panel [in]
@@ -432,7 +432,7 @@ def plot_sensitivity(name, sens, units):
 
 def plot_distributions(name, rows):
     """Empirical CDFs of TWR50 and of the minimum-SoC margin, one line per group."""
-    from ..plots import LIMIT_COLOR
+    from ..io.figures import LIMIT_COLOR
 
     fig = _figure(13.0, 5.4)
     axes = [_place(fig, 0.8, 0.75, 5.6, 4.1), _place(fig, 7.1, 0.75, 5.6, 4.1)]
@@ -624,8 +624,8 @@ def report_markdown(name, description, rows, meta, entries, grids, sens):
 def write_report(rows, meta, folder):
     """Write the report of ``rows`` (with the table's ``meta``) into ``folder``, replacing
     the report there; returns (folder, the summary entries)."""
-    from ..plots import save_figure
-    from ..storage import OutputDir, check_output_dir
+    from ..io.figures import save_figure
+    from ..io.files import OutputDir, check_output_dir
 
     name = meta.get("name", "campaign")
     parameters, units = meta.get("parameters", []), meta.get("units", {})

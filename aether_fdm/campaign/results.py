@@ -32,7 +32,7 @@ import os
 from pathlib import Path
 
 from ..errors import InputError
-from ..storage import write_atomic
+from ..io.files import write_atomic
 
 RESULTS = "results.parquet"
 SPEC_COPY = "spec.toml"

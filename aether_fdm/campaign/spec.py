@@ -46,10 +46,10 @@ from importlib import resources
 from typing import NamedTuple
 
 from ..errors import InputError
-from ..planner import parse_risk
-from ..scenario import SCHEMA
-from ..schedule import MAX_MISSION_DAYS
-from ..storage import parse_error, read_input, shown
+from ..io.files import parse_error, read_input, shown
+from ..io.scenario import SCHEMA
+from ..planning.planner import parse_risk
+from ..planning.schedule import MAX_MISSION_DAYS
 from ..winds import ERROR_MODELS
 
 FORMAT = "aether-campaign/1"
@@ -248,7 +248,7 @@ class Spec:
 def _scenario_source(value, folder):
     """What load_scenario is given: a shipped name as it is, a path made absolute from the
     spec's folder (workers of a cluster must see the same file system)."""
-    from ..scenario import shipped_scenarios
+    from ..io.scenario import shipped_scenarios
 
     if value in shipped_scenarios():
         return value

@@ -12,7 +12,7 @@ docs/mavlink.md describes what a ground station sees.
 """
 
 from ..errors import InputError
-from ..storage import read_input
+from ..io.files import read_input
 from .links import open_links, parse_endpoint
 from .messages import autopilot_version, home_position, mavlink, mission_plan, scenario_parameters
 from .telemetry import LONG_TLOG, FlightTelemetry, parse_speed

@@ -36,12 +36,12 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
 from .. import __version__
-from .. import guidance as gd
-from ..atmosphere import temperature_pressure_scalar
-from ..battery import pack
-from ..geodesy import geodetic_from_local
-from ..schedule import PatternSchedule
-from ..trajectory import FDM_INDEX as _COL
+from ..physics.atmosphere import temperature_pressure_scalar
+from ..physics.battery import pack
+from ..physics.geodesy import geodetic_from_local
+from ..planning import guidance as gd
+from ..planning.schedule import PatternSchedule
+from ..planning.trajectory import FDM_INDEX as _COL
 
 SYSTEM_ID = 1
 COMPONENT_ID = mavlink.MAV_COMP_ID_AUTOPILOT1

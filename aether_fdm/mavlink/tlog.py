@@ -13,7 +13,7 @@ import struct
 from collections import Counter
 
 from ..errors import InputError
-from ..storage import read_input
+from ..io.files import read_input
 from .messages import COMPONENT_ID, SYSTEM_ID, mavlink
 
 _TIME = struct.Struct(">Q")

@@ -1,1 +1,1 @@
-"""Scenario files shipped with the package (``aether_fdm.scenario.load_scenario(name)``)."""
+"""Scenario files shipped with the package (``aether_fdm.io.scenario.load_scenario(name)``)."""

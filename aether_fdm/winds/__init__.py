@@ -21,9 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ..storage import shown
-from .error import DEFAULT_LEAD_TIME, ERROR_MODELS, LEAD_TIME, NONE, LeadTimeError
+from ..io.files import shown
 from .fields import GridAxes, GridWind, LinearShearWind, WindField, WindSet
+from .forecast_error import DEFAULT_LEAD_TIME, ERROR_MODELS, LEAD_TIME, NONE, LeadTimeError
 from .weather import Weather, planning_axes
 
 LINEAR_SHEAR, PROFILE, ERA5, GENERATIVE = "linear-shear", "profile", "era5", "generative"
@@ -42,7 +42,7 @@ ERA5_ALTITUDE_STEP_M = 250.0
 __all__ = [
     "DEFAULT_LEAD_TIME", "ERA5", "ERROR_MODELS", "GENERATIVE", "KINDS", "LEAD_TIME", "LINEAR_SHEAR", "NONE",
     "PROFILE", "GridAxes", "GridWind", "LeadTimeError", "LinearShearWind", "Weather", "WindField", "WindSet",
-    "WindSpec", "build_weather", "load_wind", "wind_spec",
+    "WindRequest", "WindSpec", "build_weather", "era5_start_utc", "load_wind", "wind_spec",
 ]  # fmt: skip
 
 
@@ -86,19 +86,34 @@ def wind_spec(source, wind_seed=None, base=None, label="--wind"):
     return WindSpec(kind, base.field, text, seed)
 
 
-def _era5_field(spec, scenario):
+class WindRequest(NamedTuple):
+    """What a wind field is built for: the station, its altitude band and the mission's span
+    (model hours from local midnight); ``start_utc`` the start as a UTC datetime when known
+    (an ERA5 file needs it), ``label`` names the source of the request in errors."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_min_m: float
+    altitude_max_m: float
+    start_time_h: float
+    duration_h: float
+    start_utc: object = None
+    label: str = ""
+
+
+def _era5_field(spec, request):
     """An ERA5 cut as a GridWind on the model clock, every column resampled to 250 m
     altitude nodes (linear in altitude between the file's levels, held beyond them)."""
     from .era5 import read_era5
 
-    st, mis = scenario.station, scenario.mission
-    cut = read_era5(spec.path, st.latitude_deg, st.longitude_deg, _utc(mis.start_utc), mis.duration_h,
-                    st.altitude_min_m, st.altitude_max_m)  # fmt: skip
+    r = request
+    cut = read_era5(spec.path, r.latitude_deg, r.longitude_deg, r.start_utc, r.duration_h, r.altitude_min_m,
+                    r.altitude_max_m)  # fmt: skip
     steps = np.diff(cut.time_h)
     if len(steps) and not np.allclose(steps, steps[0], rtol=1e-6, atol=0.0):
         raise InputError(f"{spec.path}: time: the hours in the file are unevenly spaced")
-    z_lo = ERA5_ALTITUDE_STEP_M * math.floor((st.altitude_min_m - 1000.0) / ERA5_ALTITUDE_STEP_M)
-    z_hi = ERA5_ALTITUDE_STEP_M * math.ceil((st.altitude_max_m + 1000.0) / ERA5_ALTITUDE_STEP_M)
+    z_lo = ERA5_ALTITUDE_STEP_M * math.floor((r.altitude_min_m - 1000.0) / ERA5_ALTITUDE_STEP_M)
+    z_hi = ERA5_ALTITUDE_STEP_M * math.ceil((r.altitude_max_m + 1000.0) / ERA5_ALTITUDE_STEP_M)
     z_nodes = np.arange(z_lo, z_hi + 0.5 * ERA5_ALTITUDE_STEP_M, ERA5_ALTITUDE_STEP_M)
     nt, _, nx, ny = cut.altitude_m.shape
     values = np.empty((nt, len(z_nodes), nx, ny, 2))
@@ -113,7 +128,7 @@ def _era5_field(spec, scenario):
         return (float(nodes[0]), float(nodes[1] - nodes[0]) if len(nodes) > 1 else 1.0, len(nodes))
 
     axes = GridAxes(
-        axis(mis.start_time_h + cut.time_h),
+        axis(r.start_time_h + cut.time_h),
         (float(z_lo), ERA5_ALTITUDE_STEP_M, len(z_nodes)),
         axis(cut.north_m),
         axis(cut.east_m),
@@ -121,15 +136,21 @@ def _era5_field(spec, scenario):
     return GridWind(axes, values, f"era5 {Path(spec.path).name}")
 
 
-def _utc(text):
+def era5_start_utc(path, request):
+    """The first hour of an ERA5 file (a UTC datetime): where a mission without a start
+    time begins."""
     import datetime as dt
 
-    return None if not text else dt.datetime.fromisoformat(text.replace("Z", "+00:00")).astimezone(dt.UTC)
+    from .era5 import read_era5
+
+    r = request
+    cut = read_era5(path, r.latitude_deg, r.longitude_deg, None, r.duration_h, r.altitude_min_m, r.altitude_max_m)
+    seconds = int(np.datetime64(cut.start_utc, "s").astype("int64"))
+    return dt.datetime(1970, 1, 1, tzinfo=dt.UTC) + dt.timedelta(seconds=seconds)
 
 
-def base_field(spec, scenario):
-    """The central forecast of a WindSpec for ``scenario``'s station and mission."""
-    st, mis = scenario.station, scenario.mission
+def base_field(spec, request):
+    """The central forecast of a WindSpec for a WindRequest (station, band, mission span)."""
     if spec.kind in (LINEAR_SHEAR, GIVEN):
         return spec.field
     if spec.kind == PROFILE:
@@ -137,30 +158,28 @@ def base_field(spec, scenario):
 
         return read_profile(spec.path)
     if spec.kind == ERA5:
-        return _era5_field(spec, scenario)
+        return _era5_field(spec, request)
     if spec.kind == GENERATIVE:
         from .generative import generative_wind
 
-        return generative_wind(spec.wind_seed, mis.start_time_h, mis.duration_h, st.altitude_min_m, st.altitude_max_m)
-    raise kind_error(scenario.source or scenario.name, spec.kind)
+        r = request
+        return generative_wind(spec.wind_seed, r.start_time_h, r.duration_h, r.altitude_min_m, r.altitude_max_m)
+    raise kind_error(request.label, spec.kind)
 
 
-def build_weather(scenario, horizon_h=None):
-    """The scenario's Weather: its central forecast and, with an error model, its truths
-    and ensembles, on a grid covering the mission (or ``horizon_h`` hours from its start)."""
-    st, mis = scenario.station, scenario.mission
-    forecast = base_field(scenario.wind, scenario)
-    end_h = mis.start_time_h + (mis.duration_h if horizon_h is None else horizon_h)
-    axes = planning_axes(forecast, mis.start_time_h, end_h, st.altitude_min_m, st.altitude_max_m)
-    model = scenario.forecast_error if scenario.forecast_error_model == LEAD_TIME else None
-    return Weather(forecast, model, mis.start_time_h, axes, scenario.wind.wind_seed)
+def build_weather(spec, request, error=None, horizon_h=None):
+    """The Weather of a WindSpec for a WindRequest: its central forecast and, with a
+    forecast-error model ``error`` (a LeadTimeError; None: truth = forecast), its truths and
+    ensembles, on a grid covering the mission (or ``horizon_h`` hours from its start)."""
+    r = request
+    forecast = base_field(spec, r)
+    end_h = r.start_time_h + (r.duration_h if horizon_h is None else horizon_h)
+    axes = planning_axes(forecast, r.start_time_h, end_h, r.altitude_min_m, r.altitude_max_m)
+    return Weather(forecast, error, r.start_time_h, axes, spec.wind_seed)
 
 
-def load_wind(source, scenario=None, wind_seed=0):
-    """A wind field from a file (.csv/.toml profile, .nc ERA5) or a kind name, for
-    ``scenario``'s station and mission (ERA5 and generative winds need them; default: the
-    shipped ``seed`` scenario's)."""
-    from ..scenario import load_scenario
-
-    scenario = load_scenario("seed") if scenario is None else scenario
-    return base_field(wind_spec(source, wind_seed, scenario.wind), scenario)
+def load_wind(source, request, wind_seed=0, base=None):
+    """A wind field from a file (.csv/.toml profile, .nc ERA5) or a kind name, for a
+    WindRequest (ERA5 and generative winds need the station and mission); ``base`` (a
+    WindSpec) supplies what the source does not say."""
+    return base_field(wind_spec(source, wind_seed, base), request)

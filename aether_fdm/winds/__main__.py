@@ -2,7 +2,7 @@
 
 import sys
 
-from aether_fdm.cli import make_parser, run
+from aether_fdm.io.cli import make_parser, run
 from aether_fdm.winds import vae
 
 EXAMPLES = f"""

@@ -34,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atmosphere import EARTH_RADIUS_M as US76_EARTH_RADIUS_M
-from ..atmosphere import G0_MPS2
 from ..errors import InputError
+from ..physics.atmosphere import EARTH_RADIUS_M as US76_EARTH_RADIUS_M
+from ..physics.atmosphere import G0_MPS2
 
 MEAN_EARTH_RADIUS_M = 6371008.8  # IUGG mean Earth radius R1, for the equirectangular offsets [m]
 
@@ -57,7 +57,7 @@ class Era5Cut:
     Horizontal offsets are equirectangular at the station: north = R (lat - lat0),
     east = R (lon - lon0) cos(lat0), R = 6371008.8 m, angles in radians. That keeps the
     grid rectilinear (every row has the same east offsets), at a cost against the
-    planner's WGS 84 frame (``aether_fdm.geodesy``): a cell sits at most 2.3 km from its
+    planner's WGS 84 frame (``aether_fdm.physics.geodesy``): a cell sits at most 2.3 km from its
     true place at the equator, 14.5 km at 30 deg, 25 km at 45 deg and 44 km at 60 deg at
     the corners of a +-400 km box, almost all of it eastward and growing as
     tan(lat0) * north / R (the meridians converge); inside a 50 km station circle it is

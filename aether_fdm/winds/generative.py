@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..atmosphere import pressure_pa
+from ..physics.atmosphere import pressure_pa
 from . import vae
 from .fields import GridAxes, GridWind
 

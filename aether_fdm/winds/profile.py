@@ -36,7 +36,7 @@ import tomllib
 import numpy as np
 
 from ..errors import InputError
-from ..storage import parse_error, read_input
+from ..io.files import parse_error, read_input
 from .fields import GridAxes, GridWind
 
 ALTITUDE = {"altitude_m": 1.0, "altitude_km": 1000.0}

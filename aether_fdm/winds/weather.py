@@ -29,8 +29,8 @@ from dataclasses import astuple, dataclass, field
 
 import numpy as np
 
-from .error import error_blocks
 from .fields import GRID, GridAxes, GridWind, WindSet
+from .forecast_error import error_blocks
 
 TRUTH, MEMBER, REISSUE, REISSUE_MEMBER = 1, 2, 3, 4  # roles of a draw's random stream
 ENTROPY = 0x0A37E7  # the project's root entropy for forecast errors

@@ -3,11 +3,11 @@ the verdict (does the schedule survive 6-DoF?). Used by ``fly`` and ``validate``
 
 from dataclasses import dataclass
 
+from ..evaluation.metrics import compute_metrics
+from ..planning.control import ScheduleCommands, fly_replanned
+from ..planning.kinematics import simulate_schedule
 from .compare import compare_days, compare_flights, verdict
-from .control import ScheduleCommands, fly_replanned
 from .flight import fdm_metrics, fly
-from .kinematics import simulate_schedule
-from .metrics import compute_metrics
 
 
 @dataclass(frozen=True)

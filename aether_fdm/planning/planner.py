@@ -34,15 +34,15 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import InputError
+from ..winds.fields import WindSet
 from . import guidance as gd
 from . import kinematics as kin
 from .cost import cost_terms, energy_cost_terms, total_energy_pp
-from .errors import InputError
 from .guidance import stall_floor_mps
 from .pso import PSOOptions, compass_search, minimize
 from .schedule import PatternSchedule, Schedule
 from .trajectory import S_ALTITUDE_FINAL
-from .winds.fields import WindSet
 
 MAX_PLAN_SEGMENTS = 1000  # the most segments one optimisation plans (a longer mission flies a day's plan or replans)
 REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's range

@@ -16,8 +16,8 @@ from pathlib import Path
 os.environ.setdefault("JSBSIM_DEBUG", "0")  # no start-up banner on stdout
 import jsbsim  # noqa: E402
 
-from .atmosphere import G0_MPS2  # noqa: E402
-from .errors import InputError  # noqa: E402
+from ..errors import InputError  # noqa: E402
+from ..physics.atmosphere import G0_MPS2  # noqa: E402
 
 FT_M = 0.3048  # [m/ft]
 SLUGFT3_KGM3 = 515.3788184  # [kg/m^3 per slug/ft^3]
@@ -116,7 +116,7 @@ def aircraft_root():
     try:
         folder = Path(str(resources.files("aether_fdm.aircraft")))
     except ModuleNotFoundError:  # a checkout used without installing it
-        folder = Path(__file__).resolve().parents[1] / "aircraft"
+        folder = Path(__file__).resolve().parents[2] / "aircraft"
     if folder.name != "aircraft" or not folder.is_dir():
         raise InputError(f"{folder}: the aircraft folder is missing from the installation")
     return folder.parent

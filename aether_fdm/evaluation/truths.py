@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import fly_swarm
+from ..planning.kinematics import fly_swarm
+from ..planning.trajectory import Trajectory
+from ..winds.fields import WindSet
 from .metrics import compute_metrics
-from .trajectory import Trajectory
-from .winds.fields import WindSet
 
 # metric -> which side is bad ("low": small values are bad)
 DISTRIBUTION_KEYS = {
@@ -99,9 +99,9 @@ def best_rule(scenario, wind=None, hours=None, endurance=False):
     with the higher minimum SoC, then the more total energy at the end; with ``endurance``
     each flight ends at its first failure and the longer one is better. Returns (name,
     metrics of that flight, {name: metrics} of both)."""
-    from .control import CONTROLLERS, rule_schedule
+    from ..planning.control import CONTROLLERS, rule_schedule
+    from ..planning.kinematics import simulate_schedule
     from .endurance import endurance_metrics, first_failure, fly_mission
-    from .kinematics import simulate_schedule
 
     hours = scenario.mission.duration_h if hours is None else float(hours)
     flown = {}

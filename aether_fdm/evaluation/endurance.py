@@ -93,7 +93,7 @@ def first_failure(scenario, traj, band_s=BAND_S, station_s=STATION_S, stall_s=ST
 
 def cut(scenario, traj, time_h):
     """``traj`` up to and including its row at ``time_h`` (a failure's), with its summary."""
-    from .trajectory import Trajectory, summarize
+    from ..planning.trajectory import Trajectory, summarize
 
     k = int(np.searchsorted(traj.time_h, time_h - 1e-9))
     data = traj.data[: k + 1]
@@ -104,14 +104,14 @@ def cut(scenario, traj, time_h):
 def fly_mission(scenario, schedule, hours, wind=None, replanner=None, closed_loop=None):
     """A kinematic flight of ``hours`` (``schedule`` repeated day after day, or a
     ``replanner`` from it) that ends at its first failure: (Trajectory, Failure or None)."""
-    from .control import fly_replanned
-    from .kinematics import simulate_schedule
-    from .schedule import repeated
+    from ..planning.control import fly_replanned
+    from ..planning.kinematics import simulate_schedule
+    from ..planning.schedule import repeated
 
     if replanner is None:
         traj = simulate_schedule(scenario, repeated(schedule, hours), closed_loop=closed_loop, hours=hours, wind=wind)
     else:
-        from .trajectory import CHANNELS
+        from ..planning.trajectory import CHANNELS
 
         watch = FailureWatch(scenario, scenario.mission.time_step_s)
         cols = [CHANNELS.index(c) for c in ("time_h", "soc", "altitude_m", "distance_m", "cl")]

@@ -43,10 +43,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+from ..physics.aerodynamics import min_power_airspeed_mps, stall_speed_mps
+from ..physics.atmosphere import density_scalar
 from . import guidance as gd
-from .aerodynamics import min_power_airspeed_mps, stall_speed_mps
-from .atmosphere import density_scalar
-from .errors import InputError
 from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule
 from .planner import Terminal, optimize_schedule, parse_risk
 from .schedule import PatternSchedule, command_row, repeated, schedule_from_dict
@@ -136,7 +136,7 @@ def plans_jsonl_text(records):
 
 def read_plans(path, scenario=None):
     """The PlanRecords of a plans.jsonl file (InputError naming the file and line)."""
-    from .storage import read_input
+    from ..io.files import read_input
 
     label = str(path)
     lines = read_input(path, "plans", text=True).splitlines()

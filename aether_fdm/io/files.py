@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 # trajectory.csv: (header with its unit, channel or (north, east) pair for a magnitude, scale from SI)
 _DEG = 180.0 / math.pi

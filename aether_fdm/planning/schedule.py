@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+from ..io.files import parse_json, read_input, shown
 from . import guidance as gd
-from .errors import InputError
-from .storage import parse_json, read_input, shown
 
 FORMAT = "aether-schedule/1"
 FORMAT_2 = "aether-schedule/2"

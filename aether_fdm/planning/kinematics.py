@@ -20,10 +20,18 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..physics.aerodynamics import (
+    G_MPS2,
+    angle_of_attack_rad,
+    flight_power_turn,
+    potential_energy_wh,
+    propulsive_efficiency,
+)
+from ..physics.atmosphere import density_scalar
+from ..physics.battery import battery_step
+from ..physics.solar import GEOMETRIC, incidence, solar_power_w, sun_beam
+from ..winds.fields import WindSet, wind_velocity
 from . import trajectory as tr
-from .aerodynamics import G_MPS2, angle_of_attack_rad, flight_power_turn, potential_energy_wh, propulsive_efficiency
-from .atmosphere import density_scalar
-from .battery import battery_step
 from .guidance import (
     DOCUMENT,
     HEADING,
@@ -43,9 +51,7 @@ from .guidance import (
     stall_floor_at_density,
     vertical_speed,
 )
-from .solar import GEOMETRIC, incidence, solar_power_w, sun_beam
 from .trajectory import CHANNELS, SUMMARY, FlightState, Trajectory
-from .winds.fields import WindSet, wind_velocity
 
 CHUNK_PARTICLES = 2  # trajectories per scheduling chunk of the parallel swarm loop
 ARC_MAX_RAD = 0.75  # a pattern's step turns at most about this much per sub-step (43 deg) [rad]

@@ -25,8 +25,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator, MultipleLocator
 from PIL import Image, PngImagePlugin
 
-from .evaluation import distribution
-from .metrics import compute_metrics
+from ..evaluation.metrics import compute_metrics
+from ..evaluation.truths import distribution
 
 DPI = 110  # the resolution the figures are laid out for and saved at
 PNG_COMPRESS_LEVEL = 1  # zlib level: files as small as savefig's (RGBA, level 6) in about 60 % of the time
@@ -223,7 +223,7 @@ def _convergence_panel(ax, plan):
 def _pattern_panels(axes, scenario, schedule, what, edges):
     """A format-2 schedule: airspeed (and toward the sun), target altitude (the gravity
     rule's segments shaded) and the pattern's radius per segment."""
-    from .guidance import K_AIRSPEED_TOWARD, K_HALF_LENGTH, K_RADIUS
+    from ..planning.guidance import K_AIRSPEED_TOWARD, K_HALF_LENGTH, K_RADIUS
 
     b, st = scenario.bounds, scenario.station
     rows = schedule.rows
@@ -748,7 +748,7 @@ def plot_truths(scenario, evaluation, planned):
 
     ``evaluation``: an ``evaluation.Evaluation``; ``planned``: the Trajectory on the forecast.
     """
-    from .metrics import compute_metrics as metrics_of
+    from ..evaluation.metrics import compute_metrics as metrics_of
 
     st = scenario.station
     fig = Figure(figsize=(14, 9), dpi=DPI)

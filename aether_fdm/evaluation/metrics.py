@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .cost import cost_terms, energy_cost_terms
+from ..planning.cost import cost_terms, energy_cost_terms
 
 
 def circular_mean_rad(angles_rad, weights=None):

@@ -27,24 +27,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import guidance as gd
-from . import jsbsim_model as jm
-from .aerodynamics import (
+from ..errors import Terminated
+from ..evaluation.endurance import Failure, FailureWatch
+from ..physics.aerodynamics import (
     drag_coefficient,
     flight_power_turn,
     potential_energy_wh,
     propulsive_efficiency,
     stall_speed_mps,
 )
-from .atmosphere import G0_MPS2, density_scalar
-from .battery import battery_step, motor_power_limit
-from .endurance import Failure, FailureWatch
-from .errors import Terminated
-from .geodesy import local_from_geodetic
-from .guidance import guidance, stall_floor_at_density
-from .solar import solar_power_tilted_w, sun_beam
-from .trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
-from .winds.fields import wind_velocity
+from ..physics.atmosphere import G0_MPS2, density_scalar
+from ..physics.battery import battery_step, motor_power_limit
+from ..physics.geodesy import local_from_geodetic
+from ..physics.solar import solar_power_tilted_w, sun_beam
+from ..planning import guidance as gd
+from ..planning.guidance import guidance, stall_floor_at_density
+from ..planning.trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
+from ..winds.fields import wind_velocity
+from . import jsbsim_model as jm
 
 DEPARTURE_ROLL_RAD = math.radians(60.0)
 DEPARTURE_PITCH_RAD = math.radians(45.0)
@@ -191,7 +191,7 @@ _DIRECT_SCALE = np.array([v[1] for v in _DIRECT.values()])
 def fly_schedule(scenario, schedule, **options):
     """Fly a fixed ``schedule`` in JSBSim (``fly`` with a ``ScheduleCommands`` source);
     the horizon defaults to the schedule's."""
-    from .control import ScheduleCommands
+    from ..planning.control import ScheduleCommands
 
     if options.get("hours") is None:
         options["hours"] = schedule.duration_h

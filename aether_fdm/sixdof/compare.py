@@ -215,7 +215,7 @@ def compare_days(scenario, kinematic, fdm):
     """The two flights day by day (``endurance.day_rows`` of each, over the days both flew):
     per day the lowest SoC and the end-of-day total energy of each, and the 6-DoF minus
     kinematic gap; does the gap grow over the weeks?"""
-    from .endurance import day_rows
+    from ..evaluation.endurance import day_rows
 
     rows = []
     for k, f in zip(day_rows(scenario, kinematic), day_rows(scenario, fdm)):

@@ -17,15 +17,15 @@ from functools import cached_property
 from importlib import resources
 from typing import NamedTuple
 
-from . import winds
-from .aerodynamics import AETHER_HAPS_CL0, AETHER_HAPS_LIFT_SLOPE_PER_RAD, Airframe, stall_speed_mps
-from .atmosphere import G0_MPS2, RHO0_KGPM3, pressure_pa
-from .battery import OCV_CURVES, Battery, pack
-from .errors import InputError
-from .guidance import GuidanceParams
-from .schedule import MAX_HORIZON_H
-from .solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
-from .storage import parse_error, read_input, shown
+from .. import winds
+from ..errors import InputError
+from ..physics.aerodynamics import AETHER_HAPS_CL0, AETHER_HAPS_LIFT_SLOPE_PER_RAD, Airframe, stall_speed_mps
+from ..physics.atmosphere import G0_MPS2, RHO0_KGPM3, pressure_pa
+from ..physics.battery import OCV_CURVES, Battery, pack
+from ..physics.solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
+from ..planning.guidance import GuidanceParams
+from ..planning.schedule import MAX_HORIZON_H
+from .files import parse_error, read_input, shown
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
 UNITS = {
@@ -297,7 +297,16 @@ class Scenario:
     def weather(self):
         """The forecast and the truths (``winds.Weather``): built on first use, from the
         [wind] and [forecast] sections; reading a wind file happens here."""
-        return winds.build_weather(self)
+        error = self.forecast_error if self.forecast_error_model == winds.LEAD_TIME else None
+        return winds.build_weather(self.wind, self.wind_request(), error)
+
+    def wind_request(self):
+        """What this scenario's winds are built for (``winds.WindRequest``): its station, band
+        and mission span."""
+        st, mis = self.station, self.mission
+        utc = _parse_utc(self.source or self.name, "mission.start_utc", mis.start_utc) if mis.start_utc else None
+        return winds.WindRequest(st.latitude_deg, st.longitude_deg, st.altitude_min_m, st.altitude_max_m,
+                                 mis.start_time_h, mis.duration_h, utc, self.source or self.name)  # fmt: skip
 
     def with_wind(self, source=None, wind_seed=None, error_model=None):
         """A copy with another wind: ``source`` a kind name (``"generative"``), a wind file
@@ -729,18 +738,19 @@ def _parse_utc(label, key, text):
 
 def _era5_start(scenario, path):
     """``scenario`` starting at the first hour of its ERA5 file (no mission.start_utc given)."""
-    import numpy as np
-
-    from .winds.era5 import read_era5
-
-    st = scenario.station
-    cut = read_era5(path, st.latitude_deg, st.longitude_deg, None, scenario.mission.duration_h,
-                    st.altitude_min_m, st.altitude_max_m)  # fmt: skip
-    text = np.datetime_as_string(cut.start_utc, unit="s") + "Z"
-    utc = _parse_utc(path, "time", text)
-    day, solar_h = solar_clock_from_utc(utc, st.longitude_deg)
+    utc = winds.era5_start_utc(path, scenario.wind_request())
+    day, solar_h = solar_clock_from_utc(utc, scenario.station.longitude_deg)
     sun = scenario.sun._replace(day_of_year=day) if scenario.sun.model == GEOMETRIC else scenario.sun
-    return replace(scenario, mission=scenario.mission._replace(start_time_h=solar_h, start_utc=text), sun=sun)
+    mission = scenario.mission._replace(start_time_h=solar_h, start_utc=utc.strftime("%Y-%m-%dT%H:%M:%SZ"))
+    return replace(scenario, mission=mission, sun=sun)
+
+
+def load_wind(source, scenario=None, wind_seed=0):
+    """A wind field from a file (.csv/.toml profile, .nc ERA5) or a kind name, for
+    ``scenario``'s station and mission (ERA5 and generative winds need them; default: the
+    shipped ``seed`` scenario's)."""
+    scenario = load_scenario("seed") if scenario is None else scenario
+    return winds.load_wind(source, scenario.wind_request(), wind_seed, scenario.wind)
 
 
 def _sun(label, values):

@@ -25,8 +25,8 @@ hold station themselves: there is no tracking term).
 
 import numpy as np
 
+from ..physics.atmosphere import G0_MPS2
 from . import trajectory as tr
-from .atmosphere import G0_MPS2
 
 
 def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):

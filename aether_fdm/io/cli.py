@@ -10,11 +10,11 @@ import threading
 import time
 from pathlib import Path
 
-from . import __version__
-from .endurance import LONG_FLIGHT_H
-from .errors import InputError, Terminated
-from .schedule import MAX_HORIZON_H, MAX_MISSION_DAYS
-from .storage import OutputDir, check_output_dir, json_text, trajectory_csv_text
+from .. import __version__
+from ..errors import InputError, Terminated
+from ..evaluation.endurance import LONG_FLIGHT_H
+from ..planning.schedule import MAX_HORIZON_H, MAX_MISSION_DAYS
+from .files import OutputDir, check_output_dir, json_text, trajectory_csv_text
 
 EXIT_INPUT = 2  # bad input: one-line error, nothing written
 
@@ -90,8 +90,8 @@ def scenario_for_schedule(scenario_option, doc):
     key when it names a shipped scenario, else seed; with the file's planning options
     (``planning``: stall_aware, and for the geometric sun day_of_year and latitude_deg)
     applied, so a replay flies what was planned."""
+    from ..physics.solar import GEOMETRIC
     from .scenario import load_scenario, shipped_scenarios
-    from .solar import GEOMETRIC
 
     named = doc.get("scenario") if isinstance(doc, dict) else None
     scenario = load_scenario(scenario_option or (named if named in shipped_scenarios() else "seed"))
@@ -113,7 +113,7 @@ def scenario_for_schedule(scenario_option, doc):
 def _planned_wind(scenario, wind):
     """``scenario`` with the wind a schedule was planned in (its ``planning.wind``), where the
     schedule names a kind or file that can be used here; else the scenario's own."""
-    from .winds import ERA5, ERROR_MODELS, GENERATIVE, PROFILE
+    from ..winds import ERA5, ERROR_MODELS, GENERATIVE, PROFILE
 
     kind, seed, path = wind.get("kind"), wind.get("wind_seed"), wind.get("path")
     seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else None
@@ -180,7 +180,7 @@ def apply_weather_options(scenario, args):
     before anything runs or is written)."""
     wind, seed = getattr(args, "wind", None), getattr(args, "wind_seed", None)
     if wind is not None or seed is not None:
-        from .winds import GENERATIVE
+        from ..winds import GENERATIVE
 
         if wind is None and seed is not None and scenario.wind.kind != GENERATIVE:
             raise InputError(
@@ -227,7 +227,7 @@ def truth_figures(scenario, truths, planned):
     """{"fig6_truths.png": figure} when there are truths that differ from the forecast."""
     if not truths or not scenario.weather.has_error:
         return {}
-    from .plots import plot_truths
+    from .figures import plot_truths
 
     return {"fig6_truths.png": plot_truths(scenario, truths, planned)}
 
@@ -249,7 +249,7 @@ def distribution_line(label, summary):
 
 def add_schedule_options(parser):
     """--schedule FILE or --controller NAME: what a flight flies (one of them)."""
-    from .control import CONTROLLERS
+    from ..planning.control import CONTROLLERS
 
     g = parser.add_mutually_exclusive_group(required=True)
     g.add_argument("--schedule", metavar="FILE", help="schedule JSON (aether-schedule/1 or /2)")
@@ -268,7 +268,7 @@ def flown_label(args):
 
 def schedule_document(args):
     """The parsed --schedule file ({} when the flight flies a --controller)."""
-    from .schedule import read_schedule_document
+    from ..planning.schedule import read_schedule_document
 
     return read_schedule_document(args.schedule) if getattr(args, "schedule", None) else {}
 
@@ -277,13 +277,13 @@ def schedule_inputs(args):
     """(scenario, schedule) of a command's --schedule (or --controller) and --scenario, with
     --hours and --rate-hz checked where the command has them; InputError before anything
     runs. A controller flies in --scenario (default seed) for --hours (default the mission)."""
-    from .schedule import schedule_from_dict
+    from ..planning.schedule import schedule_from_dict
 
     hours = getattr(args, "hours", None)
     if hours is not None and hours > MAX_HORIZON_H:
         raise InputError(f"--hours: {hours:g} h is longer than the {MAX_HORIZON_H:g} h limit (90 days)")
     if getattr(args, "controller", None):
-        from .control import rule_schedule
+        from ..planning.control import rule_schedule
         from .scenario import load_scenario
 
         scenario = load_scenario(args.scenario or "seed")
@@ -368,8 +368,8 @@ def write_outputs(
     command opened already (files streamed into it while it ran), committed here."""
     figs = {}
     if figures:
-        from .plots import figures as make_figures  # matplotlib only when figures are drawn
-        from .plots import save_figure
+        from .figures import figures as make_figures  # matplotlib only when figures are drawn
+        from .figures import save_figure
 
         figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
         if extra_figures is not None:
@@ -550,7 +550,7 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
             if value != default:
                 raise InputError(f"{flag}: needs --replan-every")
         return None
-    from .control import Replanner
+    from ..planning.control import Replanner
 
     seed = doc.get("seed") if isinstance(doc, dict) else None
     seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else 0
@@ -573,7 +573,7 @@ def replanning_report(records, args, replanner=None):
     """metrics.json's "replanning" object: the plans (``control.PlanRecord``, the first made
     before take-off) of the command's --replan-every / --horizon / --members / --risk; with
     the ``replanner``, when it replanned and how many replanning times kept the plan."""
-    from .evaluation import distribution
+    from ..evaluation.truths import distribution
 
     kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
     records = list(records)[1:]
@@ -630,7 +630,7 @@ def add_mavlink_options(p, what):
 def mavlink_settings(args):
     """(endpoints, signing key or None, speed or None for unpaced) of the telemetry options;
     InputError when they are unusable, before anything is flown or written."""
-    from .mavlink import load_signing_key, parse_endpoint
+    from ..mavlink import load_signing_key, parse_endpoint
 
     if not args.mavlink:
         for flag, value in (
@@ -667,6 +667,6 @@ def mavlink_summary(report, tlog_label="flight.tlog"):
 
 
 def _parse_speed(text):
-    from .mavlink.telemetry import parse_speed  # MAVLink only when it is asked for
+    from ..mavlink.telemetry import parse_speed  # MAVLink only when it is asked for
 
     return parse_speed(text)

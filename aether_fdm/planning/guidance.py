@@ -52,7 +52,7 @@ from typing import NamedTuple
 
 from numba import njit
 
-from .atmosphere import RHO0_KGPM3, density_scalar
+from ..physics.atmosphere import RHO0_KGPM3, density_scalar
 
 TWO_PI = 2.0 * math.pi
 LOOKAHEAD_MIN_M = 150.0  # about ArduPlane's L1 distance at 25 m/s (period 20 s, damping 0.75) [m]
