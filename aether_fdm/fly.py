@@ -3,7 +3,7 @@
 import signal
 import sys
 
-from .evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, day_rows, days_csv_text, endurance_metrics
+from .evaluation.endurance import day_rows, days_csv_text, endurance_metrics
 from .evaluation.metrics import compute_metrics
 from .evaluation.truths import rule_report
 from .io.cli import (
@@ -15,28 +15,32 @@ from .io.cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    endurance_line,
     flight_mission,
     flown_label,
     make_parser,
     make_replanner,
     mavlink_settings,
-    mavlink_summary,
     nonnegative_int,
     positive_float,
     replanning_report,
-    rule_line,
     run,
     schedule_document,
     schedule_inputs,
-    summary_table,
-    wind_record,
-    write_outputs,
 )
-from .io.files import json_text
+from .io.files import json_text, write_outputs
+from .io.report import (
+    endurance_line,
+    expected_line,
+    mavlink_summary,
+    replanning_line,
+    rule_line,
+    sixdof_lines,
+    summary_table,
+    verdict_table,
+)
 from .planning.kinematics import simulate_schedule
-from .planning.schedule import repeated
-from .sixdof.compare import verdict_table
+from .planning.schedule import repeated, wind_record
+from .planning.trajectory import LONG_FLIGHT_H, LONG_RECORD_S
 
 EXIT_LOST = 3
 EXAMPLES = """
@@ -299,46 +303,10 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         print(endurance_line(out_metrics, days))
         print(rule_line(out_metrics["rule"]))
         if has_error:
-            e = out_metrics["expected"]
-
-            def trio(key, fmt):
-                return " / ".join(f"{e[key][w]:{fmt}}" for w in ("planned", "kinematic_truth", "fdm_truth"))
-
-            print(
-                f"  Expected vs flown      truth {args.truth_seed}, planned / kinematic / 6-DoF: "
-                f"TWR50 {trio('time_in_station_pct', '.1f')} %, avg distance {trio('avg_distance_km', '.2f')} km, "
-                f"min SoC {trio('min_soc_pct', '.1f')} %"
-            )
-        print(
-            f"  6-DoF                  min airspeed margin over stall {extra['min_airspeed_margin_pct']:.1f} %, "
-            f"max bank {extra['max_bank_deg']:.1f} deg, {extra['stall_events']} stall events; "
-            f"stall protection {extra['stall_protection_pct']:.0f} %, power limit "
-            f"{extra['power_limit_pct']:.0f} % of the time"
-        )
-        m = report["metrics"]
-        print(
-            f"  vs kinematic           avg distance {m['avg_distance_km']['fdm']:.2f} vs "
-            f"{m['avg_distance_km']['kinematic']:.2f} km, "
-            f"TWR50 {m['time_in_station_pct']['fdm']:.1f} vs {m['time_in_station_pct']['kinematic']:.1f} %, "
-            f"min SoC {m['min_soc_pct']['fdm']:.1f} vs {m['min_soc_pct']['kinematic']:.1f} %, "
-            f"separation max {report['differences']['separation_km']['max_abs']:.1f} km"
-        )
-        for seg in report["stall_protected_segments"]:
-            print(
-                f"  segment {seg['segment']:2d}: commanded airspeed below the stall floor for "
-                f"{seg['stall_protection_pct']:.0f} % of it (stall protection held the floor)"
-            )
-        for e in extra["events"]:
-            if e["ends_flight"]:
-                print(f"  LOST at {e['time_h']:.3f} h: {e['detail']}")
+            print(expected_line(out_metrics["expected"], args.truth_seed))
+        print("\n".join(sixdof_lines(extra, report)))
         if replanner is not None:
-            rep = out_metrics["replanning"]
-            print(
-                f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
-                f"({rep['failed']} failed, kept the last plan; {rep['kept']} times the plan still held), "
-                f"{rep['wall_s_median']:.2f} s median per step, "
-                f"{rep['wall_s_total']:.1f} s in all"
-            )
+            print(replanning_line(out_metrics["replanning"], total=True))
         print(mavlink_summary(out_metrics["mavlink"]))
         print("\n".join("  " + line for line in verdict_table(report["verdict"])))
         print(f"wrote {out}/")

@@ -12,24 +12,20 @@ from .io.cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    evaluation_lines,
     make_parser,
     nonnegative_int,
     output_folder,
     positive_float,
     positive_int,
-    rule_line,
     run,
-    summary_table,
-    truth_figures,
-    wind_record,
-    write_outputs,
 )
-from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
+from .io.figures import truth_figures
+from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic, write_outputs
+from .io.report import evaluation_lines, rule_line, summary_table
 from .io.scenario import load_scenario
-from .physics.solar import GEOMETRIC
 from .planning.kinematics import simulate_schedule
 from .planning.planner import MAX_PLAN_SEGMENTS, optimize_schedule
+from .planning.schedule import planning_block, wind_record
 
 EXAMPLES = """
 examples:
@@ -171,18 +167,7 @@ def main(argv=None):
         scenario=scenario.name,
         seed=plan.seed,
         generator=f"aether_fdm {__version__}",
-        planning={
-            "stall_aware": scenario.bounds.stall_aware,
-            "periodic": scenario.cost.periodic,
-            **(
-                {"day_of_year": scenario.sun.day_of_year, "latitude_deg": scenario.station.latitude_deg}
-                if scenario.sun.model == GEOMETRIC
-                else {}
-            ),
-            # the seed document's wind, known exactly, adds nothing (its files stay as they were)
-            **({} if weather["wind"] == {"kind": "linear-shear", "error_model": "none"} else {"wind": weather["wind"]}),
-            **({"members": plan.members, "risk": plan.risk} if plan.members > 1 else {}),
-        },
+        planning=planning_block(scenario, plan.members, plan.risk),
         metrics={k: metrics[k] for k in keep},
     )
     files = {"best.json": json_text(best), "convergence.csv": convergence_csv_text(plan)}

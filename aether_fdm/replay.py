@@ -14,7 +14,12 @@ import sys
 import time
 
 from .errors import InputError
-from .io.cli import Parser, add_mavlink_options, mavlink_summary, run
+from .io.cli import (
+    Parser,
+    add_mavlink_options,
+    run,
+)
+from .io.report import mavlink_summary
 
 EXAMPLES = """
 examples:

@@ -13,24 +13,27 @@ from .io.cli import (
     add_weather_options,
     apply_weather_options,
     default_out,
-    endurance_line,
-    evaluation_lines,
     flight_mission,
     flown_label,
     make_parser,
     make_replanner,
     replanning_report,
-    rule_line,
     run,
     schedule_document,
     schedule_inputs,
+)
+from .io.figures import truth_figures
+from .io.files import write_outputs
+from .io.report import (
+    endurance_line,
+    evaluation_lines,
+    forecast_line,
+    replanning_line,
+    rule_line,
     summary_table,
-    truth_figures,
-    wind_record,
-    write_outputs,
 )
 from .planning.kinematics import simulate_schedule
-from .planning.schedule import repeated
+from .planning.schedule import planned_members, repeated, wind_record
 
 EXAMPLES = """
 examples:
@@ -71,13 +74,6 @@ def parser():
     add_weather_options(p, truth=True)
     add_replan_options(p)
     return p
-
-
-def planned_members(doc):
-    """The number of forecast members a schedule file says it was planned against (1 if none)."""
-    planning = doc.get("planning") if isinstance(doc, dict) else None
-    m = planning.get("members") if isinstance(planning, dict) else None
-    return m if isinstance(m, int) and not isinstance(m, bool) and 1 <= m <= 1000 else 1
 
 
 def main(argv=None):
@@ -157,23 +153,14 @@ def main(argv=None):
     if not args.quiet:
         loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
         flown = f"truth {args.truth_seed}" if weather.has_error else "the forecast (no forecast error)"
-        print(f"Aether replay: {flown_label(args)} on {scenario.name}, {hours:g} h, {loop}, in {flown}")
+        print(f"Aether kinematic flight: {flown_label(args)} on {scenario.name}, {hours:g} h, {loop}, in {flown}")
         print(summary_table(scenario, metrics))
         print(endurance_line(metrics, days))
         print(rule_line(report["rule"]))
         if weather.has_error:
-            f = report["forecast"]
-            print(
-                f"  Planned (forecast)     avg {f['avg_distance_km']:.2f} km, max {f['max_distance_km']:.2f} km, "
-                f"TWR50 {f['time_in_station_pct']:.1f} %, min SoC {f['min_soc_pct']:.1f} %"
-            )
+            print(forecast_line(report["forecast"]))
         if replanner is not None:
-            rep = report["replanning"]
-            print(
-                f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "
-                f"({rep['failed']} failed, kept the last plan; {rep['kept']} times the plan still held), "
-                f"{rep['wall_s_median']:.2f} s median per step"
-            )
+            print(replanning_line(report["replanning"]))
         for line in evaluation_lines(scenario, members, truths):
             print(line)
         print(f"wrote {out}/")

@@ -2,7 +2,7 @@
 
 import sys
 
-from .evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, endurance_metrics, first_failure
+from .evaluation.endurance import endurance_metrics, first_failure
 from .evaluation.truths import rule_report
 from .io.cli import (
     add_common,
@@ -19,15 +19,14 @@ from .io.cli import (
     nonnegative_int,
     positive_float,
     replanning_report,
-    rule_line,
     run,
     schedule_document,
     schedule_inputs,
-    wind_record,
 )
 from .io.files import OutputDir, check_output_dir, json_text
-from .planning.schedule import repeated
-from .sixdof.compare import verdict_table
+from .io.report import rule_line, verdict_table
+from .planning.schedule import repeated, wind_record
+from .planning.trajectory import LONG_FLIGHT_H, LONG_RECORD_S
 
 EXIT_NOT_FLYABLE = 4
 EXIT_LOST = 3

@@ -69,7 +69,7 @@ def periodic(args):
               f"+{r['min_soc_pct'] - rows['orbit']['min_soc_pct']:.2f} pp over orbit")  # fmt: skip
     if args.no_6dof:
         return
-    from aether_fdm.sixdof.compare import verdict_table
+    from aether_fdm.io.report import verdict_table
     from aether_fdm.sixdof.validation import validate_schedule
 
     for name, schedule in (("plan seed 0", plans[0].schedule), ("gravity", rule_schedule(sc, "gravity"))):

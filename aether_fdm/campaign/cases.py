@@ -236,8 +236,7 @@ def planned(case, scenario):
 
 
 def _replanner_factory(scenario, schedule, case, horizon_h):
-    from ..evaluation.endurance import LONG_FLIGHT_H
-    from ..planning.control import Replanner
+    from ..planning.control import Replanner, default_when
 
     s, a = case["settings"], case["axes"]
     days = s.get("days")
@@ -251,7 +250,7 @@ def _replanner_factory(scenario, schedule, case, horizon_h):
         truth_seed=a["truth_seed"],
         seed=a["seed"],
         hours=scenario.mission.duration_h,
-        when="changed" if days is not None and 24.0 * days > LONG_FLIGHT_H else "always",
+        when=default_when(24.0 * days if days is not None else 0.0),  # a campaign of hours replans always
     )
 
 
@@ -338,11 +337,12 @@ def _fdm_outcome(validation, planned_h):
 def _fly(planning, scenario, schedule, case, truth):
     """(metrics, extra columns, lost) of the case's flight in ``scenario`` (``flight_scenario``
     of the ``planning`` one); a mission of days ends at its first failure (``endurance``)."""
-    from ..evaluation.endurance import LONG_FLIGHT_H, LONG_RECORD_S, fly_mission
+    from ..evaluation.endurance import fly_mission
     from ..evaluation.metrics import compute_metrics
     from ..planning.control import fly_replanned
     from ..planning.kinematics import simulate_schedule
     from ..planning.schedule import repeated
+    from ..planning.trajectory import LONG_FLIGHT_H, LONG_RECORD_S
 
     a, s = case["axes"], case["settings"]
     days = s.get("days")

@@ -26,8 +26,6 @@ FAILURES = ("battery", "altitude", "station", "stall", "lost")
 BAND_S = 1800.0  # below the band's floor for longer than 30 min is a failure [s]
 STATION_S = 3600.0  # beyond the station radius for longer than 1 h [s]
 STALL_S = 60.0  # above CL_max for longer than a minute [s]
-LONG_FLIGHT_H = 48.0  # a longer flight replans only when its plan no longer holds, and records less often
-LONG_RECORD_S = 60.0  # a long 6-DoF flight's record: a row a minute (the powers averaged over it) [s]
 
 
 class Failure(NamedTuple):

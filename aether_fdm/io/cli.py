@@ -1,4 +1,5 @@
-"""Shared pieces of the command-line tools: options, errors, output folders, the summary."""
+"""The command-line tools' arguments: options, their checks, and running a command (errors as one
+line, signals, exit statuses)."""
 
 import argparse
 import contextlib
@@ -12,9 +13,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import InputError, Terminated
-from ..evaluation.endurance import LONG_FLIGHT_H
 from ..planning.schedule import MAX_HORIZON_H, MAX_MISSION_DAYS
-from .files import OutputDir, check_output_dir, json_text, trajectory_csv_text
 
 EXIT_INPUT = 2  # bad input: one-line error, nothing written
 
@@ -83,48 +82,6 @@ def add_common(parser):
     parser.add_argument("--no-figures", action="store_true", help="skip the four PNG figures")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     parser.add_argument("--version", action="version", version=f"aether_fdm {__version__}")
-
-
-def scenario_for_schedule(scenario_option, doc):
-    """The scenario a schedule file is flown in: ``--scenario``, else the file's ``scenario``
-    key when it names a shipped scenario, else seed; with the file's planning options
-    (``planning``: stall_aware, and for the geometric sun day_of_year and latitude_deg)
-    applied, so a replay flies what was planned."""
-    from ..physics.solar import GEOMETRIC
-    from .scenario import load_scenario, shipped_scenarios
-
-    named = doc.get("scenario") if isinstance(doc, dict) else None
-    scenario = load_scenario(scenario_option or (named if named in shipped_scenarios() else "seed"))
-    planning = doc.get("planning") if isinstance(doc, dict) else None
-    if isinstance(planning, dict) and isinstance(planning.get("stall_aware"), bool):
-        scenario = scenario.with_options(stall_aware=planning["stall_aware"])
-    if isinstance(planning, dict) and scenario.sun.model == GEOMETRIC:
-        day, lat = planning.get("day_of_year"), planning.get("latitude_deg")
-        scenario = scenario.with_options(
-            day_of_year=day if isinstance(day, (int, float)) and 1 <= day < 367 else None,
-            latitude_deg=lat if isinstance(lat, (int, float)) and -90 < lat < 90 else None,
-        )
-    wind = planning.get("wind") if isinstance(planning, dict) else None
-    if isinstance(wind, dict):
-        scenario = _planned_wind(scenario, wind)
-    return scenario
-
-
-def _planned_wind(scenario, wind):
-    """``scenario`` with the wind a schedule was planned in (its ``planning.wind``), where the
-    schedule names a kind or file that can be used here; else the scenario's own."""
-    from ..winds import ERA5, ERROR_MODELS, GENERATIVE, PROFILE
-
-    kind, seed, path = wind.get("kind"), wind.get("wind_seed"), wind.get("path")
-    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else None
-    error_model = wind.get("error_model") if wind.get("error_model") in ERROR_MODELS else None
-    if kind == GENERATIVE:
-        return scenario.with_wind(GENERATIVE, seed, error_model)
-    if kind in (PROFILE, ERA5) and isinstance(path, str) and Path(path).exists():
-        return scenario.with_wind(path, seed, error_model)
-    if kind == scenario.wind.kind and error_model not in (None, scenario.forecast_error_model):
-        return scenario.with_wind(None, None, error_model)
-    return scenario
 
 
 def add_weather_options(parser, planning=False, truth=False, evaluate=True):
@@ -198,55 +155,6 @@ def apply_weather_options(scenario, args):
     return scenario
 
 
-def wind_record(scenario):
-    """The schedule file's ``planning.wind``: what a replay needs to fly the planned wind."""
-    w = scenario.wind
-    out = {"kind": w.kind, "error_model": scenario.forecast_error_model}
-    if w.kind == "generative":
-        out["wind_seed"] = w.wind_seed
-    if w.path:
-        out["path"] = str(Path(w.path).resolve())
-    return out
-
-
-def evaluation_lines(scenario, members, truths):
-    """The summary's lines (a list) of the members' spread and the held-out truths (Evaluations or None)."""
-    lines = []
-    if members:
-        lines.append(distribution_line("Members", members.summary()))
-    if truths and not scenario.weather.has_error:
-        lines.append(
-            "  Held-out truths        none differ: this scenario has no forecast-error model (truth = forecast)"
-        )
-    elif truths:
-        lines.append(distribution_line("Held-out truths", truths.summary()))
-    return lines
-
-
-def truth_figures(scenario, truths, planned):
-    """{"fig6_truths.png": figure} when there are truths that differ from the forecast."""
-    if not truths or not scenario.weather.has_error:
-        return {}
-    from .figures import plot_truths
-
-    return {"fig6_truths.png": plot_truths(scenario, truths, planned)}
-
-
-def distribution_line(label, summary):
-    """One line of a truths/members distribution (median / p10 / worst)."""
-    d = summary
-
-    def triple(key, fmt):
-        v = d[key]
-        return f"{v['median']:{fmt}} / {v['p10']:{fmt}} / {v['worst']:{fmt}}"
-
-    return (
-        f"  {label:<16s} {d['count']} flights, median / p10 / worst: TWR50 {triple('time_in_station_pct', '.1f')} %, "
-        f"avg distance {triple('avg_distance_km', '.2f')} km, min SoC {triple('min_soc_pct', '.1f')} %, "
-        f"survived {d['survived_pct']:.0f} %"
-    )
-
-
 def add_schedule_options(parser):
     """--schedule FILE or --controller NAME: what a flight flies (one of them)."""
     from ..planning.control import CONTROLLERS
@@ -278,6 +186,7 @@ def schedule_inputs(args):
     --hours and --rate-hz checked where the command has them; InputError before anything
     runs. A controller flies in --scenario (default seed) for --hours (default the mission)."""
     from ..planning.schedule import schedule_from_dict
+    from .scenario import scenario_for_schedule
 
     hours = getattr(args, "hours", None)
     if hours is not None and hours > MAX_HORIZON_H:
@@ -344,104 +253,6 @@ def _stopped(what, status, exc):
     written = getattr(exc, "written", None)
     print(f"{what}: " + (f"{written}/ was complete and is kept" if written else "nothing written"), file=sys.stderr)
     return status
-
-
-def write_outputs(
-    out_dir,
-    force,
-    files,
-    scenario,
-    traj,
-    metrics,
-    plan=None,
-    schedule=None,
-    figures=True,
-    extra_figures=None,
-    csv_every=1,
-    expected=None,
-    output=None,
-):
-    """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
-    ``extra_figures()`` returns more {name: figure} when figures are drawn. ``expected`` is
-    what the command's first check_output_dir saw in ``out_dir``: --force replaces that run,
-    and the write fails if another run wrote there since. ``output``: an OutputDir the
-    command opened already (files streamed into it while it ran), committed here."""
-    figs = {}
-    if figures:
-        from .figures import figures as make_figures  # matplotlib only when figures are drawn
-        from .figures import save_figure
-
-        figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
-        if extra_figures is not None:
-            figs.update(extra_figures())
-    names = list(files) + ["trajectory.csv", "metrics.json"]
-    if output is None:
-        checked = check_output_dir(out_dir, names + list(figs), force)
-        output = OutputDir(out_dir, checked if expected is None else expected)
-    with output as out:
-        for name, text in files.items():
-            out.write(name, text)
-        out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
-        out.write("metrics.json", json_text(metrics))
-        for name, fig in figs.items():
-            save_figure(fig, out.file(name))
-        return out.commit()
-
-
-def _ok(flag):
-    return "OK  " if flag else "FAIL"
-
-
-def summary_table(scenario, metrics):
-    """The document's mission success indicators, as lines of text."""
-    m, st = metrics, scenario.station
-    t_min = m["min_soc_time_h"]
-    stall_note = "penalised" if scenario.cost.stall_penalty else "not penalised"
-    return "\n".join(
-        [
-            "Mission success indicators",
-            f"  Battery          {_ok(m['battery_ok'])}  min SoC {m['min_soc_pct']:.1f} % at "
-            f"{int(t_min) % 24:02d}:{int(round(60 * (t_min % 1))) % 60:02d} (day {int(t_min // 24) + 1}), "
-            f"final {m['final_soc_pct']:.1f} % (floor {100 * scenario.battery.min_soc:g} %)",
-            f"  Altitude         {_ok(m['altitude_ok'])}  {m['altitude_min_m'] / 1000:.2f} - "
-            f"{m['altitude_max_m'] / 1000:.2f} km "
-            f"(band {st.altitude_min_m / 1000:g} - {st.altitude_max_m / 1000:g} km), "
-            f"{m['altitude_violation_s']:.0f} s outside",
-            f"  Station-keeping  {_ok(m['station_ok'])}  avg {m['avg_distance_km']:.2f} km, max "
-            f"{m['max_distance_km']:.2f} km, "
-            f"TWR50 {m['time_in_station_pct']:.1f} % (radius {st.radius_m / 1000:g} km)",
-            f"  Stall                  {m['stall_time_pct']:.1f} % of the time above CL_max "
-            f"{scenario.airframe.cl_max:g} "
-            f"(max CL {m['max_cl']:.2f}, {stall_note})",
-            f"  Energy                 solar {m['solar_energy_kwh']:.2f} kWh, consumed "
-            f"{m['consumed_energy_kwh']:.2f} kWh, "
-            f"curtailed {m['curtailed_energy_kwh']:.2f} kWh, ledger error {m['energy_ledger_error_pct']:.1e} %",
-            f"  Total energy           {m['initial_total_energy_kwh']:.2f} -> {m['final_total_energy_kwh']:.2f} kWh "
-            f"(battery plus height above the floor; height {m['final_potential_energy_kwh']:.2f} kWh at the end)",
-            f"  Cost                   {m['cost']:.6g}" + ("" if math.isfinite(m["cost"]) else " (not finite)"),
-        ]
-    )
-
-
-def endurance_line(metrics, days):
-    """The summary's line of a flight's days: endurance, the failure, the worst day."""
-    f = metrics["failure"]
-    ended = f"{f['kind']} failure at {f['time_h']:.2f} h: {f['detail']}" if f else "no failure"
-    worst = min(days, key=lambda d: d["min_soc_pct"]) if days else None
-    low = f", lowest SoC {worst['min_soc_pct']:.1f} % on day {worst['day']}" if worst and len(days) > 1 else ""
-    return f"  Endurance              {metrics['endurance_days']:.2f} days, {ended}{low}"
-
-
-def rule_line(rule):
-    """The summary's line of the better operator's rule on the same weather
-    (``evaluation.rule_report``) and what the plan gained over it."""
-    g = rule["gain"]
-    return (
-        f"  Operator's rule        {rule['controller']} ({rule['model']}, same weather): min SoC "
-        f"{rule['min_soc_pct']:.1f} % (this {g['min_soc_pct']:+.2f} pp), total energy at the end "
-        f"{rule['final_total_energy_kwh']:.2f} kWh (this {g['final_total_energy_kwh']:+.2f}), avg distance "
-        f"{rule['avg_distance_km']:.2f} km"
-    )
 
 
 def duration_h(text):
@@ -537,61 +348,6 @@ def flight_mission(args, scenario, schedule):
     return scenario, hours
 
 
-def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
-    """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
-    --replan-every); InputError when they do not fit the mission. Its optimiser seed is the
-    schedule file's ``seed`` (0 when it has none)."""
-    if args.replan_every is None:
-        for flag, value, default in (
-            ("--horizon", args.horizon, 24.0),
-            ("--members", args.members, 1),
-            ("--replan-when", args.replan_when, None),
-        ):
-            if value != default:
-                raise InputError(f"{flag}: needs --replan-every")
-        return None
-    from ..planning.control import Replanner
-
-    seed = doc.get("seed") if isinstance(doc, dict) else None
-    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else 0
-    return Replanner(
-        scenario,
-        schedule,
-        args.replan_every,
-        args.horizon,
-        members=args.members,
-        risk=args.risk,
-        truth_seed=getattr(args, "truth_seed", 0),
-        seed=seed,
-        closed_loop=closed_loop,
-        hours=getattr(args, "hours", None) or schedule.duration_h,
-        when=args.replan_when or ("changed" if (getattr(args, "hours", None) or 0) > LONG_FLIGHT_H else "always"),
-    )
-
-
-def replanning_report(records, args, replanner=None):
-    """metrics.json's "replanning" object: the plans (``control.PlanRecord``, the first made
-    before take-off) of the command's --replan-every / --horizon / --members / --risk; with
-    the ``replanner``, when it replanned and how many replanning times kept the plan."""
-    from ..evaluation.truths import distribution
-
-    kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
-    records = list(records)[1:]
-    walls = [r.wall_s for r in records]
-    return {
-        "every_h": args.replan_every,
-        "horizon_h": args.horizon,
-        "members": args.members,
-        "risk": args.risk,
-        "plans": len(records),
-        "failed": sum(not r.success for r in records),
-        "wall_s_total": float(sum(walls)),
-        "wall_s_median": distribution(walls, "high")["median"] if walls else 0.0,
-        "wall_s_max": float(max(walls)) if walls else 0.0,
-        **kept,
-    }
-
-
 def add_mavlink_options(p, what):
     """The live-telemetry options of fly and replay."""
     g = p.add_argument_group("MAVLink telemetry (docs/mavlink.md)")
@@ -647,26 +403,46 @@ def mavlink_settings(args):
     return endpoints, key, (None if math.isinf(speed) else speed)
 
 
-def mavlink_summary(report, tlog_label="flight.tlog"):
-    """The MAVLink report as text lines (tlog, then every live output and the inbound counts)."""
-    t = report["tlog"]
-    lines = [f"  MAVLink                {tlog_label} {t['packets']} packets, {t['bytes'] / 1e6:.2f} MB"]
-    for o in report.get("outputs", ()):
-        lines.append(
-            f"  {o['url']:<22} {o['packets_sent']} packets sent, {o['send_errors']} send errors, "
-            f"{o['send_dropped']} dropped" + (f" (last error: {o['last_error']})" if o["last_error"] else "")
-        )
-    if "outputs" in report:
-        r = report["inbound_rejected"]
-        lines.append(
-            f"  {'inbound':<22} {report['inbound_accepted']} accepted, {sum(r.values())} rejected "
-            f"({r['unsigned']} unsigned, {r['bad_signature']} bad signature, {r['malformed']} malformed); "
-            f"{report['replies_sent']} replies" + (", signed" if report["signing"] else "")
-        )
-    return "\n".join(lines)
-
-
 def _parse_speed(text):
     from ..mavlink.telemetry import parse_speed  # MAVLink only when it is asked for
 
     return parse_speed(text)
+
+
+def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
+    """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
+    --replan-every); InputError when they do not fit the mission. Its optimiser seed is the
+    schedule file's ``seed`` (0 when it has none)."""
+    if args.replan_every is None:
+        for flag, value, default in (
+            ("--horizon", args.horizon, 24.0),
+            ("--members", args.members, 1),
+            ("--replan-when", args.replan_when, None),
+        ):
+            if value != default:
+                raise InputError(f"{flag}: needs --replan-every")
+        return None
+    from ..planning.control import Replanner, default_when
+    from ..planning.schedule import planned_seed
+
+    return Replanner(
+        scenario,
+        schedule,
+        args.replan_every,
+        args.horizon,
+        members=args.members,
+        risk=args.risk,
+        truth_seed=getattr(args, "truth_seed", 0),
+        seed=planned_seed(doc),
+        closed_loop=closed_loop,
+        hours=getattr(args, "hours", None) or schedule.duration_h,
+        when=args.replan_when or default_when(getattr(args, "hours", None)),
+    )
+
+
+def replanning_report(records, args, replanner=None):
+    """metrics.json's "replanning" object of the command's --replan-every / --horizon /
+    --members / --risk (``control.replanning_report``)."""
+    from ..planning.control import replanning_report as report
+
+    return report(records, args.replan_every, args.horizon, args.members, args.risk, replanner)

@@ -882,3 +882,10 @@ def plot_days(scenario, days, failure=None):
         axes[0].text(0.99, 0.92, f"{failure['kind']} failure: {failure['detail']}", transform=axes[0].transAxes,
                      ha="right", fontsize=9, color=LIMIT_COLOR)  # fmt: skip
     return fig
+
+
+def truth_figures(scenario, truths, planned):
+    """{"fig6_truths.png": figure} when there are truths that differ from the forecast."""
+    if not truths or not scenario.weather.has_error:
+        return {}
+    return {"fig6_truths.png": plot_truths(scenario, truths, planned)}

@@ -568,3 +568,45 @@ class OutputDir:
             name = Path(exc.filename).name if exc.filename else "the outputs"
             raise InputError(f"{self.path}: cannot write {name}: {_why(exc)}") from None
         return False
+
+
+def write_outputs(
+    out_dir,
+    force,
+    files,
+    scenario,
+    traj,
+    metrics,
+    plan=None,
+    schedule=None,
+    figures=True,
+    extra_figures=None,
+    csv_every=1,
+    expected=None,
+    output=None,
+):
+    """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
+    ``extra_figures()`` returns more {name: figure} when figures are drawn. ``expected`` is
+    what the command's first check_output_dir saw in ``out_dir``: --force replaces that run,
+    and the write fails if another run wrote there since. ``output``: an OutputDir the
+    command opened already (files streamed into it while it ran), committed here."""
+    figs = {}
+    if figures:
+        from .figures import figures as make_figures  # matplotlib only when figures are drawn
+        from .figures import save_figure
+
+        figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
+        if extra_figures is not None:
+            figs.update(extra_figures())
+    names = list(files) + ["trajectory.csv", "metrics.json"]
+    if output is None:
+        checked = check_output_dir(out_dir, names + list(figs), force)
+        output = OutputDir(out_dir, checked if expected is None else expected)
+    with output as out:
+        for name, text in files.items():
+            out.write(name, text)
+        out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
+        out.write("metrics.json", json_text(metrics))
+        for name, fig in figs.items():
+            save_figure(fig, out.file(name))
+        return out.commit()

@@ -24,7 +24,7 @@ from ..physics.atmosphere import G0_MPS2, RHO0_KGPM3, pressure_pa
 from ..physics.battery import OCV_CURVES, Battery, pack
 from ..physics.solar import GEOMETRIC, HALF_SINE, Sun, geometric_sun, half_sine_sun, solar_clock_from_utc
 from ..planning.guidance import GuidanceParams
-from ..planning.schedule import MAX_HORIZON_H
+from ..planning.schedule import MAX_HORIZON_H, planned_scenario
 from .files import parse_error, read_input, shown
 
 # unit -> (dimension, factor to the SI/base unit of that dimension)
@@ -997,3 +997,13 @@ def load_scenario(name_or_path="seed", overrides=None):
     if wind.kind == winds.ERA5 and not start_utc:
         scenario = _era5_start(scenario, wind.path)
     return scenario
+
+
+def scenario_for_schedule(scenario_option, doc):
+    """The scenario a schedule file is flown in: ``--scenario``, else the file's ``scenario``
+    key when it names a shipped scenario, else seed; with the file's planning options
+    (``planning``: stall_aware, and for the geometric sun day_of_year and latitude_deg)
+    applied, so a replay flies what was planned."""
+    named = doc.get("scenario") if isinstance(doc, dict) else None
+    scenario = load_scenario(scenario_option or (named if named in shipped_scenarios() else "seed"))
+    return planned_scenario(scenario, doc)

@@ -30,11 +30,13 @@ segments are command rows (``guidance.K_...``); degrees exist only in the file.
 import math
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from ..io.files import parse_json, read_input, shown
+from ..physics.solar import GEOMETRIC
 from . import guidance as gd
 
 FORMAT = "aether-schedule/1"
@@ -377,3 +379,90 @@ def repeated(schedule, hours):
     if isinstance(schedule, PatternSchedule):
         return PatternSchedule(schedule.segment_h, np.tile(schedule.rows, (copies, 1)), schedule.start_time_h)
     return Schedule.from_controls(np.tile(schedule.controls(), (copies, 1)), schedule.segment_h, schedule.start_time_h)
+
+
+# ---------------------------------------------------------------------------- the planning block
+# A schedule file's optional "planning" object says how it was planned, so that a replay flies
+# what was planned: stall_aware, periodic, for the geometric sun day_of_year and latitude_deg,
+# the wind (kind, error model, wind seed, path) and, for a robust plan, members and risk.
+
+
+def wind_record(scenario):
+    """The schedule file's ``planning.wind``: what a replay needs to fly the planned wind."""
+    w = scenario.wind
+    out = {"kind": w.kind, "error_model": scenario.forecast_error_model}
+    if w.kind == "generative":
+        out["wind_seed"] = w.wind_seed
+    if w.path:
+        out["path"] = str(Path(w.path).resolve())
+    return out
+
+
+def planning_block(scenario, members=1, risk="mean"):
+    """The schedule file's ``planning`` object of a plan made in ``scenario`` (against
+    ``members`` forecast members with ``risk``)."""
+    wind = wind_record(scenario)
+    geometric = scenario.sun.model == GEOMETRIC
+    return {
+        "stall_aware": scenario.bounds.stall_aware,
+        "periodic": scenario.cost.periodic,
+        **(
+            {"day_of_year": scenario.sun.day_of_year, "latitude_deg": scenario.station.latitude_deg}
+            if geometric
+            else {}
+        ),  # fmt: skip
+        # the seed document's wind, known exactly, adds nothing (its files stay as they were)
+        **({} if wind == {"kind": "linear-shear", "error_model": "none"} else {"wind": wind}),
+        **({"members": members, "risk": risk} if members > 1 else {}),
+    }
+
+
+def planned_scenario(scenario, doc):
+    """``scenario`` with a schedule file's planning options (its ``planning`` block:
+    stall_aware, for the geometric sun day_of_year and latitude_deg, the wind) applied, so a
+    replay flies what was planned; what the block does not say, or says out of range, is
+    the scenario's own."""
+    planning = doc.get("planning") if isinstance(doc, dict) else None
+    if isinstance(planning, dict) and isinstance(planning.get("stall_aware"), bool):
+        scenario = scenario.with_options(stall_aware=planning["stall_aware"])
+    if isinstance(planning, dict) and scenario.sun.model == GEOMETRIC:
+        day, lat = planning.get("day_of_year"), planning.get("latitude_deg")
+        scenario = scenario.with_options(
+            day_of_year=day if isinstance(day, (int, float)) and 1 <= day < 367 else None,
+            latitude_deg=lat if isinstance(lat, (int, float)) and -90 < lat < 90 else None,
+        )
+    wind = planning.get("wind") if isinstance(planning, dict) else None
+    if isinstance(wind, dict):
+        scenario = _planned_wind(scenario, wind)
+    return scenario
+
+
+def _planned_wind(scenario, wind):
+    """``scenario`` with the wind a schedule was planned in (its ``planning.wind``), where the
+    schedule names a kind or file that can be used here; else the scenario's own."""
+    from ..winds import ERA5, ERROR_MODELS, GENERATIVE, PROFILE
+
+    kind, seed, path = wind.get("kind"), wind.get("wind_seed"), wind.get("path")
+    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else None
+    error_model = wind.get("error_model") if wind.get("error_model") in ERROR_MODELS else None
+    if kind == GENERATIVE:
+        return scenario.with_wind(GENERATIVE, seed, error_model)
+    if kind in (PROFILE, ERA5) and isinstance(path, str) and Path(path).exists():
+        return scenario.with_wind(path, seed, error_model)
+    if kind == scenario.wind.kind and error_model not in (None, scenario.forecast_error_model):
+        return scenario.with_wind(None, None, error_model)
+    return scenario
+
+
+def planned_members(doc):
+    """The number of forecast members a schedule file says it was planned against (1 if none)."""
+    planning = doc.get("planning") if isinstance(doc, dict) else None
+    m = planning.get("members") if isinstance(planning, dict) else None
+    return m if isinstance(m, int) and not isinstance(m, bool) and 1 <= m <= 1000 else 1
+
+
+def planned_seed(doc):
+    """The optimiser seed a schedule file records (``seed``; 0 when it has none): replanning
+    goes on with it."""
+    seed = doc.get("seed") if isinstance(doc, dict) else None
+    return seed if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**32 else 0

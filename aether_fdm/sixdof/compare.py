@@ -187,30 +187,6 @@ def verdict(report):
     return {"flyable": all(r["ok"] for r in rows) and not cut, "checks": rows, "cut_short": bool(cut)}
 
 
-def verdict_table(result):
-    """The verdict as lines of text."""
-    lines = [f"{'check':<18s} {'kinematic':>10s} {'6-DoF':>10s} {'difference':>11s} {'limit':>9s}  verdict"]
-    for r in result["checks"]:
-        if r["difference"] is None:
-            flown = "yes" if r["fdm"] else ("cut short" if r.get("cut_short") and r["ok"] else "LOST")
-            lines.append(
-                f"{r['check']:<18s} {'yes':>10s} {flown:>10s} {'':>11s} {r['limit']:>9s}  "
-                f"{'PASS' if r['ok'] else 'FAIL'}"
-            )
-        else:
-            unit = r["limit"].split()[-1]
-            lines.append(
-                f"{r['check']:<18s} {r['kinematic']:>10.2f} {r['fdm']:>10.2f} {r['difference']:>+9.2f} {unit:<2s}"
-                f"{r['limit']:>9s}  {'PASS' if r['ok'] else 'FAIL'}"
-            )
-    if result.get("cut_short"):
-        cut = next(r["cut_short"] for r in result["checks"] if r.get("cut_short"))
-        lines.append(f"cut short by a signal after {cut}: both models compared over the span flown; no verdict")
-    else:
-        lines.append("survives 6-DoF: " + ("YES" if result["flyable"] else "NO"))
-    return lines
-
-
 def compare_days(scenario, kinematic, fdm):
     """The two flights day by day (``endurance.day_rows`` of each, over the days both flew):
     per day the lowest SoC and the end-of-day total energy of each, and the 6-DoF minus
