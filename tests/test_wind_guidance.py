@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aether_fdm.evaluation.metrics import circular_mean_rad
-from aether_fdm.planning.guidance import blend_heading, guidance, wrap_pi
+from aether_fdm.physics.angles import wrap_pi
+from aether_fdm.planning.guidance import blend_heading, guidance
 from aether_fdm.winds.fields import LinearShearWind, wind_velocity
 
 WIND_FIELDS = [

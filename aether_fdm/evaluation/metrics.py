@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..physics.angles import wrap_2pi
 from ..planning.cost import cost_terms, energy_cost_terms
 
 
@@ -23,7 +24,7 @@ def circular_mean_rad(angles_rad, weights=None):
     c = np.average(np.cos(a), weights=weights)
     if math.hypot(s, c) < 1e-12:
         return math.nan
-    return math.atan2(s, c) % (2 * math.pi)
+    return float(wrap_2pi(math.atan2(s, c)))
 
 
 def energy_ledger(traj):

@@ -27,6 +27,7 @@ from PIL import Image, PngImagePlugin
 
 from ..evaluation.metrics import compute_metrics
 from ..evaluation.truths import distribution
+from ..physics.angles import compass_deg
 
 DPI = 110  # the resolution the figures are laid out for and saved at
 PNG_COMPRESS_LEVEL = 1  # zlib level: files as small as savefig's (RGBA, level 6) in about 60 % of the time
@@ -263,7 +264,7 @@ def _schedule_panels(axes, scenario, schedule, what):
         return _pattern_panels(axes, scenario, schedule, what, edges)
     panels = [
         (schedule.airspeed_mps, "Airspeed [m/s]", [b.airspeed_min_mps, b.airspeed_max_mps]),
-        (np.degrees(schedule.heading_rad) % 360.0, "Heading [deg]", []),
+        (compass_deg(schedule.heading_rad), "Heading [deg]", []),
         (np.degrees(schedule.pitch_rad), "Pitch [deg]", [math.degrees(b.pitch_min_rad), math.degrees(b.pitch_max_rad)]),
     ]
     for ax, (values, label, bounds) in zip(axes, panels):

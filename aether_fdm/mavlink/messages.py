@@ -36,6 +36,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
 from .. import __version__
+from ..physics.angles import compass_deg, wrap_pi
 from ..physics.atmosphere import temperature_pressure_scalar
 from ..physics.battery import pack
 from ..physics.geodesy import geodetic_from_local
@@ -118,12 +119,8 @@ def _int(value, lo, hi, invalid):
     return min(hi, max(lo, int(round(value))))
 
 
-def _wrap_pi(angle_rad):
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi  # [-pi, pi); NaN stays NaN
-
-
 def _deg360(angle_rad):
-    return math.degrees(angle_rad) % 360.0 if math.isfinite(angle_rad) else math.nan
+    return float(compass_deg(angle_rad)) if math.isfinite(angle_rad) else math.nan
 
 
 def _cdeg(angle_rad):
@@ -934,9 +931,9 @@ class MessageBuilder:
                 rates = (
                     (roll - prev[_ROLL]) / dt_s,
                     (pitch - prev[_PITCH]) / dt_s,
-                    _wrap_pi(heading - prev[_HDG]) / dt_s,
+                    wrap_pi(heading - prev[_HDG]) / dt_s,
                 )
-        return mavlink.MAVLink_attitude_message(self._boot_ms(t_s), roll, pitch, _wrap_pi(heading), *rates)
+        return mavlink.MAVLink_attitude_message(self._boot_ms(t_s), roll, pitch, wrap_pi(heading), *rates)
 
     def _global_position_int(self, t_s, row, prev):
         lat, lon = self._lat_lon_e7(row)

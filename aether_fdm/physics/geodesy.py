@@ -10,6 +10,8 @@ below a metre. Altitude passes through unchanged.
 
 import math
 
+from .angles import wrap_180
+
 WGS84_A_M = 6378137.0  # semi-major axis [m]
 WGS84_F = 1.0 / 298.257223563  # flattening [-]
 _E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared [-]
@@ -27,7 +29,7 @@ def local_from_geodetic(latitude_deg, longitude_deg, station_latitude_deg, stati
     lat, lat0 = math.radians(latitude_deg), math.radians(station_latitude_deg)
     m_mid, _ = radii_m(0.5 * (lat + lat0))
     _, n = radii_m(lat)
-    dlon = (longitude_deg - station_longitude_deg + 180.0) % 360.0 - 180.0
+    dlon = wrap_180(longitude_deg - station_longitude_deg)
     return (lat - lat0) * m_mid, math.radians(dlon) * n * math.cos(lat)
 
 
@@ -39,4 +41,4 @@ def geodetic_from_local(x_m, y_m, station_latitude_deg, station_longitude_deg):
         lat = lat0 + x_m / radii_m(0.5 * (lat + lat0))[0]
     _, n = radii_m(lat)
     lon = station_longitude_deg + math.degrees(y_m / (n * math.cos(lat)))
-    return math.degrees(lat), (lon + 180.0) % 360.0 - 180.0
+    return math.degrees(lat), wrap_180(lon)

@@ -28,6 +28,8 @@ from typing import NamedTuple
 
 from numba import njit
 
+from .angles import wrap_2pi
+
 HALF_SINE, GEOMETRIC = 0, 1  # Sun.model codes
 
 
@@ -264,7 +266,7 @@ def sun_azimuth_rad(latitude_rad, day_of_year, solar_time_h):
     h = hour_angle_rad(solar_time_h)
     east = -math.cos(delta) * math.sin(h)
     north = math.cos(latitude_rad) * math.sin(delta) - math.sin(latitude_rad) * math.cos(delta) * math.cos(h)
-    return math.atan2(east, north) % (2.0 * math.pi)
+    return wrap_2pi(math.atan2(east, north))
 
 
 @njit(cache=True)

@@ -52,9 +52,9 @@ from typing import NamedTuple
 
 from numba import njit
 
+from ..physics.angles import TWO_PI, wrap_2pi, wrap_pi
 from ..physics.atmosphere import RHO0_KGPM3, density_scalar
 
-TWO_PI = 2.0 * math.pi
 LOOKAHEAD_MIN_M = 150.0  # about ArduPlane's L1 distance at 25 m/s (period 20 s, damping 0.75) [m]
 ALTITUDE_TAU_S = 30.0  # the 6-DoF flight-path loop settles in about 10 s: a three times slower approach [s]
 HOLD_SOC = 0.99  # gravity rule: above the floor it holds its height until the battery is below 99 % (BYU)
@@ -105,18 +105,6 @@ def stall_floor_at_density(params, density_kgpm3):
     if params.stall_margin <= 0.0:
         return 0.0
     return params.stall_margin * params.stall_speed_eas_mps * math.sqrt(RHO0_KGPM3 / density_kgpm3)
-
-
-@njit(cache=True)
-def wrap_pi(angle_rad):
-    """Angle wrapped to [-pi, pi) (floor, not fmod: several times faster in the swarm loop)."""
-    return angle_rad - TWO_PI * math.floor((angle_rad + math.pi) / TWO_PI)
-
-
-@njit(cache=True)
-def wrap_2pi(angle_rad):
-    """Angle wrapped to [0, 2 pi)."""
-    return angle_rad - TWO_PI * math.floor(angle_rad / TWO_PI)
 
 
 @njit(cache=True, inline="always")

@@ -27,6 +27,7 @@ from ..physics.aerodynamics import (
     potential_energy_wh,
     propulsive_efficiency,
 )
+from ..physics.angles import wrap_2pi
 from ..physics.atmosphere import density_scalar
 from ..physics.battery import battery_step
 from ..physics.solar import GEOMETRIC, incidence, solar_power_w, sun_beam
@@ -43,7 +44,6 @@ from .guidance import (
     K_PITCH,
     K_RADIUS,
     N_COMMAND,
-    TWO_PI,
     gravity_climb,
     guidance,
     pattern_command,
@@ -223,7 +223,7 @@ def _fly(
                     guide, airframe, controls[p, seg], x, y, z, w_n, w_e, rho, sun_n[k], sun_e[k], sun_u[k], beam[k],
                     solar[k], tilting, dt_s, soc_now, full, surplus_w, holding,
                 )  # fmt: skip
-                psi = math.atan2(sin_psi, cos_psi) % TWO_PI if record else 0.0
+                psi = wrap_2pi(math.atan2(sin_psi, cos_psi)) if record else 0.0
                 theta, alpha, beta = math.asin(sin_theta), 0.0, 0.0
                 psi_last = theta_last = math.nan
                 v_n = v * cos_theta * cos_psi + w_n

@@ -35,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
+from ..physics.angles import wrap_2pi
 from ..winds.fields import WindSet
 from . import guidance as gd
 from . import kinematics as kin
@@ -148,7 +149,7 @@ def upwind_schedule(scenario, n_segments=None, samples_per_segment=16, start=Non
     b = scenario.bounds
     v_min = max(b.airspeed_min_mps, stall_floor_mps(scenario.guidance, altitude_m))
     airspeed = np.clip(np.hypot(wn, we), v_min, b.airspeed_max_mps)
-    heading = np.arctan2(-we, -wn) % (2 * math.pi)
+    heading = wrap_2pi(np.arctan2(-we, -wn))
     return Schedule(seg_h, airspeed, heading, np.zeros(n))
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.files import parse_json, read_input, shown
+from ..physics.angles import compass_deg, wrap_2pi
 from ..physics.solar import GEOMETRIC
 from . import guidance as gd
 
@@ -72,7 +73,7 @@ class Schedule:
         """From a (K, 3) array of (airspeed [m/s], heading [rad], pitch [rad])."""
         c = np.array(controls, dtype=float).reshape(-1, 3)
         start = None if start_time_h is None else float(start_time_h)
-        return cls(float(segment_h), c[:, 0].copy(), c[:, 1] % (2 * math.pi), c[:, 2].copy(), start)
+        return cls(float(segment_h), c[:, 0].copy(), wrap_2pi(c[:, 1]), c[:, 2].copy(), start)
 
     def start_h(self, mission_start_h):
         """When segment 0 starts [h], given the mission's start."""
@@ -96,7 +97,7 @@ class Schedule:
     def to_dict(self, **extra):
         """The JSON document; ``extra`` adds optional top-level keys."""
         segments = [
-            {"airspeed_mps": float(v), "heading_deg": float(np.degrees(h)) % 360.0, "pitch_deg": float(np.degrees(p))}
+            {"airspeed_mps": float(v), "heading_deg": float(compass_deg(h)), "pitch_deg": float(np.degrees(p))}
             for v, h, p in zip(self.airspeed_mps, self.heading_rad, self.pitch_rad)
         ]
         start = {} if self.start_time_h is None else {"start_time_h": float(self.start_time_h)}
@@ -153,9 +154,7 @@ def schedule_from_dict(doc, label="schedule", scenario=None):
             values[i, j] = _number(label, f"{where}.{key}", seg[key])
         if not 0.0 <= values[i, 1] <= 360.0:
             raise InputError(f"{label}: {where}.heading_deg: {values[i, 1]:g} deg is outside [0, 360]")
-    schedule = Schedule(
-        segment_h, values[:, 0], np.radians(values[:, 1]) % (2 * math.pi), np.radians(values[:, 2]), start
-    )
+    schedule = Schedule(segment_h, values[:, 0], wrap_2pi(np.radians(values[:, 1])), np.radians(values[:, 2]), start)
     if scenario is not None:
         check_bounds(schedule, scenario, label)
     return schedule
@@ -242,14 +241,14 @@ def segment_dict(row):
     name = PATTERN_NAMES[int(row[gd.K_KIND])]
     out = {"pattern": name}
     if name == "heading":
-        out["heading_deg"] = float(np.degrees(row[gd.K_HEADING])) % 360.0
+        out["heading_deg"] = float(compass_deg(row[gd.K_HEADING]))
     else:
         out["center_north_m"], out["center_east_m"] = float(row[gd.K_CENTER_N]), float(row[gd.K_CENTER_E])
         out["radius_m"] = float(row[gd.K_RADIUS])
         out["turn"] = "cw" if row[gd.K_TURN] > 0 else "ccw"
     if name == "racetrack":
         out["length_m"] = 2.0 * float(row[gd.K_HALF_LENGTH])
-        out["axis_deg"] = float(np.degrees(row[gd.K_HEADING])) % 360.0
+        out["axis_deg"] = float(compass_deg(row[gd.K_HEADING]))
         out["axis_reference"] = "sun" if row[gd.K_SUN_AXIS] else "north"
         if row[gd.K_AIRSPEED_TOWARD] > 0:
             out["toward_sun_airspeed_mps"] = float(row[gd.K_AIRSPEED_TOWARD])
@@ -268,7 +267,7 @@ def command_row(pattern, airspeed_mps, altitude_m, heading_rad=0.0, center_n_m=0
     row = np.zeros(gd.N_COMMAND)
     row[gd.K_KIND] = PATTERNS[pattern]
     row[gd.K_AIRSPEED], row[gd.K_ALTITUDE] = airspeed_mps, altitude_m
-    row[gd.K_HEADING] = heading_rad % (2 * math.pi)
+    row[gd.K_HEADING] = wrap_2pi(heading_rad)
     row[gd.K_CENTER_N], row[gd.K_CENTER_E], row[gd.K_RADIUS], row[gd.K_TURN] = center_n_m, center_e_m, radius_m, turn
     row[gd.K_HALF_LENGTH] = 0.5 * length_m
     row[gd.K_SUN_AXIS] = 1.0 if sun_axis else 0.0

@@ -36,6 +36,7 @@ from ..physics.aerodynamics import (
     propulsive_efficiency,
     stall_speed_mps,
 )
+from ..physics.angles import wrap_2pi
 from ..physics.atmosphere import G0_MPS2, density_scalar
 from ..physics.battery import battery_step, motor_power_limit
 from ..physics.geodesy import local_from_geodetic
@@ -94,7 +95,7 @@ def _first_command(scenario, commands, closed_loop, wind):
         _, sun_n, sun_e, _ = sun_beam(scenario.sun, t0)
         floor = stall_floor_at_density(scenario.guidance, density_scalar(z0))
         h_n, h_e, v, _ = gd.pattern_command(scenario.guidance, row, 0.0, 0.0, floor, w_n, w_e, sun_n, sun_e, 1.0)
-        return v, math.atan2(h_e, h_n) % (2 * math.pi), 0.0
+        return v, wrap_2pi(math.atan2(h_e, h_n)), 0.0
     v, psi, theta = row[gd.K_AIRSPEED], row[gd.K_HEADING], row[gd.K_PITCH]
     if closed_loop:
         v, psi, theta = guidance(scenario.guidance, v, psi, theta, 0.0, 0.0, z0)[:3]
@@ -280,7 +281,7 @@ def fly(
                 floor = stall_floor_at_density(scenario.guidance, rho)
                 h_n, h_e, v_c, turn_c = gd.pattern_command(scenario.guidance, command, x, y, floor, w_n, w_e, sun_n,
                                                            sun_e, tick_s)  # fmt: skip
-                psi_c = math.atan2(h_e, h_n) % (2 * math.pi)
+                psi_c = wrap_2pi(math.atan2(h_e, h_n))
                 full = energy >= bat.capacity_wh * (1.0 - 1e-12)
                 th_c = pattern.flight_path(command, z, v_c, turn_c, rho, energy / bat.capacity_wh, full)
                 alpha = beta = 0.0
@@ -303,7 +304,7 @@ def fly(
             row[_DIRECT_COLS] = np.take(r, _DIRECT_READ) * _DIRECT_SCALE
             row[c["time_h"]], row[c["x_m"]], row[c["y_m"]], row[c["altitude_m"]] = t_h, x, y, z
             row[c["distance_m"]], row[c["airspeed_mps"]] = math.hypot(x, y), tas
-            row[c["heading_rad"]] = r[R["heading_rad"]] % (2 * math.pi)
+            row[c["heading_rad"]] = wrap_2pi(r[R["heading_rad"]])
             row[c["pitch_rad"]] = math.asin(max(-1.0, min(1.0, climb / tas))) if tas > 0 else math.nan  # flight path
             row[c["climb_mps"]], row[c["wind_north_mps"]], row[c["wind_east_mps"]] = climb, w_n, w_e
             row[c["density_kgpm3"]], row[c["cl"]], row[c["cd"]] = rho, cl, cd

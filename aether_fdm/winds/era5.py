@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..physics.angles import wrap_180
 from ..physics.atmosphere import EARTH_RADIUS_M as US76_EARTH_RADIUS_M
 from ..physics.atmosphere import G0_MPS2
 
@@ -202,7 +203,7 @@ def read_era5(
         lat_file = _coordinate(ds, latdim, label)
         lon_file = _coordinate(ds, londim, label)
         lat_pick, lat_off = _box_axis(lat_file - lat0, half_lat_deg, label, latdim, lat_file, latitude_deg)
-        lon_rel = (lon_file - lon0 + 180.0) % 360.0 - 180.0  # the file's longitudes seen from the station
+        lon_rel = wrap_180(lon_file - lon0)  # the file's longitudes seen from the station
         lon_pick, lon_off = _box_axis(lon_rel, half_lon_deg, label, londim, lon_file, longitude_deg)
         north_m = MEAN_EARTH_RADIUS_M * np.radians(lat_off)
         east_m = MEAN_EARTH_RADIUS_M * math.cos(math.radians(lat0)) * np.radians(lon_off)
@@ -264,7 +265,7 @@ def _check_request(label, latitude_deg, longitude_deg, duration_h, altitude_min_
         raise InputError(f"{label}: half_width_m: {half_width_m} is not positive")
     if float(altitude_min_m) >= float(altitude_max_m):
         raise InputError(f"{label}: altitude_min_m: {altitude_min_m} is not below altitude_max_m {altitude_max_m}")
-    lon0 = (float(longitude_deg) + 180.0) % 360.0 - 180.0
+    lon0 = wrap_180(float(longitude_deg))
     return (
         float(latitude_deg),
         lon0,
