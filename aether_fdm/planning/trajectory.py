@@ -26,10 +26,10 @@ class FlightState(NamedTuple):
     energy_wh: float  # stored energy [Wh]
 
 
-# Trajectory channels, in SI units and radians.
 LONG_FLIGHT_H = 48.0  # a longer flight replans only when its plan no longer holds, and records less often
 LONG_RECORD_S = 60.0  # a long 6-DoF flight's record: a row a minute (the powers averaged over it) [s]
 
+# Trajectory channels, in SI units and radians.
 CHANNELS = (
     "time_h", "x_m", "y_m", "altitude_m", "distance_m",
     "airspeed_mps", "heading_rad", "pitch_rad",
