@@ -33,6 +33,7 @@ DPI = 110  # the resolution the figures are laid out for and saved at
 PNG_COMPRESS_LEVEL = 1  # zlib level: files as small as savefig's (RGBA, level 6) in about 60 % of the time
 PAD_IN = 3 / 72  # the suptitle's distance from the top edge [in]
 MAX_3D_POINTS = 1500  # a 3-D line is drawn slowly; decimate to this many vertices
+INSET_FRACTION = 0.2  # a map whose tracks span less than this fraction of the circle's diameter gets an inset
 OK_COLOR, FAIL_COLOR = "#2e8b57", "#c62828"
 LIMIT_COLOR = "#d62728"
 SOLAR_COLOR, OUT_COLOR, NET_COLOR, CURTAILED_COLOR = "#e0a800", "#d62728", "#2ca02c", "#7f7f7f"
@@ -454,6 +455,36 @@ def plot_energy(scenario, traj, metrics=None):
 # ---------------------------------------------------------------------------- figure 3
 
 
+def _track_inset(ax, tracks, radius_km, bounds=(0.57, 0.04, 0.41, 0.41)):
+    """When the tracks span less than INSET_FRACTION of the station circle's diameter (the
+    seed plan's 2 km in a 100 km circle is a dot), draw them again at their own scale in an
+    inset of ``ax`` (axes fraction ``bounds``), with the zoomed box marked on the map.
+
+    ``tracks``: (east_km, north_km, plot keyword arguments) for each line."""
+    east = np.concatenate([t[0] for t in tracks])
+    north = np.concatenate([t[1] for t in tracks])
+    span = max(np.ptp(east), np.ptp(north))
+    if not np.isfinite(span) or span >= INSET_FRACTION * 2.0 * radius_km:
+        return None
+    half = 0.6 * max(span, 1e-3)  # the tracks with a margin, one scale on both axes
+    mid_e, mid_n = (east.min() + east.max()) / 2, (north.min() + north.max()) / 2
+    ins = ax.inset_axes(bounds)
+    for e, n, kw in tracks:
+        ins.plot(e, n, **{k: v for k, v in kw.items() if k != "label"})
+    if abs(mid_e) < half and abs(mid_n) < half:
+        ins.plot(0, 0, "+", color="k", ms=8)
+    ins.set_xlim(mid_e - half, mid_e + half)
+    ins.set_ylim(mid_n - half, mid_n + half)
+    ins.set_aspect("equal", adjustable="box")
+    ins.tick_params(labelsize=7)
+    for axis in (ins.xaxis, ins.yaxis):
+        axis.set_major_locator(MaxNLocator(4))
+    ins.set_title(f"the track, {2 * half:.3g} km across", fontsize=8)
+    _grid(ins)
+    ax.indicate_inset_zoom(ins, edgecolor="0.35")
+    return ins
+
+
 def _station_circle(ax, radius_km):
     a = np.linspace(0.0, 2 * math.pi, 361)
     ax.plot(
@@ -506,6 +537,10 @@ def plot_trajectory(scenario, traj, metrics=None):
     top.set_aspect("equal", adjustable="datalim")
     top.set_xlabel("East [km]")
     top.set_ylabel("North [km]")
+    _track_inset(top, [(east, north, {"color": PATH_COLOR, "lw": 1.0}),
+                       (east[:1], north[:1], {"marker": "o", "color": START_COLOR, "ms": 6, "ls": ""}),
+                       (east[-1:], north[-1:], {"marker": "s", "color": END_COLOR, "ms": 5, "ls": ""})],
+                 st.radius_m / 1000)  # fmt: skip
     _set_title(top, f"Top-down view: max {metrics['max_distance_km']:.1f} km from the station")
     _grid(top)
     top.xaxis.set_major_locator(MaxNLocator(6))
@@ -756,13 +791,18 @@ def plot_truths(scenario, evaluation, planned):
     grid = _gridspec(fig, 3, 2, left=0.83, right=0.2, top=0.55, bottom=0.6, wgap=0.9, hgap=0.75, width_ratios=[1.25, 1])
     top = fig.add_subplot(grid[:, 0])
     _station_circle(top, st.radius_m / 1000)
+    tracks = []
     for i, traj in enumerate(evaluation.trajectories):
         k = _decimate(traj.n_steps + 1, 600)
-        top.plot(traj.y_m[k] / 1000, traj.x_m[k] / 1000, color=TRUTH_COLOR, lw=0.8, alpha=0.7,
-                 label="in each truth" if i == 0 else None)  # fmt: skip
+        tracks.append((traj.y_m[k] / 1000, traj.x_m[k] / 1000, {"color": TRUTH_COLOR, "lw": 0.8, "alpha": 0.7,
+                       "label": "in each truth" if i == 0 else None}))  # fmt: skip
     k = _decimate(planned.n_steps + 1, 600)
-    top.plot(planned.y_m[k] / 1000, planned.x_m[k] / 1000, color=END_COLOR, lw=2.0, label="on the forecast (planned)")
+    tracks.append((planned.y_m[k] / 1000, planned.x_m[k] / 1000, {"color": END_COLOR, "lw": 2.0,
+                   "label": "on the forecast (planned)"}))  # fmt: skip
+    for e, n, kw in tracks:
+        top.plot(e, n, **kw)
     top.plot(0, 0, "+", color="k", ms=10)
+    _track_inset(top, tracks, st.radius_m / 1000)
     top.set_aspect("equal", adjustable="datalim")
     top.set_xlabel("East [km]")
     top.set_ylabel("North [km]")
@@ -809,12 +849,16 @@ def plot_replans(scenario, flown, records):
 
     top = fig.add_subplot(grid[:, 0])
     _station_circle(top, st.radius_m / 1000)
+    tracks = []
     for r in plans:
         p = r.planned
         k = _decimate(p.n_steps + 1, 300)
-        top.plot(p.y_m[k] / 1000, p.x_m[k] / 1000, color=colour(r.issued_h), lw=0.8, alpha=0.8)
+        tracks.append((p.y_m[k] / 1000, p.x_m[k] / 1000, {"color": colour(r.issued_h), "lw": 0.8, "alpha": 0.8}))
     k = _decimate(flown.n_steps + 1, 1500)
-    top.plot(flown.y_m[k] / 1000, flown.x_m[k] / 1000, color="k", lw=1.8, label="flown")
+    tracks.append((flown.y_m[k] / 1000, flown.x_m[k] / 1000, {"color": "k", "lw": 1.8, "label": "flown"}))
+    for e, n, kw in tracks:
+        top.plot(e, n, **kw)
+    _track_inset(top, tracks, st.radius_m / 1000)
     for r in records[1:]:
         top.plot(r.state.y_m / 1000, r.state.x_m / 1000, "o" if r.success else "x", color=colour(r.issued_h), ms=4)
     top.plot(0, 0, "+", color="k", ms=10)
