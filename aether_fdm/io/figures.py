@@ -17,6 +17,8 @@ draws with Agg once and stores the opaque image as RGB PNG with fast compression
 import functools
 import gc
 import math
+import os
+import sys
 
 import matplotlib
 import numpy as np
@@ -81,6 +83,54 @@ def save_figure(fig, path):
     info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
     rgba.convert("RGB").save(
         path, format="png", dpi=(fig.dpi, fig.dpi), compress_level=PNG_COMPRESS_LEVEL, pnginfo=info
+    )
+
+
+def save_figures(figs, path_of, meanwhile=None):
+    """Write the figures {name: fig} to ``path_of(name)``, on two cores where the machine has
+    them: a forked child draws every other figure while this process runs ``meanwhile()``
+    (the command's other outputs) and draws the rest (Agg draws in Python and holds the GIL,
+    so threads would not help). The child exits without running any cleanup of this
+    process; if it fails, this process draws its figures too. Same files as ``save_figure``
+    one by one."""
+    names = list(figs)
+    if len(names) < 2 or not _can_fork():
+        if meanwhile is not None:
+            meanwhile()
+        for name in names:
+            save_figure(figs[name], path_of(name))
+        return
+    theirs, ours = names[0::2], names[1::2]
+    pid = os.fork()
+    if pid == 0:  # the child: draw its share, then leave at once
+        status = 1
+        try:
+            for name in theirs:
+                save_figure(figs[name], path_of(name))
+            status = 0
+        finally:
+            os._exit(status)
+    try:
+        if meanwhile is not None:
+            meanwhile()
+        for name in ours:
+            save_figure(figs[name], path_of(name))
+    finally:
+        _, status = os.waitpid(pid, 0)
+    if status != 0:
+        for name in theirs:
+            save_figure(figs[name], path_of(name))
+
+
+def _can_fork():
+    """Whether figures may be drawn in a forked child: POSIX with fork, not macOS (whose
+    system libraries are not fork-safe), more than one core, not turned off by
+    AETHER_SERIAL_FIGURES=1."""
+    return (
+        hasattr(os, "fork")
+        and sys.platform != "darwin"
+        and (os.cpu_count() or 1) > 1
+        and os.environ.get("AETHER_SERIAL_FIGURES") != "1"
     )
 
 

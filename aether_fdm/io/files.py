@@ -593,7 +593,6 @@ def write_outputs(
     figs = {}
     if figures:
         from .figures import figures as make_figures  # matplotlib only when figures are drawn
-        from .figures import save_figure
 
         figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
         if extra_figures is not None:
@@ -603,10 +602,17 @@ def write_outputs(
         checked = check_output_dir(out_dir, names + list(figs), force)
         output = OutputDir(out_dir, checked if expected is None else expected)
     with output as out:
-        for name, text in files.items():
-            out.write(name, text)
-        out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
-        out.write("metrics.json", json_text(metrics))
-        for name, fig in figs.items():
-            save_figure(fig, out.file(name))
+
+        def write_files():
+            for name, text in files.items():
+                out.write(name, text)
+            out.write("trajectory.csv", trajectory_csv_text(traj, csv_every))
+            out.write("metrics.json", json_text(metrics))
+
+        if figs:
+            from .figures import save_figures
+
+            save_figures(figs, out.file, meanwhile=write_files)
+        else:
+            write_files()
         return out.commit()
