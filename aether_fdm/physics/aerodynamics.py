@@ -55,6 +55,11 @@ def drag_coefficient(airframe, cl):
     return airframe.cd0 + cl * cl / (math.pi * airframe.oswald_efficiency * airframe.aspect_ratio)
 
 
+def induced_drag_factor(airframe):
+    """k = 1 / (pi e AR) of the polar CD = CD0 + k CL^2 (what the JSBSim model is given)."""
+    return 1.0 / (math.pi * airframe.oswald_efficiency * airframe.aspect_ratio)
+
+
 @njit(cache=True)
 def propulsive_efficiency(airframe, density_kgpm3, airspeed_mps, shaft_w):
     """Electrical -> thrust power [-] at shaft (thrust) power ``shaft_w`` [W]: ``prop_efficiency``

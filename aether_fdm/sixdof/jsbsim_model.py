@@ -17,6 +17,7 @@ os.environ.setdefault("JSBSIM_DEBUG", "0")  # no start-up banner on stdout
 import jsbsim  # noqa: E402
 
 from ..errors import InputError  # noqa: E402
+from ..physics.aerodynamics import induced_drag_factor
 from ..physics.atmosphere import G0_MPS2  # noqa: E402
 
 FT_M = 0.3048  # [m/ft]
@@ -53,6 +54,7 @@ WRITE = {
     "cl_max": "ap/const/cl-max",
     "cd0": "ap/const/cd0",
     "k_induced": "ap/const/k-induced",
+    "g_mps2": "ap/const/g-mps2",
     "wind_north_fps": "atmosphere/wind-north-fps",
     "wind_east_fps": "atmosphere/wind-east-fps",
     "wind_down_fps": "atmosphere/wind-down-fps",
@@ -144,13 +146,13 @@ class HapsFDM:
         self._get = [n.get_double_value for n in self._r]
         self._check_airframe(scenario)
         a, f = scenario.airframe, scenario.fdm
-        k_induced = 1.0 / (math.pi * a.oswald_efficiency * a.aspect_ratio)
         for key, value in [
             ("mass_kg", a.mass_kg),
             ("wing_area_m2", a.wing_area_m2),
             ("cl_max", a.cl_max),
             ("cd0", a.cd0),
-            ("k_induced", k_induced),
+            ("k_induced", induced_drag_factor(a)),
+            ("g_mps2", G0_MPS2),
             ("stall_margin", f.stall_margin),
             ("bank_limit_rad", f.bank_limit_rad),
             ("motor_efficiency", f.motor_efficiency),

@@ -83,6 +83,7 @@
   <property value="0.60">   ap/const/cl0 </property>
   <property value="5.70">   ap/const/cl-alpha </property>
   <property value="0.86">   ap/const/eta-prop </property>
+  <property value="9.80665"> ap/const/g-mps2 </property>   <!-- standard gravity: the wrapper writes the package's G0_MPS2 -->
 
   <!-- ===== gains ===== -->
   <property value="0.15">  ap/gains/speed-kv </property>     <!-- 1/s: dV/dt command per m/s error -->
@@ -177,7 +178,7 @@
       <function>
         <sqrt>
           <quotient>
-            <product> <value>2.0</value> <property>ap/const/mass-kg</property> <value>9.80665</value> <property>ap/load-factor</property> </product>
+            <product> <value>2.0</value> <property>ap/const/mass-kg</property> <property>ap/const/g-mps2</property> <property>ap/load-factor</property> </product>
             <product> <max> <value>1.0e-4</value> <property>ap/rho-kgm3</property> </max> <property>ap/const/wing-area-m2</property> <property>ap/const/cl-max</property> </product>
           </quotient>
         </sqrt>
@@ -226,7 +227,7 @@
     <fcs_function name="ap/throttle-per-rad">
       <function>
         <quotient>
-          <product> <property>ap/const/mass-kg</property> <value>9.80665</value> <property>ap/vt-mps</property> </product>
+          <product> <property>ap/const/mass-kg</property> <property>ap/const/g-mps2</property> <property>ap/vt-mps</property> </product>
           <product> <property>ap/const/eta-prop</property> <property>systems/electrical/rated-shaft-power-w</property> </product>
         </quotient>
       </function>
@@ -235,9 +236,18 @@
     <fcs_function name="ap/cl-required">
       <function>
         <quotient>
-          <product> <property>ap/load-factor</property> <property>ap/const/mass-kg</property> <value>9.80665</value> </product>
+          <product> <property>ap/load-factor</property> <property>ap/const/mass-kg</property> <property>ap/const/g-mps2</property> </product>
           <product> <max> <value>0.5</value> <property>ap/qbar-pa</property> </max> <property>ap/const/wing-area-m2</property> </product>
         </quotient>
+      </function>
+    </fcs_function>
+
+    <!-- the drag polar at the required lift: CD = CD0 + k CL^2 (ap/const/cd0 and k-induced, written by the wrapper) -->
+    <fcs_function name="ap/cd-required">
+      <function>
+        <sum> <property>ap/const/cd0</property>
+          <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
+        </sum>
       </function>
     </fcs_function>
 
@@ -247,9 +257,7 @@
         <quotient>
           <product>
             <property>ap/qbar-pa</property> <property>ap/const/wing-area-m2</property> <property>ap/vt-mps</property>
-            <sum> <property>ap/const/cd0</property>
-              <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
-            </sum>
+            <property>ap/cd-required</property>
           </product>
           <product> <property>ap/const/eta-prop</property> <property>systems/electrical/rated-shaft-power-w</property> </product>
         </quotient>
@@ -269,7 +277,7 @@
             </difference>
             <property>ap/throttle-per-rad</property>
           </quotient>
-          <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient>
+          <quotient> <property>ap/vdot-cmd-mps2</property> <property>ap/const/g-mps2</property> </quotient>
         </difference>
       </function>
     </fcs_function>
@@ -280,7 +288,7 @@
             <product> <value>-1</value> <property>ap/throttle-level-norm</property> </product>
             <property>ap/throttle-per-rad</property>
           </quotient>
-          <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient>
+          <quotient> <property>ap/vdot-cmd-mps2</property> <property>ap/const/g-mps2</property> </quotient>
         </difference>
       </function>
     </fcs_function>
@@ -313,10 +321,10 @@
 
     <!-- specific total energy rate (rad): gamma + dV/dt / g -->
     <fcs_function name="ap/energy-rate-cmd">
-      <function> <sum> <property>ap/gamma-cmd-rad</property> <quotient> <property>ap/vdot-cmd-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
+      <function> <sum> <property>ap/gamma-cmd-rad</property> <quotient> <property>ap/vdot-cmd-mps2</property> <property>ap/const/g-mps2</property> </quotient> </sum> </function>
     </fcs_function>
     <fcs_function name="ap/energy-rate">
-      <function> <sum> <property>ap/gamma-rad</property> <quotient> <property>ap/vdot-mps2</property> <value>9.80665</value> </quotient> </sum> </function>
+      <function> <sum> <property>ap/gamma-rad</property> <quotient> <property>ap/vdot-mps2</property> <property>ap/const/g-mps2</property> </quotient> </sum> </function>
     </fcs_function>
     <fcs_function name="ap/energy-rate-error">
       <function> <difference> <property>ap/energy-rate-cmd</property> <property>ap/energy-rate</property> </difference> </function>
@@ -420,7 +428,7 @@
             <sum> <value>1.0</value> <property>ap/speed-priority</property> </sum>
             <quotient>
               <difference> <property>ap/vdot-cmd-mps2</property> <property>ap/vdot-mps2</property> </difference>
-              <value>9.80665</value>
+              <property>ap/const/g-mps2</property>
             </quotient>
           </product>
         </difference>
@@ -432,9 +440,7 @@
       <function>
         <product> <value>-1</value>
           <quotient>
-            <sum> <property>ap/const/cd0</property>
-              <product> <property>ap/const/k-induced</property> <property>ap/cl-required</property> <property>ap/cl-required</property> </product>
-            </sum>
+            <property>ap/cd-required</property>
             <max> <value>0.1</value> <property>ap/cl-required</property> </max>
           </quotient>
         </product>
@@ -528,7 +534,7 @@
     <fcs_function name="ap/q-turn-rad_sec">
       <function>
         <product>
-          <quotient> <value>9.80665</value> <property>ap/vt-mps</property> </quotient>
+          <quotient> <property>ap/const/g-mps2</property> <property>ap/vt-mps</property> </quotient>
           <sin> <property>attitude/phi-rad</property> </sin>
           <tan> <property>attitude/phi-rad</property> </tan>
         </product>
@@ -576,7 +582,7 @@
                 <property>ap/turn-rate-setpoint-rad_sec</property>
               </sum>
             </product>
-            <value>9.80665</value>
+            <property>ap/const/g-mps2</property>
           </quotient>
         </atan>
       </function>
@@ -634,7 +640,7 @@
     <fcs_function name="ap/yaw-rate-cmd-rad_sec">
       <function>
         <product>
-          <quotient> <value>9.80665</value> <property>ap/vt-mps</property> </quotient>
+          <quotient> <property>ap/const/g-mps2</property> <property>ap/vt-mps</property> </quotient>
           <sin> <property>attitude/phi-rad</property> </sin>
         </product>
       </function>
