@@ -122,6 +122,6 @@ def test_summary_of_a_recorded_trajectory_matches_the_simulators(seed):
     controls = upwind_schedule(seed).controls() + rng.normal(0.0, 1.0, (12, 3)) * [3.0, 0.5, 0.0]
     controls[:6, 2] = math.radians(2.0)  # open loop this climbs out of the band
     traj = kin.simulate_schedule(seed, Schedule.from_controls(controls, 2.0), closed_loop=False)
-    again = tr.summarize(traj.data, traj.dt_s, seed.station, seed.airframe.cl_max)
+    again = kin.summarize(traj.data, traj.dt_s, seed.station, seed.airframe.cl_max)
     assert traj.summary[tr.S_ALTITUDE_VIOLATION_TIME] > 0 and traj.summary[tr.S_STALL_TIME] > 0
-    np.testing.assert_allclose(again, traj.summary, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(again, traj.summary)  # one accumulation: the same to the bit

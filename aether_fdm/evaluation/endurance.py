@@ -91,7 +91,8 @@ def first_failure(scenario, traj, band_s=BAND_S, station_s=STATION_S, stall_s=ST
 
 def cut(scenario, traj, time_h):
     """``traj`` up to and including its row at ``time_h`` (a failure's), with its summary."""
-    from ..planning.trajectory import Trajectory, summarize
+    from ..planning.kinematics import summarize
+    from ..planning.trajectory import Trajectory
 
     k = int(np.searchsorted(traj.time_h, time_h - 1e-9))
     data = traj.data[: k + 1]

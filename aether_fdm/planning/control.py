@@ -47,10 +47,10 @@ from ..errors import InputError
 from ..physics.aerodynamics import min_power_airspeed_mps, stall_speed_mps
 from ..physics.atmosphere import density_scalar
 from . import guidance as gd
-from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule
+from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule, summarize
 from .planner import Terminal, optimize_schedule, parse_risk
 from .schedule import PatternSchedule, command_row, repeated, schedule_from_dict
-from .trajectory import CHANNELS, LONG_FLIGHT_H, FlightState, Trajectory, summarize
+from .trajectory import CHANNELS, LONG_FLIGHT_H, FlightState, Trajectory
 
 PLANS_FORMAT = "aether-plans/1"
 CONTROLLERS = ("orbit", "gravity")  # the operator's rules: --controller NAME

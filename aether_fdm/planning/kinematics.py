@@ -132,6 +132,83 @@ def pattern_step(guide, airframe, row, x, y, z, w_n, w_e, rho, sun_n, sun_e, sun
             xs - x, ys - y, level_prop_w, holding)  # fmt: skip
 
 
+# ---------------------------------------------------------------------------- the flight summary
+# One implementation of the per-flight summary (trajectory.SUMMARY): the swarm kernel calls these
+# at every step of a flight it flies, ``summarize`` at every row of a recorded one (a 6-DoF
+# flight, a replanned one), so both give the same numbers to the bit.
+
+
+@njit(cache=True, inline="always")
+def _extrema(dist_max, soc_min, z_min, z_max, dist, soc, z):
+    """The running extrema after a step at ``dist``, ``soc``, ``z`` (every recorded time)."""
+    return max(dist_max, dist), min(soc_min, soc), min(z_min, z), max(z_max, z)
+
+
+@njit(cache=True, inline="always")
+def _integrate(dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int, dist, z, cl, unserved_w, dt_s,
+               dt_h, radius_m, altitude_min_m, altitude_max_m, cl_max):  # fmt: skip
+    """The time integrals over [t_k, t_k + dt) (left Riemann sums) after step k."""
+    dist_int += dist * dt_s
+    if dist <= radius_m:
+        t_in += dt_s
+    violation = max(0.0, z - altitude_max_m, altitude_min_m - z)
+    if violation > 0.0:
+        viol_int += violation * dt_s
+        viol_t += dt_s
+    if cl > cl_max:
+        stall_t += dt_s
+        stall_int += (cl / cl_max - 1.0) * dt_s
+    unserved_int += unserved_w * dt_h
+    return dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int
+
+
+@njit(cache=True, inline="always")
+def _finish(out, n_steps, dt_s, dist_int, dist_max, t_in, soc_min, viol_int, viol_t, stall_t, stall_int, z_min, z_max,
+            soc_final, dist_final, unserved_int, z_final):  # fmt: skip
+    """Fill ``out`` (len(SUMMARY),) from the accumulated values."""
+    out[tr.S_DURATION] = n_steps * dt_s
+    out[tr.S_DISTANCE_INTEGRAL], out[tr.S_DISTANCE_MAX], out[tr.S_TIME_IN_STATION] = dist_int, dist_max, t_in
+    out[tr.S_SOC_MIN], out[tr.S_ALTITUDE_VIOLATION_INTEGRAL], out[tr.S_ALTITUDE_VIOLATION_TIME] = (
+        soc_min,
+        viol_int,
+        viol_t,
+    )
+    out[tr.S_STALL_TIME], out[tr.S_STALL_INTEGRAL] = stall_t, stall_int
+    out[tr.S_ALTITUDE_MIN], out[tr.S_ALTITUDE_MAX], out[tr.S_SOC_FINAL] = z_min, z_max, soc_final
+    out[tr.S_DISTANCE_FINAL] = dist_final
+    out[tr.S_UNSERVED] = unserved_int
+    out[tr.S_ALTITUDE_FINAL] = z_final
+
+
+@njit(cache=True)
+def _summarize(d, z, soc, cl, unserved_w, dt_s, radius_m, altitude_min_m, altitude_max_m, cl_max, out):
+    n = d.shape[0] - 1
+    dt_h = dt_s / 3600.0
+    dist_int = t_in = viol_int = viol_t = stall_t = stall_int = unserved_int = 0.0
+    dist_max, soc_min, z_min, z_max = 0.0, soc[0], z[0], z[0]
+    for k in range(n + 1):
+        dist_max, soc_min, z_min, z_max = _extrema(dist_max, soc_min, z_min, z_max, d[k], soc[k], z[k])
+        if k == n:
+            break
+        dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int = _integrate(
+            dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int, d[k], z[k], cl[k], unserved_w[k], dt_s,
+            dt_h, radius_m, altitude_min_m, altitude_max_m, cl_max,
+        )  # fmt: skip
+    _finish(out, n, dt_s, dist_int, dist_max, t_in, soc_min, viol_int, viol_t, stall_t, stall_int, z_min, z_max,
+            soc[n], d[n], unserved_int, z[n])  # fmt: skip
+
+
+def summarize(data, dt_s, station, cl_max, channels=CHANNELS):
+    """The summary (len(SUMMARY),) of a recorded trajectory ``data`` (T + 1, len(channels)),
+    by the swarm kernel's own accumulation. ``station`` gives the radius and the altitude
+    band, ``cl_max`` the stall limit."""
+    cols = [np.ascontiguousarray(data[:, channels.index(name)], dtype=np.float64)
+            for name in ("distance_m", "altitude_m", "soc", "cl", "unserved_w")]  # fmt: skip
+    out = np.empty(len(tr.SUMMARY))
+    _summarize(*cols, float(dt_s), station.radius_m, station.altitude_min_m, station.altitude_max_m, cl_max, out)
+    return out
+
+
 @njit(cache=True, parallel=True)
 def _fly(
     controls,
@@ -233,10 +310,7 @@ def _fly(
             v_z = v * sin_theta
             dist = math.sqrt(x * x + y * y)
             soc = energy / battery.capacity_wh
-            dist_max = max(dist_max, dist)
-            soc_min = min(soc_min, soc)
-            z_min = min(z_min, z)
-            z_max = max(z_max, z)
+            dist_max, soc_min, z_min, z_max = _extrema(dist_max, soc_min, z_min, z_max, dist, soc, z)
             if record:
                 row = trajectory[i, k]
                 row[tr.C_TIME], row[tr.C_X], row[tr.C_Y], row[tr.C_Z], row[tr.C_DIST] = t_h, x, y, z, dist
@@ -251,35 +325,16 @@ def _fly(
                 row[tr.C_POTENTIAL] = potential_energy_wh(airframe, z, altitude_min_m)
             if k == n_steps:
                 break
-            # Time integrals over [t_k, t_k + dt) (left Riemann sums).
-            dist_int += dist * dt_s
-            if dist <= radius_m:
-                t_in += dt_s
-            violation = max(0.0, z - altitude_max_m, altitude_min_m - z)
-            if violation > 0.0:
-                viol_int += violation * dt_s
-                viol_t += dt_s
-            if cl > airframe.cl_max:
-                stall_t += dt_s
-                stall_int += (cl / airframe.cl_max - 1.0) * dt_s
-            unserved_int += unserved_w * dt_h
+            dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int = _integrate(
+                dist_int, t_in, viol_int, viol_t, stall_t, stall_int, unserved_int, dist, z, cl, unserved_w, dt_s, dt_h,
+                radius_m, altitude_min_m, altitude_max_m, airframe.cl_max,
+            )  # fmt: skip
             x += dx
             y += dy
             z += v_z * dt_s
             energy = energy_next
-        out = summary[i]
-        out[tr.S_DURATION] = n_steps * dt_s
-        out[tr.S_DISTANCE_INTEGRAL], out[tr.S_DISTANCE_MAX], out[tr.S_TIME_IN_STATION] = dist_int, dist_max, t_in
-        out[tr.S_SOC_MIN], out[tr.S_ALTITUDE_VIOLATION_INTEGRAL], out[tr.S_ALTITUDE_VIOLATION_TIME] = (
-            soc_min,
-            viol_int,
-            viol_t,
-        )
-        out[tr.S_STALL_TIME], out[tr.S_STALL_INTEGRAL] = stall_t, stall_int
-        out[tr.S_ALTITUDE_MIN], out[tr.S_ALTITUDE_MAX], out[tr.S_SOC_FINAL] = z_min, z_max, energy / battery.capacity_wh
-        out[tr.S_DISTANCE_FINAL] = math.sqrt(x * x + y * y)
-        out[tr.S_UNSERVED] = unserved_int
-        out[tr.S_ALTITUDE_FINAL] = z
+        _finish(summary[i], n_steps, dt_s, dist_int, dist_max, t_in, soc_min, viol_int, viol_t, stall_t, stall_int,
+                z_min, z_max, energy / battery.capacity_wh, math.sqrt(x * x + y * y), unserved_int, z)  # fmt: skip
 
 
 def command_rows(controls):

@@ -53,7 +53,7 @@ FDM_CHANNELS = CHANNELS + FDM_EXTRA
 FDM_INDEX = {name: i for i, name in enumerate(FDM_CHANNELS)}
 
 # Per-flight summary: what the cost and the headline metrics need. The swarm kernel
-# accumulates it while flying; ``summarize`` computes it from a recorded trajectory.
+# accumulates it while flying; ``kinematics.summarize`` computes it, the same way, from a recorded trajectory.
 SUMMARY = (
     "duration_s", "distance_integral_m_s", "distance_max_m", "time_in_station_s", "soc_min",
     "altitude_violation_integral_m_s", "altitude_violation_time_s",
@@ -92,30 +92,3 @@ class Trajectory:
     @property
     def n_steps(self):
         return self.data.shape[0] - 1
-
-
-def summarize(data, dt_s, station, cl_max, channels=CHANNELS):
-    """The summary (len(SUMMARY),) of a recorded trajectory ``data`` (T + 1, len(channels)),
-    exactly as the swarm kernel accumulates it. ``station`` gives the radius and the
-    altitude band, ``cl_max`` the stall limit."""
-    col = {name: data[:, channels.index(name)] for name in ("distance_m", "altitude_m", "soc", "cl", "unserved_w")}
-    n = data.shape[0] - 1
-    d, z, cl = col["distance_m"], col["altitude_m"], col["cl"]
-    violation = np.maximum(0.0, np.maximum(z[:n] - station.altitude_max_m, station.altitude_min_m - z[:n]))
-    excess = np.where(cl[:n] > cl_max, cl[:n] / cl_max - 1.0, 0.0)
-    out = np.empty(len(SUMMARY))
-    out[S_DURATION] = n * dt_s
-    out[S_DISTANCE_INTEGRAL] = np.sum(d[:n]) * dt_s
-    out[S_DISTANCE_MAX] = np.max(d)
-    out[S_TIME_IN_STATION] = np.count_nonzero(d[:n] <= station.radius_m) * dt_s
-    out[S_SOC_MIN] = np.min(col["soc"])
-    out[S_ALTITUDE_VIOLATION_INTEGRAL] = np.sum(violation) * dt_s
-    out[S_ALTITUDE_VIOLATION_TIME] = np.count_nonzero(violation > 0) * dt_s
-    out[S_STALL_TIME] = np.count_nonzero(excess > 0) * dt_s
-    out[S_STALL_INTEGRAL] = np.sum(excess) * dt_s
-    out[S_ALTITUDE_MIN], out[S_ALTITUDE_MAX] = np.min(z), np.max(z)
-    out[S_SOC_FINAL] = col["soc"][-1]
-    out[S_DISTANCE_FINAL] = d[-1]
-    out[S_UNSERVED] = np.sum(col["unserved_w"][:n]) * dt_s / 3600.0
-    out[S_ALTITUDE_FINAL] = z[-1]
-    return out

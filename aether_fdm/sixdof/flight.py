@@ -43,7 +43,8 @@ from ..physics.geodesy import local_from_geodetic
 from ..physics.solar import solar_power_tilted_w, sun_beam
 from ..planning import guidance as gd
 from ..planning.guidance import guidance, stall_floor_at_density
-from ..planning.trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory, summarize
+from ..planning.kinematics import summarize
+from ..planning.trajectory import FDM_CHANNELS, FDM_INDEX, FlightState, Trajectory
 from ..winds.fields import wind_velocity
 from . import jsbsim_model as jm
 
