@@ -14,7 +14,6 @@ import errno
 import fcntl
 import io
 import json
-import math
 import os
 import shutil
 import signal
@@ -28,48 +27,20 @@ import numpy as np
 
 from ..errors import InputError
 
-# trajectory.csv: (header with its unit, channel or (north, east) pair for a magnitude, scale from SI)
-_DEG = 180.0 / math.pi
-TRAJECTORY_COLUMNS = (
-    ("t_h", "time_h", 1.0), ("x_km", "x_m", 1e-3), ("y_km", "y_m", 1e-3), ("z_m", "altitude_m", 1.0),
-    ("distance_km", "distance_m", 1e-3), ("airspeed_mps", "airspeed_mps", 1.0), ("heading_deg", "heading_rad", _DEG),
-    ("pitch_deg", "pitch_rad", _DEG), ("ground_speed_mps", ("ground_north_mps", "ground_east_mps"), 1.0),
-    ("ground_north_mps", "ground_north_mps", 1.0), ("ground_east_mps", "ground_east_mps", 1.0),
-    ("climb_mps", "climb_mps", 1.0), ("wind_mps", ("wind_north_mps", "wind_east_mps"), 1.0),
-    ("wind_north_mps", "wind_north_mps", 1.0), ("wind_east_mps", "wind_east_mps", 1.0),
-    ("density_kgpm3", "density_kgpm3", 1.0), ("cl", "cl", 1.0), ("cd", "cd", 1.0), ("drag_n", "drag_n", 1.0),
-    ("p_solar_w", "solar_w", 1.0), ("p_prop_w", "prop_w", 1.0), ("p_out_w", "out_w", 1.0),
-    ("p_curtailed_w", "curtailed_w", 1.0), ("p_loss_w", "loss_w", 1.0), ("p_unserved_w", "unserved_w", 1.0),
-    ("energy_kwh", "energy_wh", 1e-3), ("soc_pct", "soc", 100.0), ("guidance_alpha", "alpha", 1.0),
-    ("guidance_beta", "beta", 1.0), ("segment", "segment", 1.0),
-    ("pack_voltage_v", "pack_voltage_v", 1.0), ("pack_current_a", "pack_current_a", 1.0),
-)  # fmt: skip
-
-
-# extra columns of a 6-DoF flight's trajectory.csv
-FDM_COLUMNS = (
-    ("airspeed_cmd_mps", "airspeed_cmd_mps", 1.0), ("heading_cmd_deg", "heading_cmd_rad", _DEG),
-    ("pitch_cmd_deg", "pitch_cmd_rad", _DEG), ("roll_deg", "roll_rad", _DEG),
-    ("pitch_attitude_deg", "pitch_attitude_rad", _DEG), ("alpha_deg", "angle_of_attack_rad", _DEG),
-    ("tas_mps", "airspeed_mps", 1.0), ("eas_mps", "eas_mps", 1.0), ("throttle", "throttle", 1.0),
-    ("p_motor_w", "motor_w", 1.0), ("p_shaft_w", "shaft_w", 1.0), ("stall_speed_mps", "stall_speed_mps", 1.0),
-    ("stall_protection", "stall_protection", 1.0), ("bank_limited", "bank_limited", 1.0),
-    ("power_limited", "power_limited", 1.0), ("throttle_saturated", "throttle_saturated", 1.0),
-    ("power_available", "power_available", 1.0),
-)  # fmt: skip
-
 
 def trajectory_table(traj, every=1):
-    """(header, (rows, C) array) of trajectory.csv, in the units its header names; every
-    ``every``-th row and the last. A 6-DoF flight adds FDM_COLUMNS."""
-    columns = TRAJECTORY_COLUMNS + (FDM_COLUMNS if "roll_rad" in traj.channels else ())
+    """(header, (rows, C) array) of trajectory.csv, in the units its header names
+    (``trajectory.csv_columns``); every ``every``-th row and the last."""
+    from ..planning.trajectory import csv_columns
+
+    columns = csv_columns(traj.channels)
     rows = np.unique(np.append(np.arange(0, traj.data.shape[0], every), traj.data.shape[0] - 1))
     cols = []
-    for _, channel, scale in columns:
-        if isinstance(channel, tuple):
-            cols.append(np.hypot(getattr(traj, channel[0]), getattr(traj, channel[1]))[rows] * scale)
+    for _, channels, scale in columns:
+        if len(channels) == 2:
+            cols.append(np.hypot(getattr(traj, channels[0]), getattr(traj, channels[1]))[rows] * scale)
         else:
-            cols.append(getattr(traj, channel)[rows] * scale)
+            cols.append(getattr(traj, channels[0])[rows] * scale)
     return [c[0] for c in columns], np.column_stack(cols)
 
 
