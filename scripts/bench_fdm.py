@@ -11,8 +11,14 @@ Prints, in one run, at the scenario's physics rate (30 Hz):
   stream, nobody listening), median of 3 interleaved runs, their ratios (also in process
   CPU time), and, less sensitive to a busy machine, the share of the flight's time spent
   inside the telemetry hook; (e) a 24 h zephyr-class flight with hourly replanning (24 h
-  horizon) against the same flight with its fixed plan, side by side, in wall and CPU time.
+  horizon) against the same flight with its fixed plan, side by side, in wall and CPU time;
+  (f) with --whole: the whole ``python -m aether_fdm.fly --schedule best.json`` command of the
+  seed's optimised plan (24 h, default settings: the replay, figures, CSV, tlog, process
+  start and imports included) against a bare ``fdm.run()`` loop of the same 24 h, median of
+  --whole-runs interleaved runs (issue 17 asks <= 1.5x), wall and CPU time, with a machine
+  probe before and after.
 Usage: python scripts/bench_fdm.py [--hours-per-run H] [--no-24h] [--only-mavlink] [--only-replanning]
+       python scripts/bench_fdm.py --whole [--whole-runs N]
 """
 
 import argparse
@@ -125,13 +131,77 @@ def replanning_cost(runs=2):
           f"{statistics.median(steps):.2f} s")  # fmt: skip
 
 
+def probe():
+    """A fixed numpy workload [s]: this machine's speed when it ran."""
+    import numpy as np
+
+    a = np.random.default_rng(0).random((400, 400))
+    start = time.perf_counter()
+    for _ in range(20):
+        a = np.tanh(a @ a.T / 400.0)
+    return time.perf_counter() - start
+
+
+def whole_command(runs):
+    """(f): the whole 24 h fly command against a bare 24 h JSBSim loop, interleaved."""
+    import json
+    import resource
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    scenario = load_scenario("seed")
+    p0 = probe()
+    with tempfile.TemporaryDirectory() as tmp:
+        best = Path(tmp) / "best.json"
+        plan = optimize_schedule(scenario, seed=0).schedule
+        from aether_fdm.io.files import save_schedule
+
+        save_schedule(best, plan, scenario="seed", seed=0)
+        walls, cpus = {"bare": [], "fly": []}, {"bare": [], "fly": []}
+        for i in range(runs):
+            for name in ("bare", "fly") if i % 2 == 0 else ("fly", "bare"):
+                if name == "bare":
+                    c = time.process_time()
+                    rtf = bare_loop(scenario, 24.0)
+                    walls[name].append(24 * 3600 / rtf)
+                    cpus[name].append(time.process_time() - c)
+                    continue
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                t = time.perf_counter()
+                r = subprocess.run([sys.executable, "-m", "aether_fdm.fly", "--schedule", str(best), "--out",
+                                    str(Path(tmp) / f"fly{i}"), "--quiet"], capture_output=True, text=True)  # fmt: skip
+                walls[name].append(time.perf_counter() - t)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                cpus[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+                if r.returncode not in (0, 3):  # 3: the seed plan does not survive 6-DoF (a verdict, not a failure)
+                    raise SystemExit(f"fly failed ({r.returncode}): {r.stderr.strip()}")
+                json.loads((Path(tmp) / f"fly{i}" / "metrics.json").read_text())
+    w = {k: statistics.median(v) for k, v in walls.items()}
+    c = {k: statistics.median(v) for k, v in cpus.items()}
+    print(f"(f) the whole 24 h fly command of the seed's plan against a bare 24 h loop, median of {runs} interleaved")
+    print(f"    bare fdm.run() loop, 24 h     : {w['bare']:7.1f} s wall, {c['bare']:7.1f} s CPU  "
+          f"({', '.join(f'{x:.1f}' for x in walls['bare'])})")  # fmt: skip
+    print(f"    python -m aether_fdm.fly      : {w['fly']:7.1f} s wall, {c['fly']:7.1f} s CPU  "
+          f"({', '.join(f'{x:.1f}' for x in walls['fly'])})")  # fmt: skip
+    print(f"    fly / bare                    : {w['fly'] / w['bare']:7.2f}x wall, {c['fly'] / c['bare']:.2f}x CPU "
+          "(issue 17 asks <= 1.5x)")  # fmt: skip
+    print(f"    machine probe                 : {p0:.3f} s before, {probe():.3f} s after")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hours-per-run", type=float, default=2.0, help="simulated hours per timed run (default: 2)")
     ap.add_argument("--no-24h", action="store_true", help="skip the whole 24 h flight")
     ap.add_argument("--only-mavlink", action="store_true", help="run (d) only")
     ap.add_argument("--only-replanning", action="store_true", help="run (e) only")
+    ap.add_argument("--whole", action="store_true", help="run (f) only: the whole fly command against the bare loop")
+    ap.add_argument("--whole-runs", type=int, default=3, help="interleaved runs of (f) (default: 3)")
     args = ap.parse_args()
+    if args.whole:
+        whole_command(args.whole_runs)
+        return
     if args.only_replanning:
         replanning_cost()
         return
