@@ -258,15 +258,15 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
     def comparison_figure():
         from .io.figures import plot_comparison
 
-        figs = {"fig5_compare.png": plot_comparison(scenario, report, series)}
+        figs = {"fig5_compare.png": lambda: plot_comparison(scenario, report, series)}
         if len(days) > 1:
             from .io.figures import plot_days
 
-            figs["fig9_days.png"] = plot_days(scenario, days, out_metrics["failure"])
+            figs["fig9_days.png"] = lambda: plot_days(scenario, days, out_metrics["failure"])
         if replanner is not None:
             from .io.figures import plot_replans
 
-            figs["fig7_replans.png"] = plot_replans(scenario, traj, made[0].records)
+            figs["fig7_replans.png"] = lambda: plot_replans(scenario, traj, made[0].records)
         return figs
 
     csv_s = args.csv_interval if args.csv_interval is not None else (LONG_RECORD_S if long_flight else 10.0)

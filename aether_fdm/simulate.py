@@ -131,11 +131,11 @@ def main(argv=None):
         if len(days) > 1:
             from .io.figures import plot_days
 
-            figs["fig9_days.png"] = plot_days(scenario, days, metrics["failure"])
+            figs["fig9_days.png"] = lambda: plot_days(scenario, days, metrics["failure"])
         if replanner is not None:
             from .io.figures import plot_replans
 
-            figs["fig7_replans.png"] = plot_replans(scenario, traj, replanner.records)
+            figs["fig7_replans.png"] = lambda: plot_replans(scenario, traj, replanner.records)
         return figs
 
     out_dir = args.out or default_out(scenario.name, "sim")

@@ -274,3 +274,33 @@ def test_far_limits_are_named_at_the_edge(planned):
     assert dist.get_ylim()[1] < 50.0
     assert any(t.get_text() == "radius 50 km \u2191" for t in dist.texts)
     assert dist.get_ylim()[1] == pytest.approx(1.05 * metrics["max_distance_km"], rel=1e-9)  # 5 % headroom
+
+
+def test_figures_drawn_on_two_cores_are_the_files_drawn_one_by_one(planned, tmp_path, monkeypatch):
+    """save_figures forks a child for every other figure: the same bytes as one process
+    drawing them all; a child that fails leaves its figures to the parent, which draws them."""
+    import os
+
+    scenario, plan, traj, metrics = planned
+    makers = plots.figure_makers(scenario, traj, metrics, plan=plan)
+    monkeypatch.setenv("AETHER_SERIAL_FIGURES", "1")
+    serial = tmp_path / "serial"
+    serial.mkdir()
+    plots.save_figures(makers, lambda name: serial / name)
+    monkeypatch.delenv("AETHER_SERIAL_FIGURES")
+    if not plots._can_fork():
+        pytest.skip("this machine draws figures in one process")
+    parent = os.getpid()
+    wrote = []
+    for case in ("forked", "child fails"):
+        out = tmp_path / case.replace(" ", "-")
+        out.mkdir()
+        figs = dict(makers)
+        if case == "child fails":  # the child's first figure raises there, and only there
+            make = makers[NAMES[0]]
+            figs[NAMES[0]] = lambda: make() if os.getpid() == parent else 1 / 0
+        plots.save_figures(figs, lambda name: out / name, meanwhile=lambda: wrote.append(os.getpid()))
+        assert sorted(p.name for p in out.iterdir()) == NAMES
+        for name in NAMES:
+            assert (out / name).read_bytes() == (serial / name).read_bytes(), (case, name)
+    assert wrote == [parent, parent]  # the other outputs are written by this process, once

@@ -87,18 +87,23 @@ def save_figure(fig, path):
 
 
 def save_figures(figs, path_of, meanwhile=None):
-    """Write the figures {name: fig} to ``path_of(name)``, on two cores where the machine has
-    them: a forked child draws every other figure while this process runs ``meanwhile()``
-    (the command's other outputs) and draws the rest (Agg draws in Python and holds the GIL,
-    so threads would not help). The child exits without running any cleanup of this
-    process; if it fails, this process draws its figures too. Same files as ``save_figure``
-    one by one."""
+    """Write the figures {name: figure, or a function that builds it} to ``path_of(name)``,
+    on two cores where the machine has them: a forked child builds and draws every other
+    figure while this process runs ``meanwhile()`` (the command's other outputs) and builds
+    and draws the rest (Agg draws in Python and holds the GIL, so threads would not help).
+    The child exits without running any cleanup of this process; if it fails, this process
+    draws its figures too. Same files as ``save_figure`` one by one."""
+
+    def save(name):
+        fig = figs[name]
+        save_figure(fig() if callable(fig) else fig, path_of(name))
+
     names = list(figs)
     if len(names) < 2 or not _can_fork():
         if meanwhile is not None:
             meanwhile()
         for name in names:
-            save_figure(figs[name], path_of(name))
+            save(name)
         return
     theirs, ours = names[0::2], names[1::2]
     pid = os.fork()
@@ -106,7 +111,7 @@ def save_figures(figs, path_of, meanwhile=None):
         status = 1
         try:
             for name in theirs:
-                save_figure(figs[name], path_of(name))
+                save(name)
             status = 0
         finally:
             os._exit(status)
@@ -114,12 +119,12 @@ def save_figures(figs, path_of, meanwhile=None):
         if meanwhile is not None:
             meanwhile()
         for name in ours:
-            save_figure(figs[name], path_of(name))
+            save(name)
     finally:
         _, status = os.waitpid(pid, 0)
     if status != 0:
         for name in theirs:
-            save_figure(figs[name], path_of(name))
+            save(name)
 
 
 def _can_fork():
@@ -723,19 +728,26 @@ def plot_distributions(scenario, traj, metrics=None):
 
 
 @_gc_paused
-def figures(scenario, traj, metrics, plan=None, schedule=None):
-    """The figures by file name, to be written with ``save_figure(fig, out / name)``.
+def figure_makers(scenario, traj, metrics, plan=None, schedule=None):
+    """The document's figures by file name, each a function that builds it (``save_figures``
+    builds each where it is drawn).
 
     Figure 1 plots the convergence only when ``plan`` is given; without one it shows
     ``schedule`` and the indicators, and is left out when there is no schedule either.
     """
-    figs = {}
+    makers = {}
     if plan is not None or schedule is not None:
-        figs["fig1_convergence.png"] = plot_convergence(scenario, metrics, plan=plan, schedule=schedule)
-    figs["fig2_energy.png"] = plot_energy(scenario, traj, metrics)
-    figs["fig3_trajectory.png"] = plot_trajectory(scenario, traj, metrics)
-    figs["fig4_distributions.png"] = plot_distributions(scenario, traj, metrics)
-    return figs
+        makers["fig1_convergence.png"] = lambda: plot_convergence(scenario, metrics, plan=plan, schedule=schedule)
+    makers["fig2_energy.png"] = lambda: plot_energy(scenario, traj, metrics)
+    makers["fig3_trajectory.png"] = lambda: plot_trajectory(scenario, traj, metrics)
+    makers["fig4_distributions.png"] = lambda: plot_distributions(scenario, traj, metrics)
+    return makers
+
+
+def figures(scenario, traj, metrics, plan=None, schedule=None):
+    """The document's figures by file name, to be written with ``save_figure(fig, out / name)``
+    (``figure_makers``, built)."""
+    return {name: make() for name, make in figure_makers(scenario, traj, metrics, plan, schedule).items()}
 
 
 # ---------------------------------------------------------------------------- 6-DoF vs kinematic

@@ -557,15 +557,15 @@ def write_outputs(
     output=None,
 ):
     """Write ``files`` {name: text}, trajectory.csv, metrics.json and the figures atomically.
-    ``extra_figures()`` returns more {name: figure} when figures are drawn. ``expected`` is
+    ``extra_figures()`` returns more {name: figure or its maker} when figures are drawn. ``expected`` is
     what the command's first check_output_dir saw in ``out_dir``: --force replaces that run,
     and the write fails if another run wrote there since. ``output``: an OutputDir the
     command opened already (files streamed into it while it ran), committed here."""
     figs = {}
     if figures:
-        from .figures import figures as make_figures  # matplotlib only when figures are drawn
+        from .figures import figure_makers  # matplotlib only when figures are drawn
 
-        figs = make_figures(scenario, traj, metrics, plan=plan, schedule=schedule)
+        figs = figure_makers(scenario, traj, metrics, plan=plan, schedule=schedule)
         if extra_figures is not None:
             figs.update(extra_figures())
     names = list(files) + ["trajectory.csv", "metrics.json"]
