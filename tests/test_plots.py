@@ -298,8 +298,8 @@ def test_figures_drawn_on_two_cores_are_the_files_drawn_one_by_one(planned, tmp_
         figs = dict(makers)
         if case == "child fails":  # the child's first figure raises there, and only there
             make = makers[NAMES[0]]
-            figs[NAMES[0]] = lambda: make() if os.getpid() == parent else 1 / 0
-        plots.save_figures(figs, lambda name: out / name, meanwhile=lambda: wrote.append(os.getpid()))
+            figs[NAMES[0]] = lambda make=make: make() if os.getpid() == parent else 1 / 0
+        plots.save_figures(figs, lambda name, out=out: out / name, meanwhile=lambda: wrote.append(os.getpid()))
         assert sorted(p.name for p in out.iterdir()) == NAMES
         for name in NAMES:
             assert (out / name).read_bytes() == (serial / name).read_bytes(), (case, name)
