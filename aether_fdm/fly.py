@@ -2,6 +2,7 @@
 
 import signal
 import sys
+from typing import NamedTuple
 
 from .evaluation.endurance import day_rows, days_csv_text, endurance_metrics
 from .evaluation.metrics import compute_metrics
@@ -166,8 +167,9 @@ def main(argv=None):
         raise
     try:
         plans = made if replanner else None
-        return _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanner, plans, telemetry,
-                              vehicle, closed_loop, hours, has_error, expected, staging)  # fmt: skip
+        setup = Setup(scenario, schedule, truth, planned, kinematic, replanner, plans, telemetry, closed_loop, hours,
+                      has_error, expected, staging)  # fmt: skip
+        return _fly_and_write(args, setup)
     except BaseException:
         staging.discard()
         raise
@@ -177,10 +179,30 @@ def main(argv=None):
             vehicle.close()
 
 
-def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanner, made, telemetry, vehicle,
-                   closed_loop, hours, has_error, expected, staging):  # fmt: skip
-    """The flight, its comparison and its outputs, into the ``staging`` folder the tlog streams to."""
+class Setup(NamedTuple):
+    """What ``main`` prepared for the flight."""
+
+    scenario: object
+    schedule: object  # the schedule repeated over the flight
+    truth: object  # the wind field flown in
+    planned: object  # the kinematic replay on the forecast (the mission the vehicle serves)
+    kinematic: object  # the kinematic replay in the truth (None when each model replans)
+    replanner: object  # None, or a function that makes a Replanner (the 6-DoF flight's first)
+    made: list  # the Replanners made (None without replanning)
+    telemetry: object  # the FlightTelemetry hook (tlog, live links)
+    closed_loop: bool
+    hours: float
+    has_error: bool  # the truth differs from the forecast
+    expected: object  # what check_output_dir saw in the output folder
+    staging: object  # the OutputDir the tlog streams into
+
+
+def _fly_and_write(args, setup):
+    """The flight, its comparison and its outputs, into the staging folder the tlog streams to."""
     from .sixdof.validation import validate_schedule
+
+    (scenario, schedule, truth, planned, kinematic, replanner, made, telemetry, closed_loop, hours, has_error,
+     expected, staging) = setup  # fmt: skip
 
     bar = None
     if not args.quiet:
@@ -293,22 +315,7 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         output=staging,
     )
     if not args.quiet:
-        loop = "closed loop (guidance on)" if traj.closed_loop else "open loop"
-        print(
-            f"Aether 6-DoF flight: {flown_label(args)} on {scenario.name}, {flight.flown_h:.2f} of {hours:g} h, "
-            f"{loop}, {flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, "
-            f"{flight.real_time_factor:.0f}x real time"
-        )
-        print(summary_table(scenario, metrics))
-        print(endurance_line(out_metrics, days))
-        print(rule_line(out_metrics["rule"]))
-        if has_error:
-            print(expected_line(out_metrics["expected"], args.truth_seed))
-        print("\n".join(sixdof_lines(extra, report)))
-        if replanner is not None:
-            print(replanning_line(out_metrics["replanning"], total=True))
-        print(mavlink_summary(out_metrics["mavlink"]))
-        print("\n".join("  " + line for line in verdict_table(report["verdict"])))
+        print("\n".join(summary_lines(args, setup, v, out_metrics, days)))
         print(f"wrote {out}/")
     if flight.interrupted:
         print(
@@ -317,6 +324,29 @@ def _fly_and_write(args, scenario, schedule, truth, planned, kinematic, replanne
         )
         return 128 + (signal.SIGINT if flight.interrupted == "SIGINT" else signal.SIGTERM)
     return EXIT_LOST if flight.lost else 0
+
+
+def summary_lines(args, setup, v, out_metrics, days):
+    """What fly prints of the flight (``v``: its validation.Validation), its metrics.json
+    (``out_metrics``) and its day rows: the indicators and every line of io/report."""
+    flight, extra, report = v.flight, v.fdm_metrics, v.report
+    loop = "closed loop (guidance on)" if flight.trajectory.closed_loop else "open loop"
+    lines = [
+        f"Aether 6-DoF flight: {flown_label(args)} on {setup.scenario.name}, {flight.flown_h:.2f} of "
+        f"{setup.hours:g} h, {loop}, {flight.rate_hz:g} Hz physics: {flight.wall_s:.1f} s wall, "
+        f"{flight.real_time_factor:.0f}x real time",
+        summary_table(setup.scenario, v.metrics),
+        endurance_line(out_metrics, days),
+        rule_line(out_metrics["rule"]),
+    ]
+    if setup.has_error:
+        lines.append(expected_line(out_metrics["expected"], args.truth_seed))
+    lines += sixdof_lines(extra, report)
+    if setup.replanner is not None:
+        lines.append(replanning_line(out_metrics["replanning"], total=True))
+    lines.append(mavlink_summary(out_metrics["mavlink"]))
+    lines += ["  " + line for line in verdict_table(report["verdict"])]
+    return lines
 
 
 EXPECTATION_KEYS = ("time_in_station_pct", "avg_distance_km", "max_distance_km", "min_soc_pct", "final_soc_pct")
