@@ -28,7 +28,8 @@ from .io.cli import (
     schedule_document,
     schedule_inputs,
 )
-from .io.files import json_text, write_outputs
+from .io.files import json_text
+from .io.outputs import write_outputs
 from .io.report import (
     endurance_line,
     expected_line,

@@ -20,7 +20,8 @@ from .io.cli import (
     run,
 )
 from .io.figures import truth_figures
-from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic, write_outputs
+from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
+from .io.outputs import write_outputs
 from .io.report import evaluation_lines, rule_line, summary_table
 from .io.scenario import load_scenario
 from .planning.kinematics import simulate_schedule

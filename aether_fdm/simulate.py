@@ -23,7 +23,7 @@ from .io.cli import (
     schedule_inputs,
 )
 from .io.figures import truth_figures
-from .io.files import write_outputs
+from .io.outputs import write_outputs
 from .io.report import (
     endurance_line,
     evaluation_lines,

@@ -117,3 +117,27 @@ def compute_metrics(scenario, traj):
         "time_step_s": float(traj.dt_s),
     }
     return metrics
+
+
+def replanning_report(records, every_h, horizon_h, members, risk, replanner=None):
+    """metrics.json's "replanning" object: the plans (``PlanRecord``, the first made before
+    take-off) of a flight replanned every ``every_h`` over ``horizon_h`` against ``members``
+    with ``risk``; with the ``replanner``, when it replanned and how many replanning times
+    kept the plan."""
+    from .truths import distribution
+
+    kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
+    records = list(records)[1:]
+    walls = [r.wall_s for r in records]
+    return {
+        "every_h": every_h,
+        "horizon_h": horizon_h,
+        "members": members,
+        "risk": risk,
+        "plans": len(records),
+        "failed": sum(not r.success for r in records),
+        "wall_s_total": float(sum(walls)),
+        "wall_s_median": distribution(walls, "high")["median"] if walls else 0.0,
+        "wall_s_max": float(max(walls)) if walls else 0.0,
+        **kept,
+    }

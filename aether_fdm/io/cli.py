@@ -442,7 +442,7 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
 
 def replanning_report(records, args, replanner=None):
     """metrics.json's "replanning" object of the command's --replan-every / --horizon /
-    --members / --risk (``control.replanning_report``)."""
-    from ..planning.control import replanning_report as report
+    --members / --risk (``metrics.replanning_report``)."""
+    from ..evaluation.metrics import replanning_report as report
 
     return report(records, args.replan_every, args.horizon, args.members, args.risk, replanner)

@@ -134,7 +134,7 @@ def verdict_table(result):
 
 
 def replanning_line(rep, total=False):
-    """The line of metrics.json's "replanning" object (``control.replanning_report``); with
+    """The line of metrics.json's "replanning" object (``metrics.replanning_report``); with
     ``total`` also the time all steps took."""
     return (
         f"  Replanning             {rep['plans']} plans every {rep['every_h']:g} h over {rep['horizon_h']:g} h "

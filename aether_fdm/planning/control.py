@@ -481,27 +481,3 @@ def default_when(hours):
     """When a flight of ``hours`` replans: "always" (every replanning time), "changed" (only
     when its plan no longer holds) for flights over LONG_FLIGHT_H."""
     return "changed" if (hours or 0.0) > LONG_FLIGHT_H else "always"
-
-
-def replanning_report(records, every_h, horizon_h, members, risk, replanner=None):
-    """metrics.json's "replanning" object: the plans (``PlanRecord``, the first made before
-    take-off) of a flight replanned every ``every_h`` over ``horizon_h`` against ``members``
-    with ``risk``; with the ``replanner``, when it replanned and how many replanning times
-    kept the plan."""
-    from ..evaluation.truths import distribution
-
-    kept = {} if replanner is None else {"when": replanner.when, "kept": replanner.kept}
-    records = list(records)[1:]
-    walls = [r.wall_s for r in records]
-    return {
-        "every_h": every_h,
-        "horizon_h": horizon_h,
-        "members": members,
-        "risk": risk,
-        "plans": len(records),
-        "failed": sum(not r.success for r in records),
-        "wall_s_total": float(sum(walls)),
-        "wall_s_median": distribution(walls, "high")["median"] if walls else 0.0,
-        "wall_s_max": float(max(walls)) if walls else 0.0,
-        **kept,
-    }
