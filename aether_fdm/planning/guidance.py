@@ -300,6 +300,17 @@ def vertical_speed(params, target_m, altitude_m, airspeed_mps, glide_sin, interv
 
 
 @njit(cache=True)
+def held_target(target_m, altitude_m, full, surplus_w):
+    """A plan's altitude target, held off while it lies below the aircraft and the battery is
+    full with power to spare (``surplus_w`` > 0, curtailed): descending then would turn the
+    height stored as energy into power that is curtailed. The height is kept (the target is
+    the altitude) until the battery can take the glide's saving."""
+    if target_m < altitude_m and full and surplus_w > 0.0:
+        return altitude_m
+    return target_m
+
+
+@njit(cache=True)
 def gravity_climb(params, altitude_m, soc, full, surplus_w, climb_efficiency, mass_kg, holding):
     """The operator's rule for height as an energy store (BYU's steady_state.py, climb and
     glide): (target altitude [m], vertical-speed cap [m/s], holding).

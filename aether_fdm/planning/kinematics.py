@@ -46,6 +46,7 @@ from .guidance import (
     N_COMMAND,
     gravity_climb,
     guidance,
+    held_target,
     pattern_command,
     small_cos_sin,
     stall_floor_at_density,
@@ -79,6 +80,8 @@ def pattern_step(guide, airframe, row, x, y, z, w_n, w_e, rho, sun_n, sun_e, sun
     floor = stall_floor_at_density(guide, rho)
     h_n, h_e, v, turn_rate = pattern_command(guide, row, x, y, floor, w_n, w_e, sun_n, sun_e, sub_s)
     target, level_prop_w = row[K_ALTITUDE], math.inf
+    if not math.isnan(target):
+        target = held_target(target, z, full, surplus_w)
     if math.isnan(target) or target < z - 1e-6:  # the gravity rule, or a descent: the level flight's drag and power
         tan0 = v * turn_rate / G_MPS2
         _, _, drag_level, level_prop_w, _ = flight_power_turn(airframe, rho, v, 1.0, 0.0, math.sqrt(1.0 + tan0 * tan0))

@@ -120,7 +120,9 @@ class _PatternAltitude:
         glide = -drag / (a.mass_kg * G0_MPS2)
         target = row[gd.K_ALTITUDE]
         cap = math.inf
-        if math.isnan(target):
+        if not math.isnan(target):
+            target = gd.held_target(target, z, full, self.surplus_w)
+        else:
             eta = propulsive_efficiency(a, rho, v, drag * v)
             target, cap, self.holding = gd.gravity_climb(g, z, soc, full, self.surplus_w, eta, a.mass_kg, self.holding)
         v_z = min(gd.vertical_speed(g, target, z, v, glide, self.tick_s), cap)
