@@ -272,7 +272,7 @@ def _fly_and_write(args, setup):
         "run": {"wall_s": flight.wall_s, "real_time_factor": flight.real_time_factor},
         "interrupted": bool(flight.interrupted),
         "interrupted_by": flight.interrupted or None,
-        "mavlink": telemetry.report(),
+        "mavlink": _in_run_folder(telemetry.report()),
         **({"replanning": replanning_report(made[0].records, args, made[0])} if replanner else {}),
         "expected": expectation(compute_metrics(scenario, planned_over(flight)), v.kinematic_metrics, metrics),
         "rule": rule_report(scenario, metrics, wind=truth, hours=flight.flown_h, endurance=args.days is not None),
@@ -325,6 +325,14 @@ def _fly_and_write(args, setup):
         )
         return 128 + (signal.SIGINT if flight.interrupted == "SIGINT" else signal.SIGTERM)
     return EXIT_LOST if flight.lost else 0
+
+
+def _in_run_folder(report):
+    """The MAVLink report with the tlog named as it is in the run folder (it was streamed into
+    the run's staging folder, whose name metrics.json must not keep)."""
+    if "path" in report["tlog"]:
+        report["tlog"]["path"] = "flight.tlog"
+    return report
 
 
 def summary_lines(args, setup, v, out_metrics, days):

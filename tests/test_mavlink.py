@@ -693,6 +693,7 @@ def test_fly_serves_a_ground_station_that_connects_mid_flight(tmp_path):
     assert metrics["run"]["real_time_factor"] <= 300 * (1 + 1e-6)
     tlog = read_tlog(out / "flight.tlog")
     assert len(tlog.records) == report["tlog"]["packets"] and not tlog.truncated
+    assert report["tlog"]["path"] == "flight.tlog"  # its name in the run folder, not the staging folder's
     assert "MAVLink" in stdout and "inbound" in stdout
 
 
