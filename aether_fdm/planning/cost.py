@@ -29,25 +29,32 @@ from ..physics.atmosphere import G0_MPS2
 from . import trajectory as tr
 
 
+def _safety_terms(s, weights, min_soc):
+    """(battery, altitude, stall) penalties of summaries ``s``, the same for both plan kinds:
+    SoC below the floor, time and depth outside the band, flight above CL_max (when
+    penalised)."""
+    soc_short_pp = np.maximum(0.0, 100.0 * (min_soc - s[..., tr.S_SOC_MIN]))
+    battery = weights.lambda_soc * soc_short_pp**2
+    violation_km_h = s[..., tr.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
+    outside_min = s[..., tr.S_ALTITUDE_VIOLATION_TIME] / 60.0
+    altitude = weights.lambda_alt * violation_km_h**2 + weights.lambda_count * outside_min
+    stall = np.zeros_like(battery)
+    if weights.stall_penalty:
+        stall = weights.lambda_stall * (s[..., tr.S_STALL_INTEGRAL] / 3600.0) ** 2
+    return battery, altitude, stall
+
+
 def cost_terms(summary, weights, min_soc, radius_m, initial_soc=None):
     """Cost terms for one summary (S,) or a swarm of summaries (P, S); see the module doc.
     ``initial_soc`` [fraction] is needed when ``weights.periodic``."""
     s = np.asarray(summary, dtype=float)
     duration_s = s[..., tr.S_DURATION]
     tracking = s[..., tr.S_DISTANCE_INTEGRAL] / 1000.0 / 3600.0
-    soc_short_pp = np.maximum(0.0, 100.0 * (min_soc - s[..., tr.S_SOC_MIN]))
-    battery = weights.lambda_soc * soc_short_pp**2
+    battery, altitude, stall = _safety_terms(s, weights, min_soc)
     over_max_km = np.maximum(0.0, (s[..., tr.S_DISTANCE_MAX] - radius_m) / 1000.0)
     avg_m = s[..., tr.S_DISTANCE_INTEGRAL] / duration_s
     over_avg_km = np.maximum(0.0, (avg_m - weights.avg_limit_m) / 1000.0)
     distance = weights.lambda_dist * over_max_km**2 + weights.lambda_avg * over_avg_km**2
-    violation_km_h = s[..., tr.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
-    altitude = (
-        weights.lambda_alt * violation_km_h**2 + weights.lambda_count * s[..., tr.S_ALTITUDE_VIOLATION_TIME] / 60.0
-    )
-    stall = np.zeros_like(tracking)
-    if weights.stall_penalty:
-        stall = weights.lambda_stall * (s[..., tr.S_STALL_INTEGRAL] / 3600.0) ** 2
     periodic = np.zeros_like(tracking)
     if weights.periodic:
         soc_lost_pp = np.maximum(0.0, 100.0 * (initial_soc - s[..., tr.S_SOC_FINAL]))
@@ -79,15 +86,9 @@ def energy_cost_terms(summary, scenario, start_total_pp, target_total_pp=None, w
     w, b, st = scenario.cost, scenario.battery, scenario.station
     end_pp = total_energy_pp(s, b.capacity_wh, scenario.airframe.mass_kg, st.altitude_min_m)
     energy = (100.0 - end_pp) + (100.0 - 100.0 * s[..., tr.S_SOC_MIN])
-    soc_short_pp = np.maximum(0.0, 100.0 * (b.min_soc - s[..., tr.S_SOC_MIN]))
-    battery = w.lambda_soc * soc_short_pp**2
+    battery, altitude, stall = _safety_terms(s, w, b.min_soc)
     over_max_km = np.maximum(0.0, (s[..., tr.S_DISTANCE_MAX] - st.radius_m) / 1000.0)
     distance = w.lambda_dist * over_max_km**2
-    violation_km_h = s[..., tr.S_ALTITUDE_VIOLATION_INTEGRAL] / 1000.0 / 3600.0
-    altitude = w.lambda_alt * violation_km_h**2 + w.lambda_count * s[..., tr.S_ALTITUDE_VIOLATION_TIME] / 60.0
-    stall = np.zeros_like(energy)
-    if w.stall_penalty:
-        stall = w.lambda_stall * (s[..., tr.S_STALL_INTEGRAL] / 3600.0) ** 2
     periodic = np.zeros_like(energy)
     if target_total_pp is not None:
         periodic = weight * np.maximum(0.0, target_total_pp - end_pp) ** 2
