@@ -19,8 +19,8 @@ from aether_fdm.evaluation.truths import distribution, evaluate_on_truths
 from aether_fdm.planning.planner import optimize_schedule, parse_risk, risk_measure
 from aether_fdm.winds import GridAxes, GridWind, LinearShearWind, WindSet, build_weather, vae
 from aether_fdm.winds import generative as gen
-from aether_fdm.winds.fields import wind_velocity
-from aether_fdm.winds.forecast_error import DEFAULT_LEAD_TIME, error_values
+from aether_fdm.winds.fields import GRID, wind_velocity
+from aether_fdm.winds.forecast_error import DEFAULT_LEAD_TIME, error_values, unit_draw, unit_values
 from aether_fdm.winds.profile import read_profile
 from aether_fdm.winds.weather import MEMBER, TRUTH
 
@@ -107,6 +107,31 @@ def test_error_std_at_issue_time_and_at_12_h_lead_matches_the_model():
     # zero mean, components of equal variance, and correlated over an hour but not over days
     assert abs(draws.mean()) < 0.1
     assert draws[:, 1, 0].std() == pytest.approx(draws[:, 1, 1].std(), rel=0.15)
+
+
+def test_the_separable_interpolation_equals_the_lattice_looked_up_node_by_node():
+    # unit_values interpolates axis by axis; the same draw looked up at every node with the
+    # wind grid's own multilinear lookup, rescaled by the variance lost at each node, must agree
+    axes = GridAxes.spanning((3.5, 30.5, 1), (17000, 23000, 250), (-400e3, 400e3, 50e3), (-400e3, 400e3, 50e3))
+    draw = unit_draw(axes, DEFAULT_LEAD_TIME, np.random.default_rng(7))
+    lattice = [(c[0], c[1] - c[0], len(c)) for c in draw.coarse]
+    packed = GridAxes(*lattice).packed()
+    times = slice(5, 17)  # a slice of the grid gets the whole grid's values there
+    got = unit_values(draw, times)
+    nodes = (draw.nodes[0][times], *draw.nodes[1:])
+    for _ in range(200):
+        k = [np.random.default_rng(_).integers(len(n)) for n in nodes]
+        t, z, x, y = (n[i] for n, i in zip(nodes, k))
+        north, east = wind_velocity(GRID, np.zeros(1), packed, draw.field, x, y, z, t)
+        var = 1.0
+        for value, (c0, dc, n), scale in zip((t, z, x, y), lattice, draw.scales):
+            f = min(max((value - c0) / dc, 0.0), n - 1)
+            f -= min(math.floor(f), n - 2)
+            rho = math.exp(-0.5 * (dc / scale) ** 2)
+            var *= (1 - f) ** 2 + f**2 + 2 * f * (1 - f) * rho
+        np.testing.assert_allclose(got[tuple(k)], np.array([north, east]) / math.sqrt(var), rtol=1e-12, atol=1e-12)
+    scaled = unit_values(draw, times, np.arange(12.0))  # a factor per time node
+    np.testing.assert_allclose(scaled, got * np.arange(12.0)[:, None, None, None, None], rtol=1e-12, atol=1e-15)
 
 
 def test_error_is_smooth_in_time_and_space():

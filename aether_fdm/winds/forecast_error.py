@@ -27,9 +27,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .fields import GRID, GridAxes, _velocity_array
-
-NO_PARAMS = np.zeros(1)
 
 NONE, LEAD_TIME = "none", "lead-time"
 ERROR_MODELS = (NONE, LEAD_TIME)
@@ -121,26 +118,40 @@ def unit_draw(grid_axes, model, rng):
     return UnitDraw(nodes, tuple(coarse), scales, field.astype(np.float32))
 
 
-def unit_values(draw, times=slice(None)):
+def axis_weights(nodes, coarse, scale):
+    """Linear interpolation from the lattice ``coarse`` onto ``nodes`` along one axis (held
+    at the ends, as ``fields.grid_velocity``): (lower lattice index, its weight, the next
+    one's weight) per node, both weights divided by the standard deviation that
+    interpolation between correlated lattice nodes leaves there, so u has unit variance at
+    every node."""
+    n, c = np.asarray(nodes, dtype=float), np.asarray(coarse, dtype=float)
+    step = c[1] - c[0]
+    u = (n - c[0]) / step
+    low = np.clip(np.floor(u), 0, len(c) - 2).astype(int)
+    frac = np.clip(u - low, 0.0, 1.0)
+    rho = math.exp(-0.5 * (step / scale) ** 2)
+    std = np.sqrt((1.0 - frac) ** 2 + frac**2 + 2.0 * frac * (1.0 - frac) * rho)
+    return low, (1.0 - frac) / std, frac / std
+
+
+def unit_values(draw, times=slice(None), time_scale=None):
     """u of ``draw`` at the grid's nodes of the time nodes ``times`` (a slice): (nt', nz, nx,
-    ny, 2) float64. Interpolated multilinearly from the lattice and rescaled by the variance
-    that interpolation between correlated nodes loses, node by node, so any slice of the
-    grid gets exactly the values the whole grid has there."""
+    ny, 2) float64, times ``time_scale`` (nt',) per time node when given. Multilinear from the
+    lattice and rescaled by the variance that interpolation between correlated nodes loses,
+    node by node, so any slice of the grid gets exactly the values the whole grid has there.
+    Both are separable: u is the lattice's draw interpolated along one axis at a time
+    (``axis_weights``), each node a blend of two, elementwise (no lookup per node, no
+    matrix product: BLAS's threads would fight a busy machine's other work)."""
     nodes = (draw.nodes[0][times], *draw.nodes[1:])
-    coarse, scales = draw.coarse, draw.scales
-    lattice = GridAxes(*((c[0], c[1] - c[0], len(c)) for c in coarse))
-    t, z, x, y = (a.ravel() for a in np.meshgrid(*nodes, indexing="ij"))
-    north, east = _velocity_array(GRID, NO_PARAMS, lattice.packed(), draw.field, x, y, z, t)
-    u = np.stack([north, east], axis=-1).reshape(*(len(n) for n in nodes), 2)
-    # restore the variance that interpolation between correlated nodes loses, axis by axis
-    for axis, (n, c, s) in enumerate(zip(nodes, coarse, scales)):
-        f = np.clip((n - c[0]) / (c[1] - c[0]), 0.0, len(c) - 1)
-        f -= np.minimum(np.floor(f), len(c) - 2)
-        rho = math.exp(-0.5 * ((c[1] - c[0]) / s) ** 2)
-        var = (1 - f) ** 2 + f**2 + 2 * f * (1 - f) * rho
-        shape = [1] * 5
-        shape[axis] = len(n)
-        u /= np.sqrt(var).reshape(shape)
+    u = draw.field.astype(np.float64)
+    for axis in (3, 2, 1, 0):  # the largest, time, last
+        low, w_low, w_high = axis_weights(nodes[axis], draw.coarse[axis], draw.scales[axis])
+        if axis == 0 and time_scale is not None:
+            scale = np.asarray(time_scale, dtype=float)
+            w_low, w_high = w_low * scale, w_high * scale
+        shape = [1] * u.ndim
+        shape[axis] = len(low)
+        u = np.take(u, low, axis) * w_low.reshape(shape) + np.take(u, low + 1, axis) * w_high.reshape(shape)
     return u
 
 
@@ -165,4 +176,4 @@ def error_blocks(grid_axes, model, issued_h, rng, block_nodes):
     for a in range(0, n, block_nodes):
         times = slice(a, min(n, a + block_nodes))
         lead_s = (draw.nodes[0][times] - issued_h) * 3600.0
-        yield times, unit_values(draw, times) * model.sigma_mps(lead_s)[:, None, None, None, None]
+        yield times, unit_values(draw, times, model.sigma_mps(lead_s))
