@@ -33,6 +33,7 @@ FAST = """
 optimizer.particles = 6
 optimizer.iterations = 3
 optimizer.refine_rounds = 2
+optimizer.replan_particles = 6
 optimizer.replan_iterations = 2
 optimizer.replan_refine_rounds = 1
 """

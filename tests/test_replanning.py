@@ -77,8 +77,8 @@ def quick(scenario):
     """A cheap planner budget for the tests (the search, not its result, is not what they check)."""
     from dataclasses import replace
 
-    opt = scenario.optimizer._replace(n_particles=8, n_iterations=4, refine_rounds=2, replan_iterations=3,
-                                      replan_refine_rounds=2)  # fmt: skip
+    opt = scenario.optimizer._replace(n_particles=8, n_iterations=4, refine_rounds=2, replan_particles=8,
+                                      replan_iterations=3, replan_refine_rounds=2)  # fmt: skip
     return replace(scenario, optimizer=opt)
 
 

@@ -105,6 +105,7 @@ OPTIONAL = {
     "station.orbit_radius",
     "optimizer.plan",
     "solar.tilting",
+    "optimizer.replan_particles",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
     *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
@@ -211,7 +212,8 @@ SCHEMA = {
         "inertia": (NUMBER, None, 0, 2), "cognitive": (NUMBER, None, 0, 10), "social": (NUMBER, None, 0, 10),
         "velocity_clamp": ("fraction", "1", 0.001, 1), "guided_fraction": ("fraction", "1", 0, 1),
         "guided_spread": ("fraction", "1", 0, 1), "refine_rounds": (INTEGER, None, 0, 100_000),
-        "replan_iterations": (INTEGER, None, 0, 100_000), "replan_refine_rounds": (INTEGER, None, 0, 100_000),
+        "replan_particles": (INTEGER, None, 2, 100_000), "replan_iterations": (INTEGER, None, 0, 100_000),
+        "replan_refine_rounds": (INTEGER, None, 0, 100_000),
         "plan": (TEXT, None),
     },
 }  # fmt: skip
@@ -240,9 +242,10 @@ class OptimizerSettings(NamedTuple):
     guided_fraction: float  # fraction of particles started near the upwind schedule
     guided_spread: float  # their standard deviation, fraction of each range
     refine_rounds: int
-    replan_iterations: int = 30  # PSO iterations of a replanning step (warm started)
-    replan_refine_rounds: int = 3  # its compass-search rounds
+    replan_iterations: int = 10  # PSO iterations of a replanning step (warm started)
+    replan_refine_rounds: int = 0  # its compass-search rounds
     plan: str = "document"  # "document": the document's heading schedule; "energy": patterns, height, energy
+    replan_particles: int = 16  # the swarm of a replanning step
 
 
 class Station(NamedTuple):
@@ -519,6 +522,7 @@ class Scenario:
             ("optimizer.velocity_clamp", 0 < o.velocity_clamp <= 1, "must be in (0, 100] %"),
             ("optimizer.guided_fraction", 0 <= o.guided_fraction <= 1, "must be in [0, 100] %"),
             ("optimizer.refine_rounds", 0 <= o.refine_rounds <= 100000, "must be in [0, 100000]"),
+            ("optimizer.replan_particles", 2 <= o.replan_particles <= 100000, "must be in [2, 100000]"),
             ("optimizer.replan_iterations", 0 <= o.replan_iterations <= 100000, "must be in [0, 100000]"),
             ("optimizer.replan_refine_rounds", 0 <= o.replan_refine_rounds <= 100000, "must be in [0, 100000]"),
         ]
@@ -1019,9 +1023,10 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("optimizer.guided_fraction"),
             v("optimizer.guided_spread"),
             v("optimizer.refine_rounds"),
-            v("optimizer.replan_iterations", 30),
-            v("optimizer.replan_refine_rounds", 3),
+            v("optimizer.replan_iterations", 10),
+            v("optimizer.replan_refine_rounds", 0),
             v("optimizer.plan", "document"),
+            v("optimizer.replan_particles", 16),
         ),
         fdm=FdmSettings(
             v("fdm.aircraft"),

@@ -205,6 +205,7 @@ class Replanner:
         self.flight_end_h = self.flight_start_h + (scenario.mission.duration_h if hours is None else float(hours))
         opt = scenario.optimizer
         self.iterations, self.refine_rounds = opt.replan_iterations, opt.replan_refine_rounds
+        self.particles = opt.replan_particles  # warm started, a step needs less search than the plan before take-off
         # the plan made before take-off (a day's, flown day after day on a longer mission): the
         # reference whose SoC the terminal cost asks for
         schedule = repeated(schedule, self.flight_end_h - schedule.start_h(self.flight_start_h))
@@ -348,6 +349,7 @@ class Replanner:
                 horizon_h=horizon_h,
                 warm_start=self._warm_start(plan_start_h, n_seg, seg_h),
                 terminal=terminal,
+                particles=self.particles,
                 iterations=self.iterations,
                 refine_rounds=self.refine_rounds,
                 central=central,

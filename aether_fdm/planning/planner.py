@@ -284,11 +284,13 @@ class PlanResult:
     risk: str = "mean"  # the risk measure over them
 
 
-def initial_swarm(scenario, n_segments, rng, upwind=None, warm_start=None):
+def initial_swarm(scenario, n_segments, rng, upwind=None, warm_start=None, n_particles=None):
     """Starting positions of the guided particles (the rest are drawn uniformly by the PSO):
     around the upwind schedule (``upwind``, default the mission's), one exactly on it; with a
-    ``warm_start`` (K, 3) plan, that plan exactly and half the guided particles around it."""
+    ``warm_start`` (K, 3) plan, that plan exactly and half the guided particles around it.
+    ``n_particles``: the swarm's size (default the scenario's)."""
     s = scenario.optimizer
+    s = s if n_particles is None else s._replace(n_particles=int(n_particles))
     lower, upper, _ = search_box(scenario, n_segments)
     n_guided = int(round(s.guided_fraction * s.n_particles))
     if n_guided == 0 and warm_start is None:
@@ -305,11 +307,13 @@ def initial_swarm(scenario, n_segments, rng, upwind=None, warm_start=None):
     return np.concatenate([around, guided[: max(1, len(guided) - n_warm)]])
 
 
-def energy_swarm(scenario, n_segments, rng, start=None, warm_start=None):
+def energy_swarm(scenario, n_segments, rng, start=None, warm_start=None, n_particles=None):
     """Starting positions of an energy plan's guided particles: the operator's rules (orbit,
     gravity) exactly and ``guided_fraction`` of the swarm around them (and around a
-    ``warm_start`` decision vector or rows when given, which also starts exactly)."""
+    ``warm_start`` decision vector or rows when given, which also starts exactly).
+    ``n_particles``: the swarm's size (default the scenario's)."""
     s = scenario.optimizer
+    s = s if n_particles is None else s._replace(n_particles=int(n_particles))
     lower, upper, _ = energy_box(scenario, n_segments)
     bases = list(rule_vectors(scenario, n_segments, start))
     if warm_start is not None:
@@ -338,6 +342,7 @@ def optimize_schedule(
     refine_rounds=None,
     central=None,
     offset_h=0.0,
+    particles=None,
 ):
     """Optimise a schedule for ``scenario``; ``seed`` makes the run reproducible bit for bit.
 
@@ -347,14 +352,15 @@ def optimize_schedule(
     start), over ``horizon_h`` (default the mission's; segments keep their length), warm
     started from ``warm_start`` (K, 3), with a ``Terminal`` cost, seeded upwind in ``central``
     (default: ``wind``, or the scenario's forecast for a set), the plan's segment 0 having
-    started ``offset_h`` before ``start`` (segments aligned with the mission's); ``iterations`` and
-    ``refine_rounds`` override the scenario's search budget. ``callback(iteration,
+    started ``offset_h`` before ``start`` (segments aligned with the mission's); ``particles``,
+    ``iterations`` and ``refine_rounds`` override the scenario's search budget. ``callback(iteration,
     best_cost)`` is called after each PSO iteration and refinement round (iterations
     counted on from the PSO's).
     """
     t_wall = time.perf_counter()
     rng = np.random.default_rng(seed)
     s = scenario.optimizer
+    s = s if particles is None else s._replace(n_particles=int(particles))
     n_it = s.n_iterations if iterations is None else int(iterations)
     n_refine = s.refine_rounds if refine_rounds is None else int(refine_rounds)
     risk = parse_risk(risk)
@@ -372,13 +378,13 @@ def optimize_schedule(
     if central is None:
         central = scenario.weather.forecast if isinstance(wind, WindSet) else wind
     if energy:
-        init = energy_swarm(scenario, n_seg, rng, start, warm_start)
+        init = energy_swarm(scenario, n_seg, rng, start, warm_start, s.n_particles)
     else:
         upwind = None
         if start is not None or horizon_h is not None:
             plan_start = None if start is None else start._replace(time_h=start.time_h - offset_h)
             upwind = upwind_schedule(scenario, n_seg, start=plan_start, wind=central, segment_h=seg_h)
-        init = initial_swarm(scenario, n_seg, rng, upwind=upwind, warm_start=warm_start)
+        init = initial_swarm(scenario, n_seg, rng, upwind=upwind, warm_start=warm_start, n_particles=s.n_particles)
     pso = minimize(
         cost,
         lower,

@@ -22,10 +22,12 @@ interpolation between correlated nodes loses (at most 6 %, mid-cell), so the var
 exact at every node of the grid.
 """
 
+import functools
 import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 
 NONE, LEAD_TIME = "none", "lead-time"
@@ -77,12 +79,17 @@ class LeadTimeError(NamedTuple):
 DEFAULT_LEAD_TIME = LeadTimeError(1.0, 3.5, 12 * 3600.0, 6.0, 6 * 3600.0, 1000.0, 300e3)
 
 
-def _sqrt_correlation(nodes, scale):
-    """Symmetric square root of the squared-exponential correlation matrix of ``nodes``."""
-    d = nodes[:, None] - nodes[None, :]
+@functools.lru_cache(maxsize=64)
+def _sqrt_correlation(n, spacing, scale):
+    """Symmetric square root of the squared-exponential correlation matrix of ``n`` evenly
+    spaced nodes (it depends on their spacing only: a replanning hour's lattice is the last
+    one's, moved on, so it is computed once)."""
+    d = (np.arange(n)[:, None] - np.arange(n)[None, :]) * spacing
     c = np.exp(-0.5 * (d / scale) ** 2)
     w, v = np.linalg.eigh(c)
-    return (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
+    out = (v * np.sqrt(np.clip(w, 0.0, None))) @ v.T
+    out.flags.writeable = False
+    return out
 
 
 def _lattice(nodes, scale):
@@ -114,7 +121,8 @@ def unit_draw(grid_axes, model, rng):
     coarse = [_lattice(n, s) for n, s in zip(nodes, scales)]
     field = rng.standard_normal((*(len(c) for c in coarse), 2)) * math.sqrt(0.5)
     for axis, (c, s) in enumerate(zip(coarse, scales)):
-        field = np.moveaxis(np.tensordot(_sqrt_correlation(c, s), field, axes=([1], [axis])), 0, axis)
+        root = _sqrt_correlation(len(c), float(c[1] - c[0]), float(s))
+        field = np.moveaxis(np.tensordot(root, field, axes=([1], [axis])), 0, axis)
     return UnitDraw(nodes, tuple(coarse), scales, field.astype(np.float32))
 
 
@@ -142,17 +150,42 @@ def unit_values(draw, times=slice(None), time_scale=None):
     Both are separable: u is the lattice's draw interpolated along one axis at a time
     (``axis_weights``), each node a blend of two, elementwise (no lookup per node, no
     matrix product: BLAS's threads would fight a busy machine's other work)."""
-    nodes = (draw.nodes[0][times], *draw.nodes[1:])
+    u, (low, w_low, w_high) = _space_values(draw), _time_weights(draw, times, time_scale)
+    out = np.empty((len(low), *u.shape[1:]))
+    _blend_time(out.reshape(len(low), -1), np.zeros((len(low), 1)), u.reshape(len(u), -1), low, w_low, w_high, 1.0)
+    return out
+
+
+def _space_values(draw):
+    """u on the lattice's time nodes, interpolated onto the grid in altitude, north and east."""
     u = draw.field.astype(np.float64)
-    for axis in (3, 2, 1, 0):  # the largest, time, last
-        low, w_low, w_high = axis_weights(nodes[axis], draw.coarse[axis], draw.scales[axis])
-        if axis == 0 and time_scale is not None:
-            scale = np.asarray(time_scale, dtype=float)
-            w_low, w_high = w_low * scale, w_high * scale
+    for axis in (3, 2, 1):
+        low, w_low, w_high = axis_weights(draw.nodes[axis], draw.coarse[axis], draw.scales[axis])
         shape = [1] * u.ndim
         shape[axis] = len(low)
         u = np.take(u, low, axis) * w_low.reshape(shape) + np.take(u, low + 1, axis) * w_high.reshape(shape)
     return u
+
+
+def _time_weights(draw, times, time_scale):
+    low, w_low, w_high = axis_weights(draw.nodes[0][times], draw.coarse[0], draw.scales[0])
+    if time_scale is not None:
+        scale = np.asarray(time_scale, dtype=float)
+        w_low, w_high = w_low * scale, w_high * scale
+    return low, w_low, w_high
+
+
+@njit(cache=True)
+def _blend_time(out, base, u, low, w_low, w_high, sign):
+    """out[t] = base[t] + sign (w_low[t] u[low[t]] + w_high[t] u[low[t] + 1]), row by row
+    (``base`` of one column is broadcast): the last axis of the interpolation and the sum
+    with the field it perturbs, in one pass (``out`` may be float32: the sum is rounded once)."""
+    broadcast = base.shape[1] == 1
+    for t in range(out.shape[0]):
+        a, wa, wb = low[t], w_low[t], w_high[t]
+        for r in range(out.shape[1]):
+            b = base[t, 0] if broadcast else base[t, r]
+            out[t, r] = b + sign * (wa * u[a, r] + wb * u[a + 1, r])
 
 
 def unit_field(grid_axes, model, rng):
@@ -168,12 +201,20 @@ def error_values(grid_axes, model, issued_h, rng):
     return u * model.sigma_mps(lead_s)[:, None, None, None, None]
 
 
-def error_blocks(grid_axes, model, issued_h, rng, block_nodes):
-    """The same draw as ``error_values``, a block of at most ``block_nodes`` time nodes at a
-    time: yields (time slice, e there), so a long grid's error never exists whole in float64."""
+def add_error(out, base, sign, grid_axes, model, issued_h, rng, block_nodes):
+    """Fill ``out`` (the grid's shape, float32) with ``base(times)`` + ``sign`` x a draw of the
+    error of a forecast issued at ``issued_h`` (the values of ``error_values``' draw), a block
+    of at most ``block_nodes`` time nodes at a time, so a long grid's error never exists
+    whole in float64."""
     draw = unit_draw(grid_axes, model, rng)
+    u = _space_values(draw)
+    u = u.reshape(len(u), -1)
     n = grid_axes.shape[0]
+    flat = out.reshape(n, -1)
     for a in range(0, n, block_nodes):
         times = slice(a, min(n, a + block_nodes))
         lead_s = (draw.nodes[0][times] - issued_h) * 3600.0
-        yield times, unit_values(draw, times, model.sigma_mps(lead_s))
+        low, w_low, w_high = _time_weights(draw, times, model.sigma_mps(lead_s))
+        rows = base(times)
+        _blend_time(flat[times], rows.reshape(len(low), -1), u, low, w_low, w_high, float(sign))
+    return out

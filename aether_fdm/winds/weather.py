@@ -31,7 +31,7 @@ from dataclasses import astuple, dataclass, field, replace
 import numpy as np
 
 from .fields import GRID, GridAxes, GridWind, WindSet, gravity_waves
-from .forecast_error import error_blocks
+from .forecast_error import add_error
 
 TRUTH, MEMBER, REISSUE, REISSUE_MEMBER, TRUTH_WAVES = 1, 2, 3, 4, 5  # roles of a draw's random stream
 ENTROPY = 0x0A37E7  # the project's root entropy for forecast errors
@@ -100,8 +100,7 @@ class Weather:
         from issue time ``issued_h``, built a block of time nodes at a time (a long mission's
         grid never exists whole in float64; the values are those of one whole draw)."""
         out = np.empty((*axes.shape, 2), dtype=np.float32)
-        for times, error in error_blocks(axes, self.error_model, issued_h, self._rng(key), BLOCK_NODES):
-            out[times] = base(times) + sign * error
+        add_error(out, base, sign, axes, self.error_model, issued_h, self._rng(key), BLOCK_NODES)
         return GridWind(axes, out, name)
 
     def window(self, start_h, end_h):
@@ -146,7 +145,7 @@ class Weather:
             truth = self.truth(truth_seed).grid
             field = self._compose(
                 axes, (REISSUE, self.wind_seed, int(truth_seed), _time_key(issued_h)), issued_h,
-                lambda times: truth[cut][times].astype(np.float64), -1.0,
+                lambda times: truth[cut][times], -1.0,
                 f"forecast issued {issued_h:g} h (truth {truth_seed})",
             )  # fmt: skip
             self._remember(key, field)
@@ -183,7 +182,7 @@ class Weather:
                 else (MEMBER, self.wind_seed, m)
             )
             if later:
-                base = lambda times, grid=central.grid: grid[times].astype(np.float64)  # noqa: E731
+                base = lambda times, grid=central.grid: grid[times]  # noqa: E731
             else:
                 base = lambda times: self._base(self.axes, times)  # noqa: E731
             grids[m] = self._compose(axes, key, start, base, 1.0, "member").grid
