@@ -3,9 +3,10 @@ the spec's [fleet] table and its bad input."""
 
 import re
 
+import numpy as np
 import pytest
 
-from aether_fdm.campaign.endurance import fleet_lines
+from aether_fdm.campaign.endurance import fleet_cells, fleet_lines, plot_fleet
 from aether_fdm.campaign.fleet import (
     FleetParams,
     coverage,
@@ -14,6 +15,7 @@ from aether_fdm.campaign.fleet import (
     fleet_params,
     fleet_report,
     fly_fleet,
+    on_station,
 )
 from aether_fdm.campaign.spec import spec_from_dict
 from aether_fdm.errors import InputError
@@ -45,6 +47,27 @@ def test_two_aircraft_hand_over_and_hold_the_station_all_year():
     assert report["fewest"] == {0.95: 2, 0.99: 2, 1.0: 2} and report["coverage"][1] == pytest.approx(235 / 365)
     assert report["fleet"] == 2 and report["share"] == pytest.approx(1.0)
     assert all(0 <= day < 365 for _, day in report["calendar"]) and len(report["calendar"]) == 42  # day 8 + 8.5 k
+
+
+def test_the_year_on_station_counts_the_handoffs_and_the_figure_draws_it():
+    # one aircraft: on station [14 k, 14 k + 9) of the steady year's days 8..., a gap from 8 to 13
+    one = fly_fleet(1, TEN, HAND)
+    assert on_station(one, [7.9, 8.1, 12.9, 13.1, 21.9, 22.1]).tolist() == [1, 0, 0, 1, 1, 0]
+    # two: both on station for the half-day handoff (the second arrives 8.5 d after the first)
+    two = fly_fleet(2, TEN, HAND)
+    t = np.arange(0.0, 365.0, 0.05)
+    count = on_station(two, t)
+    assert count.min() == 1 and count.max() == 2
+    assert np.mean(count == 2) == pytest.approx(42 * 0.5 / 365, abs=0.01)  # 42 handoffs of half a day
+    rows = [{"controller": c, "model": "kinematic", "scenario": "zephyr-class", "latitude_deg": 32.7,
+             "day_of_year": d, "endurance_days": 10.0, "failure_kind": "battery"}
+            for c in ("replanning", "gravity") for d in (15, 196)]  # fmt: skip
+    cells = fleet_cells(rows, HAND._asdict())
+    assert [(k, lat, rep["fleet"]) for k, lat, _, rep in cells] == [(("replanning", "kinematic"), 32.7, 2),
+                                                                    (("gravity", "kinematic"), 32.7, 2)]  # fmt: skip
+    fig = plot_fleet("hand", cells)
+    assert len(fig.axes) == 2 and "2 aircraft, 100.0 % of the year" in fig.axes[0].get_title()
+    assert plot_fleet("none", []) is None
 
 
 def test_days_aloft_come_from_the_launch_days_cases_and_wrap_the_year():

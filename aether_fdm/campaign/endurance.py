@@ -20,6 +20,7 @@ from ..evaluation.truths import distribution
 from .common import _edges, _figure, _place, _suptitle, _table, day_label, group_label, groups, latitude_day_cells
 
 MAP = "days_aloft_map.png"
+FLEET = "fleet_year.png"
 CONTOURS_D = (30.0, 90.0)
 GAP_DAYS = (1, 7, 30, 64)
 SHORT = {"battery": "batt", "altitude": "alt", "station": "stn", "stall": "stall", "lost": "lost"}
@@ -162,41 +163,94 @@ def markdown_lines(rows):
     return lines
 
 
-def fleet_lines(rows, fleet):
-    """report.md's fleet a station needs all year (``fleet``: the spec's [fleet] table, or None),
-    per group and latitude, from the days aloft of its launch days (campaign.fleet)."""
+def fleet_cells(rows, fleet):
+    """The fleet a station needs (``fleet``: the spec's [fleet] table, or None) per group and
+    latitude, from the days aloft of its launch days (campaign.fleet): [(group key, latitude,
+    days-aloft table, fleet_report or the InputError's text)]; [] without a [fleet] table."""
     from ..errors import InputError
-    from .fleet import YEAR_D, days_aloft_table, fleet_params, fleet_report
+    from .fleet import days_aloft_table, fleet_params, fleet_report
 
     rows = endurance_rows(rows)
     if fleet is None or not rows:
+        return []
+    p = fleet_params(fleet, "fleet")
+    out = []
+    for key, rs in groups(rows).items():
+        for lat in sorted({r.get("latitude_deg") for r in rs}, key=lambda v: (v is None, v)):
+            cell = [r for r in rs if r.get("latitude_deg") == lat and r.get("day_of_year") is not None]
+            if not cell:
+                continue
+            table = days_aloft_table(cell, p.statistic)
+            try:
+                rep = fleet_report(table, p)
+            except InputError as exc:
+                rep = str(exc).removeprefix("fleet: ")
+            out.append((key, lat, table, rep))
+    return out
+
+
+def fleet_lines(rows, fleet):
+    """report.md's fleet a station needs all year, per group and latitude (``fleet_cells``)."""
+    from .fleet import YEAR_D, fleet_params
+
+    cells = fleet_cells(rows, fleet)
+    if not cells:
         return []
     p = fleet_params(fleet, "fleet")
     lines = ["## The fleet a station needs all year", "",
              f"Aircraft launched in turn (docs/endurance.md#the-fleet-a-station-needs): {p.transit_days:g} d to the "
              f"station, the {p.statistic} days aloft of its launch day there less {p.return_days:g} d to fly home, "
              f"{p.turnaround_days:g} d of turnaround, the next one on station {p.handoff_days:g} d before the last "
-             f"leaves; the steady second year judged, fleets of 1 to {p.max_aircraft}.", ""]  # fmt: skip
+             f"leaves; the steady second year judged, fleets of 1 to {p.max_aircraft} ({FLEET}: each station's "
+             "year, aircraft on station by day).", ""]  # fmt: skip
     body, calendars = [], []
-    for key, rs in groups(rows).items():
-        for lat in sorted({r.get("latitude_deg") for r in rs}, key=lambda v: (v is None, v)):
-            cell = [r for r in rs if r.get("latitude_deg") == lat and r.get("day_of_year") is not None]
-            if not cell:
-                continue
-            where = "the scenario's" if lat is None else f"{lat:g}"
-            table = days_aloft_table(cell, p.statistic)
-            shown_days = ", ".join(f"{day_label(d)} {a:.0f}" for d, a in zip(*table))
-            try:
-                rep = fleet_report(table, p)
-            except InputError as exc:
-                body.append([group_label(key), where, shown_days, "-", str(exc).removeprefix("fleet: ")])
-                continue
-            need = " / ".join("-" if rep["fewest"][s] is None else str(rep["fewest"][s]) for s in (0.95, 0.99, 1.0))
-            cover = ", ".join(f"{n}: {100 * c:.1f} %" for n, c in rep["coverage"].items())
-            body.append([group_label(key), where, shown_days, need, cover])
-            gaps = "; ".join(f"{day_label(a + 1)} to {day_label(b + 1)} ({b - a:.1f} d)" for a, b in rep["gaps"][:12])
-            launches = ", ".join(f"{day_label(d % YEAR_D + 1)} (#{k + 1})" for k, d in rep["calendar"])
-            calendars += [f"- **{group_label(key)}, {where}**: {rep['fleet']} aircraft, {100 * rep['share']:.1f} % of "
-                          f"the year; launches {launches}" + (f"; gaps {gaps}" if gaps else ""), ""]  # fmt: skip
+    for key, lat, table, rep in cells:
+        where = "the scenario's" if lat is None else f"{lat:g}"
+        shown_days = ", ".join(f"{day_label(d)} {a:.0f}" for d, a in zip(*table))
+        if isinstance(rep, str):
+            body.append([group_label(key), where, shown_days, "-", rep])
+            continue
+        need = " / ".join("-" if rep["fewest"][s] is None else str(rep["fewest"][s]) for s in (0.95, 0.99, 1.0))
+        cover = ", ".join(f"{n}: {100 * c:.1f} %" for n, c in rep["coverage"].items())
+        body.append([group_label(key), where, shown_days, need, cover])
+        gaps = "; ".join(f"{day_label(a + 1)} to {day_label(b + 1)} ({b - a:.1f} d)" for a, b in rep["gaps"][:12])
+        launches = ", ".join(f"{day_label(d % YEAR_D + 1)} (#{k + 1})" for k, d in rep["calendar"])
+        calendars += [f"- **{group_label(key)}, {where}**: {rep['fleet']} aircraft, {100 * rep['share']:.1f} % of "
+                      f"the year; launches {launches}" + (f"; gaps {gaps}" if gaps else ""), ""]  # fmt: skip
     head = ["group", "latitude", "days aloft by launch day", "aircraft for 95 / 99 / 100 %", "share of the year"]
     return lines + _table(head, body, True) + [""] + ["### Launch calendars", ""] + calendars
+
+
+def plot_fleet(name, cells):
+    """The steady year of each station's best fleet (the smallest reaching the highest share):
+    aircraft on station by day, the gaps shaded; one panel per group and latitude. None when
+    no station has a fleet."""
+    from .fleet import YEAR_D, on_station
+
+    cells = [c for c in cells if not isinstance(c[3], str)]
+    if not cells:
+        return None
+    n = len(cells)
+    panel_w, panel_h = 10.0, 1.9
+    fig = _figure(panel_w + 1.4, n * (panel_h + 0.75) + 0.55)
+    t = np.arange(0.0, YEAR_D, 0.05)
+    month_starts = [1, 32, 60, 91, 121, 152, 182, 213, 244, 274, 305, 335]
+    for k, (key, lat, _, rep) in enumerate(cells):
+        ax = _place(fig, 0.9, 0.6 + (n - 1 - k) * (panel_h + 0.75), panel_w, panel_h)
+        count = on_station(rep["sorties"], t)
+        ax.fill_between(t, count, step="post", color="tab:blue", alpha=0.6, lw=0)
+        for a, b in rep["gaps"]:
+            ax.axvspan(a, b, color="tab:red", alpha=0.35, lw=0)
+        top = max(2, int(count.max()))
+        ax.set_xlim(0.0, YEAR_D)
+        ax.set_ylim(0.0, top + 0.5)
+        ax.set_yticks(range(0, top + 1))
+        ax.set_xticks([d - 1 for d in month_starts])
+        ax.set_xticklabels([day_label(d) for d in month_starts], fontsize=8)
+        ax.set_ylabel("On station")
+        where = "" if lat is None else f", {lat:g} N"
+        gap_d = sum(b - a for a, b in rep["gaps"])
+        ax.set_title(f"{group_label(key)}{where}: {rep['fleet']} aircraft, {100 * rep['share']:.1f} % of the year "
+                     f"covered; {len(rep['gaps'])} gaps, {gap_d:.0f} d in all (red)", fontsize=9.5)  # fmt: skip
+    _suptitle(fig, f"{name}: the fleet's steady year, aircraft on station by day")
+    return fig

@@ -159,4 +159,14 @@ def fleet_report(table, params, shares=(0.95, 0.99, 1.0)):
     fewest = {s: next((n for n, c in cover.items() if c >= s - 1e-9), None) for s in shares}
     n, share, sorties, gaps = best
     calendar = [(s.aircraft, s.launch_d - YEAR_D) for s in sorties if YEAR_D <= s.launch_d < 2 * YEAR_D]
-    return {"coverage": cover, "fewest": fewest, "fleet": n, "share": share, "calendar": calendar, "gaps": gaps}
+    return {"coverage": cover, "fewest": fewest, "fleet": n, "share": share, "calendar": calendar, "gaps": gaps,
+            "sorties": sorties}  # fmt: skip
+
+
+def on_station(sorties, times_d):
+    """How many aircraft are on station at each of ``times_d`` (days of the steady year)."""
+    t = YEAR_D + np.asarray(times_d, dtype=float)
+    count = np.zeros(t.shape, dtype=int)
+    for s in sorties:
+        count += (s.arrive_d <= t) & (t < s.leave_d)
+    return count

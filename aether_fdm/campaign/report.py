@@ -15,7 +15,8 @@
 - ``sensitivity.png`` when scenario parameters are swept: a tornado of the margin over each
   parameter, from the reference case (every other swept parameter at the scenario's own
   value, or at its most frequent value in a product design), ranked by the span;
-- ``days_aloft_map.png`` and the days-aloft tables for missions of days (``endurance``);
+- ``days_aloft_map.png`` and the days-aloft tables for missions of days (``endurance``), and
+  ``fleet_year.png`` with the fleet a station needs when the spec has a [fleet] table;
 - ``report.md``: these tables, the feasibility table, the sensitivity ranking, the cases
   (when there are few) and the failed cases with their errors.
 """
@@ -46,7 +47,7 @@ REPORT = "report"
 CASE_TABLE_MAX = 60  # report.md lists every case up to this many
 GROUP_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#17becf")
 LOW_COLOR, HIGH_COLOR = "#4c72b0", "#dd8452"
-FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png", "days_aloft_map.png")
+FIGURES = ("twr50_cdf.png", "feasibility_map.png", "sensitivity.png", "days_aloft_map.png", "fleet_year.png")
 LABEL_BOX = dict(boxstyle="square,pad=0.1", facecolor="white", edgecolor="none", alpha=0.8)
 CLIP_RATIO = 4.0  # the map's colours go down to -4 x its largest margin
 
@@ -568,6 +569,9 @@ def write_report(rows, meta, folder):
     maps = endurance.grids(days) if days else {}
     if maps:
         figures[endurance.MAP] = endurance.plot_map(name, maps, endurance.mission_days(days))
+    fleet = endurance.plot_fleet(name, endurance.fleet_cells(rows, meta.get("fleet")))
+    if fleet is not None:
+        figures[endurance.FLEET] = fleet
     files = {
         "report.md": report_markdown(name, meta.get("description", ""), rows, meta, entries, grids, sens),
         "summary.csv": summary_csv(entries),

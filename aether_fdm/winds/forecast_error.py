@@ -29,7 +29,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-
 NONE, LEAD_TIME = "none", "lead-time"
 ERROR_MODELS = (NONE, LEAD_TIME)
 
