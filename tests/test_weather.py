@@ -252,6 +252,22 @@ def test_generative_field_is_the_decoder_at_its_levels_and_continues_the_top_she
         assert wind.velocity_mps(0.0, 0.0, z_top + dz, 6.0)[1] == pytest.approx(expect, abs=0.3)
 
 
+def test_the_vertical_tabulation_is_np_interp_column_by_column_to_the_bit():
+    # every column at once must be numpy's own interpolation of each column, and the shear
+    # continuation above the top written out, to the last bit (a truth's winds depend on it)
+    level_z = gen.level_altitudes_m()[::-1]
+    values = np.random.default_rng(2).normal(0.0, 10.0, size=(2, 3, 4, 10))
+    z = np.concatenate([np.arange(12000.0, 26000.1, 250.0), level_z[[0, 4, 9]]])
+    got = gen._vertical(values, level_z, z)
+    for idx in np.ndindex(values.shape[:-1]):
+        column = values[idx]
+        expect = np.interp(z, level_z, column)
+        slope = (column[-1] - column[-2]) / (level_z[-1] - level_z[-2])
+        up = z > level_z[-1]
+        expect[up] = column[-1] + slope * gen.SHEAR_DAMPING_M * (1.0 - np.exp(-(z[up] - level_z[-1]) / 2000.0))
+        np.testing.assert_array_equal(got[idx], expect)
+
+
 def test_generative_field_past_48_h_is_the_next_situation_without_jumps():
     wind = gen.generative_wind(5, 0.0, 72.0, 18000.0, 22000.0)
     t = np.arange(0.0, 90.0, 0.25)

@@ -273,6 +273,43 @@ class GridWind(WindField):
         return GridWind(grid_axes, np.stack([north, east], axis=-1), name or getattr(source, "name", "grid"))
 
 
+def _cells(values, origin, step, n):
+    """``_cell`` of every value: (lower indices, upper indices, fractions)."""
+    n = int(n)
+    if n < 2:
+        zero = np.zeros(len(values), dtype=int)
+        return zero, zero, np.zeros(len(values))
+    u = (np.asarray(values, dtype=float) - origin) / step
+    low = np.clip(np.floor(u), 0, n - 2).astype(int)
+    frac = np.where(u <= 0.0, 0.0, np.where(u >= n - 1, 1.0, u - np.floor(u)))
+    return low, np.where(u <= 0.0, 1, low + 1), frac
+
+
+def regrid(wind, grid_axes, times=slice(None)):
+    """(north, east) of the table ``wind`` (a GridWind) at the nodes of ``grid_axes`` (its time
+    nodes ``times``): (nt', nz, nx, ny, 2) float64. The multilinear lookup of
+    ``grid_velocity``, held at the ends, applied one axis at a time (east first, as its
+    innermost blend), not node by node; where the nodes are the table's own the values are
+    its own, to the bit."""
+    nodes = grid_axes.nodes()
+    nodes = (nodes[0][times], *nodes[1:])
+    src = (wind.grid_axes.time_h, wind.grid_axes.altitude_m, wind.grid_axes.north_m, wind.grid_axes.east_m)
+    cells = [_cells(n, *a) for n, a in zip(nodes, src)]
+    first = int(min(cells[0][0].min(), cells[0][1].min()))
+    out = wind.grid[first : int(max(cells[0][0].max(), cells[0][1].max())) + 1].astype(np.float64)  # times needed
+    cells[0] = (cells[0][0] - first, cells[0][1] - first, cells[0][2])
+    for axis in (3, 2, 1, 0):
+        own = src[axis][0] + src[axis][1] * np.arange(int(src[axis][2]))
+        if axis > 0 and len(nodes[axis]) == len(own) and np.array_equal(nodes[axis], own):
+            continue  # the table's own nodes: its own values
+        low, high, frac = cells[axis]
+        shape = [1] * out.ndim
+        shape[axis] = len(low)
+        frac = frac.reshape(shape)
+        out = (1.0 - frac) * np.take(out, low, axis) + frac * np.take(out, high, axis)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class WindSet:
     """M wind fields of one kind on one grid, for the swarm kernel (trajectories P x M)."""

@@ -155,9 +155,10 @@ def unit_values(draw, times=slice(None), time_scale=None):
     return out
 
 
-def _space_values(draw):
-    """u on the lattice's time nodes, interpolated onto the grid in altitude, north and east."""
-    u = draw.field.astype(np.float64)
+def _space_values(draw, lattice_times=slice(None)):
+    """u on the lattice's time nodes ``lattice_times``, interpolated onto the grid in altitude,
+    north and east."""
+    u = draw.field[lattice_times].astype(np.float64)
     for axis in (3, 2, 1):
         low, w_low, w_high = axis_weights(draw.nodes[axis], draw.coarse[axis], draw.scales[axis])
         shape = [1] * u.ndim
@@ -206,14 +207,15 @@ def add_error(out, base, sign, grid_axes, model, issued_h, rng, block_nodes):
     of at most ``block_nodes`` time nodes at a time, so a long grid's error never exists
     whole in float64."""
     draw = unit_draw(grid_axes, model, rng)
-    u = _space_values(draw)
-    u = u.reshape(len(u), -1)
     n = grid_axes.shape[0]
     flat = out.reshape(n, -1)
     for a in range(0, n, block_nodes):
         times = slice(a, min(n, a + block_nodes))
         lead_s = (draw.nodes[0][times] - issued_h) * 3600.0
         low, w_low, w_high = _time_weights(draw, times, model.sigma_mps(lead_s))
+        first = int(low.min())
+        u = _space_values(draw, slice(first, int(low.max()) + 2))  # the lattice's time nodes this block needs
         rows = base(times)
-        _blend_time(flat[times], rows.reshape(len(low), -1), u, low, w_low, w_high, float(sign))
+        _blend_time(flat[times], rows.reshape(len(low), -1), u.reshape(len(u), -1), low - first, w_low, w_high,
+                    float(sign))  # fmt: skip
     return out

@@ -51,17 +51,20 @@ def latents(wind_seed, n_samples):
 
 def _vertical(values, level_z, z_nodes):
     """Tabulate (..., L) values given at ascending ``level_z`` onto ``z_nodes``: linear
-    between levels, held below, the damped shear continuation above the top."""
-    out = np.empty((*values.shape[:-1], len(z_nodes)))
+    between levels, held below, the damped shear continuation above the top (``np.interp``'s
+    arithmetic, every column at once)."""
     flat = values.reshape(-1, values.shape[-1])
-    res = out.reshape(-1, len(z_nodes))
+    j = np.clip(np.searchsorted(level_z, z_nodes, side="right") - 1, 0, len(level_z) - 2)
+    below_all, above = z_nodes < level_z[0], z_nodes > level_z[-1]
+    lo, hi = flat[:, j], flat[:, j + 1]
+    res = (hi - lo) / (level_z[j + 1] - level_z[j]) * (z_nodes - level_z[j]) + lo
+    res[:, z_nodes == level_z[-1]] = flat[:, -1:]
+    res[:, below_all] = flat[:, :1]
     top, below = level_z[-1], level_z[-2]
-    above = z_nodes > top
-    for i, column in enumerate(flat):
-        res[i] = np.interp(z_nodes, level_z, column)
-        slope = (column[-1] - column[-2]) / (top - below)
-        res[i, above] = column[-1] + slope * SHEAR_DAMPING_M * (1.0 - np.exp(-(z_nodes[above] - top) / SHEAR_DAMPING_M))
-    return out
+    slope = (flat[:, -1] - flat[:, -2]) / (top - below)
+    rise = 1.0 - np.exp(-(z_nodes[above] - top) / SHEAR_DAMPING_M)
+    res[:, above] = flat[:, -1:] + (slope * SHEAR_DAMPING_M)[:, None] * rise[None, :]
+    return res.reshape(*values.shape[:-1], len(z_nodes))
 
 
 def generative_wind(wind_seed, start_h, duration_h, altitude_min_m, altitude_max_m, cache=None):

@@ -30,7 +30,7 @@ from dataclasses import astuple, dataclass, field, replace
 
 import numpy as np
 
-from .fields import GRID, GridAxes, GridWind, WindSet, gravity_waves
+from .fields import GRID, GridAxes, GridWind, WindSet, gravity_waves, regrid
 from .forecast_error import add_error
 
 TRUTH, MEMBER, REISSUE, REISSUE_MEMBER, TRUTH_WAVES = 1, 2, 3, 4, 5  # roles of a draw's random stream
@@ -90,6 +90,8 @@ class Weather:
     def _base(self, axes, times=slice(None)):
         """The central forecast at the nodes of ``axes``' time nodes ``times`` (float64, the
         float32 values of its table, as ``GridWind.sample`` of the whole grid has them)."""
+        if isinstance(self.forecast, GridWind):  # a table: interpolated an axis at a time
+            return regrid(self.forecast, axes, times).astype(np.float32).astype(np.float64)
         nodes = axes.nodes()
         t, z, x, y = np.meshgrid(nodes[0][times], *nodes[1:], indexing="ij")
         north, east = self.forecast.velocity_mps(x, y, z, t)
