@@ -24,6 +24,7 @@ from .io.cli import (
     nonnegative_int,
     positive_float,
     replanning_report,
+    replans,
     run,
     schedule_document,
     schedule_inputs,
@@ -125,7 +126,7 @@ def main(argv=None):
     planned = simulate_schedule(scenario, schedule, closed_loop=closed_loop, hours=hours)
     has_error = scenario.weather.has_error
     doc = schedule_document(args)
-    if make_replanner(scenario, schedule, args, doc, closed_loop) is None:  # checks the options first
+    if not replans(scenario, args):  # checks the options first
         replanner, kinematic = (
             None,
             (

@@ -345,6 +345,19 @@ def test_a_case_that_raises_is_a_row_with_its_error(client, tmp_path):
 
 
 @pytest.mark.slow
+def test_at_most_a_window_of_tasks_is_with_the_cluster(client, tmp_path):
+    # a case is submitted only after a batch was received: the spans [submitted, received]
+    # of the cases never overlap more than the window, however fast the machine is
+    spec = load_spec(spec_file(tmp_path, "latitude_deg = { range = [0, 60, 2] }"))
+    got = []
+    run_cases(client, spec.cases(), got.extend, task=lambda case: {"case_id": case["case_id"]}, window=3)
+    assert sorted(r["case_id"] for r in got) == sorted(c["case_id"] for c in spec.cases())
+    spans = [(r["submitted_unix"], r["received_unix"]) for r in got]
+    assert all(a <= b for a, b in spans)
+    assert max(sum(a <= t < b for a, b in spans) for t, _ in spans) <= 3
+
+
+@pytest.mark.slow
 def test_a_task_that_raises_on_the_worker_is_a_row(client, tmp_path):
     spec = load_spec(spec_file(tmp_path, "latitude_deg = [20, 40]"))
     got = []

@@ -7,7 +7,8 @@ import pytest
 
 from aether_fdm.evaluation.metrics import circular_mean_rad
 from aether_fdm.physics.angles import wrap_pi
-from aether_fdm.planning.guidance import blend_heading, guidance
+from aether_fdm.planning import guidance as gd
+from aether_fdm.planning.guidance import blend_heading, guidance, pattern_command
 from aether_fdm.winds.fields import LinearShearWind, wind_velocity
 
 WIND_FIELDS = [
@@ -100,3 +101,10 @@ def test_the_turn_keeps_its_side_near_the_opposite_bearing(seed):
     g0 = seed.guidance._replace(turn_hysteresis_rad=0.0)
     for side in (-1.0, 0.0, 1.0):
         assert guidance(g0, 25.0, 0.0, 0.0, *at(190.0), 20000.0, side)[1] == short[1]
+    # a format-2 heading segment blends the same way, its side carried as guidance's is
+    row = np.zeros(gd.N_COMMAND)
+    row[gd.K_KIND], row[gd.K_AIRSPEED], row[gd.K_HEADING] = gd.HEADING, 25.0, 0.0
+    for side, expect in ((0.0, short), (1.0, kept)):
+        h_n, h_e, v, turn, side_out = pattern_command(g, row, *at(190.0), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, side)
+        assert side_out == expect[5] and (h_n, h_e) == pytest.approx((math.cos(expect[1]), math.sin(expect[1])))
+        assert v == 25.0 and turn == 0.0

@@ -8,7 +8,8 @@ scheduler at ``scheduler`` (``tcp://host:8786``, or DASK_SCHEDULER_ADDRESS), who
 must run the same aether_fdm (checked; start them with ``dask worker ADDRESS --nthreads 1``).
 
 Every pending case is one task (``cases.execute``: plan and fly one case, return its row as
-plain data; the FDM is built inside the task). Rows are written as they arrive: each batch
+plain data; the FDM is built inside the task), a few per worker with the cluster at a time
+(``run_cases``' window). Rows are written as they arrive: each batch
 of finished tasks is added to the results table, which is rewritten atomically. A task that
 raises (a worker that died, a row that could not be returned) becomes a row with its error.
 Ctrl-C or SIGTERM cancels the tasks not finished; every finished row is in the table and a
@@ -16,6 +17,7 @@ rerun resumes.
 """
 
 import contextlib
+import itertools
 import logging
 import os
 import signal
@@ -32,6 +34,8 @@ from .results import CampaignFolder
 # the environment of a local worker process: one thread for numba and the BLAS libraries
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 CONNECT_TIMEOUT_S = 20
+WINDOW_PER_THREAD = 4  # tasks with the cluster per worker thread (run_cases)
+WINDOW_MIN = 8
 WAIT_FOR_WORKERS_S = 60
 
 
@@ -156,23 +160,38 @@ def failed_row(case, exc):
     return {**case_columns(case), "error": error_text(exc), "survived": False, "feasible": False}
 
 
-def run_cases(client, cases, on_rows, task=execute):
-    """Submit one task per case and call ``on_rows(rows)`` with each batch of rows as they
-    arrive (``submitted_unix`` and ``received_unix`` stamped by this process). Cancels the
-    unfinished tasks when interrupted."""
+def run_cases(client, cases, on_rows, task=execute, window=None):
+    """Run one task per case and call ``on_rows(rows)`` with each batch of rows as they arrive
+    (``submitted_unix`` and ``received_unix`` stamped by this process). At most ``window``
+    tasks are with the cluster at a time (default: WINDOW_PER_THREAD per worker thread, at
+    least WINDOW_MIN), the next submitted as each finishes: a campaign of 100,000 cases
+    never puts 100,000 futures on the scheduler, so an interrupt cancels a few dozen and the
+    cluster closes in seconds. Cancels the unfinished tasks when interrupted."""
     from distributed import as_completed
 
+    if window is None:
+        window = max(WINDOW_MIN, WINDOW_PER_THREAD * sum(client.nthreads().values()))
     token = uuid.uuid4().hex[:8]
-    keys = [f"aether-case-{c['case_id']}-{token}" for c in cases]
-    by_key = dict(zip(keys, cases))
-    submitted = time.time()
-    futures = client.map(task, cases, key=keys, pure=False)
+    waiting = iter(cases)
+    by_key, live = {}, set()
+    done = as_completed(with_results=True, raise_errors=False)
+
+    def submit(n):
+        for case in itertools.islice(waiting, n):
+            key = f"aether-case-{case['case_id']}-{token}"
+            by_key[key] = (case, time.time())
+            future = client.submit(task, case, key=key, pure=False)
+            live.add(future)
+            done.add(future)
+
     try:
-        for batch in as_completed(futures, with_results=True, raise_errors=False).batches():
+        submit(window)
+        for batch in done.batches():
             received = time.time()
             rows = []
             for future, result in batch:
-                case = by_key[future.key]
+                live.discard(future)
+                case, submitted = by_key.pop(future.key)
                 if future.status == "error":  # result is then (type, exception, traceback)
                     row = failed_row(case, future.exception())
                 elif isinstance(result, dict):
@@ -181,9 +200,10 @@ def run_cases(client, cases, on_rows, task=execute):
                     row = failed_row(case, TypeError(f"the task returned {type(result).__name__}, not a row"))
                 row.update(submitted_unix=submitted, received_unix=received)
                 rows.append(row)
+            submit(len(batch))
             on_rows(rows)
     except BaseException:
-        client.cancel([f for f in futures if not f.done()])
+        client.cancel([f for f in live if not f.done()])
         raise
 
 

@@ -457,10 +457,11 @@ def _parse_speed(text):
     return parse_speed(text)
 
 
-def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
-    """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
-    --replan-every); InputError when they do not fit the mission. Its optimiser seed is the
-    schedule file's ``seed`` (0 when it has none)."""
+def replans(scenario, args):
+    """Whether the command replans (--replan-every), its --horizon/--members/--risk/
+    --replan-when checked against the mission first (InputError naming the option; without
+    --replan-every the others are refused): what ``make_replanner`` checks, without making
+    one (a Replanner flies the plan before take-off over the whole mission)."""
     if args.replan_every is None:
         for flag, value, default in (
             ("--horizon", args.horizon, 24.0),
@@ -469,6 +470,22 @@ def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
         ):
             if value != default:
                 raise InputError(f"{flag}: needs --replan-every")
+        return False
+    from ..planning.control import REPLAN_WHEN, check_replanning
+    from ..planning.planner import parse_risk
+
+    check_replanning(scenario, args.replan_every, args.horizon)
+    if args.replan_when is not None and args.replan_when not in REPLAN_WHEN:
+        raise InputError(f"--replan-when: {args.replan_when!r}: expected one of {', '.join(REPLAN_WHEN)}")
+    parse_risk(args.risk)
+    return True
+
+
+def make_replanner(scenario, schedule, args, doc=None, closed_loop=None):
+    """The Replanner of the command's --replan-every/--horizon/--members/--risk (None without
+    --replan-every); InputError when they do not fit the mission (``replans``). Its optimiser
+    seed is the schedule file's ``seed`` (0 when it has none)."""
+    if not replans(scenario, args):
         return None
     from ..planning.control import Replanner, default_when
     from ..planning.schedule import planned_seed

@@ -134,18 +134,13 @@ def blend_heading(heading_a_rad, heading_b_rad, weight_b):
     return wrap_2pi(heading_a_rad + weight_b * wrap_pi(heading_b_rad - heading_a_rad))
 
 
-@njit(cache=True)
-def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m, altitude_m, side=0.0):
-    """Effective (airspeed [m/s], heading [rad], pitch [rad], alpha, beta, side) for a state.
-
-    Airspeed passes through (above the stall floor when it is on); heading and pitch are
-    blended as the module describes. ``side`` is the way the heading blend turned at the
-    previous call (+1 clockwise, -1 anticlockwise, 0 none): when the way home is nearly
-    opposite the command, the blend keeps turning that way until the bearing has moved
-    ``turn_hysteresis_rad`` past the opposite, instead of flipping from one call to the next.
-    """
+@njit(cache=True, inline="always")
+def home_blend(params, heading_rad, x_m, y_m, side):
+    """(heading [rad], alpha, side): ``heading_rad`` blended toward the bearing home by alpha
+    (the distance's ramp), the turn hysteresis of ``guidance`` included: one blend for the
+    document's rows and a format-2 heading segment."""
     alpha = ramp(math.sqrt(x_m * x_m + y_m * y_m), params.alpha_start_m, params.alpha_full_m)
-    heading = heading_cmd_rad
+    heading = heading_rad
     if not 0.0 <= heading < TWO_PI:
         heading = wrap_2pi(heading)
     if alpha > 0.0:
@@ -157,6 +152,20 @@ def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m,
             side = 1.0 if turn > 0.0 else -1.0
     else:
         side = 0.0
+    return heading, alpha, side
+
+
+@njit(cache=True)
+def guidance(params, airspeed_cmd_mps, heading_cmd_rad, pitch_cmd_rad, x_m, y_m, altitude_m, side=0.0):
+    """Effective (airspeed [m/s], heading [rad], pitch [rad], alpha, beta, side) for a state.
+
+    Airspeed passes through (above the stall floor when it is on); heading and pitch are
+    blended as the module describes. ``side`` is the way the heading blend turned at the
+    previous call (+1 clockwise, -1 anticlockwise, 0 none): when the way home is nearly
+    opposite the command, the blend keeps turning that way until the bearing has moved
+    ``turn_hysteresis_rad`` past the opposite, instead of flipping from one call to the next.
+    """
+    heading, alpha, side = home_blend(params, heading_cmd_rad, x_m, y_m, side)
     error_m = params.target_altitude_m - altitude_m
     beta = ramp(abs(error_m), params.beta_start_m, params.beta_full_m)
     pitch = (1.0 - beta) * pitch_cmd_rad + beta * params.kp_rad_per_m * error_m
@@ -260,11 +269,13 @@ def racetrack_axis(row, sun_n, sun_e):
 
 
 @njit(cache=True, inline="always")
-def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun_e, interval_s):
+def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun_e, interval_s, side=0.0):
     """Lateral command of a format-2 segment ``row`` (columns K_...): the unit air heading
-    (h_n, h_e), the airspeed [m/s] and the turn rate [rad/s] (within the bank limit).
+    (h_n, h_e), the airspeed [m/s], the turn rate [rad/s] (within the bank limit) and the
+    heading blend's turn side (``home_blend``; carried from call to call, as ``guidance``'s).
 
-    HEADING flies the row's heading with the station-ward blend of ``guidance``'s alpha; ORBIT
+    HEADING flies the row's heading with the station-ward blend of ``guidance`` (its alpha
+    and its turn hysteresis: ``home_blend``); ORBIT
     and RACETRACK follow their path in the wind (``path_course``, ``wind_triangle``). A
     racetrack with K_SUN_AXIS lays its legs along the sun's azimuth (unit horizontal
     direction ``sun_n, sun_e``, zero at night: then along the row's K_HEADING) turned by
@@ -275,11 +286,8 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
     kind = int(row[K_KIND])
     v_cmd = max(row[K_AIRSPEED], floor_mps)
     if kind == HEADING:
-        alpha = ramp(math.sqrt(x_m * x_m + y_m * y_m), params.alpha_start_m, params.alpha_full_m)
-        heading = row[K_HEADING]
-        if alpha > 0.0:
-            heading = blend_heading(heading, math.atan2(-y_m, -x_m), alpha)
-        return math.cos(heading), math.sin(heading), v_cmd, 0.0
+        heading, _, side = home_blend(params, row[K_HEADING], x_m, y_m, side)
+        return math.cos(heading), math.sin(heading), v_cmd, 0.0, side
     axis_n, axis_e, half = 1.0, 0.0, 0.0  # a circle has no axis
     if kind == RACETRACK:
         axis_n, axis_e = racetrack_axis(row, sun_n, sun_e)
@@ -290,7 +298,7 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
     if kind == RACETRACK and row[K_AIRSPEED_TOWARD] > 0.0 and d_n * sun_n + d_e * sun_e > 0.0:
         v_cmd = max(row[K_AIRSPEED_TOWARD], floor_mps)
     h_n, h_e, v, ground, dpsi_dchi = wind_triangle(d_n, d_e, wind_n, wind_e, v_cmd, params.airspeed_max_mps)
-    return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0))
+    return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0)), side
 
 
 @njit(cache=True)
@@ -354,7 +362,8 @@ def flight_command(params, airframe, row, x_m, y_m, altitude_m, wind_n, wind_e, 
         return Command(v, psi, math.nan, math.nan, theta, v * math.sin(theta) + wind_up, 0.0, alpha, beta, side,
                        math.inf, holding)  # fmt: skip
     floor = stall_floor_at_density(params, density_kgpm3)
-    h_n, h_e, v, turn = pattern_command(params, row, x_m, y_m, floor, wind_n, wind_e, sun_n, sun_e, interval_s)
+    h_n, h_e, v, turn, side = pattern_command(params, row, x_m, y_m, floor, wind_n, wind_e, sun_n, sun_e, interval_s,
+                                              side)  # fmt: skip
     v_z, v_air, level_w, holding = pattern_climb(params, airframe, row, altitude_m, v, turn, density_kgpm3, mu_pas, soc,
                                                  full, surplus_w, holding, climb_interval_s, wind_up)  # fmt: skip
     gamma = math.asin(max(-1.0, min(1.0, v_air / v)))

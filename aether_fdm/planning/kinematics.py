@@ -73,19 +73,22 @@ def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho
     air: the upward wind ``w_up`` carries the rest).
 
     Returns the heading at the step's start (unit north and east), tan(bank), sin and cos of
-    the flight path, CL, CD, drag, the powers averaged over the step (propulsion, out, solar)
-    and the horizontal displacement. Wind, density and sun are those of the step's start.
+    the flight path, CL, CD, drag, the powers averaged over the step (propulsion, out, solar),
+    the horizontal displacement and the heading blend's turn side at the step's end. Wind,
+    density and sun are those of the step's start.
     """
     sub_s = dt_s / n_sub
     floor = stall_floor_at_density(guide, rho)
     h_n, h_e, v, turn_rate = command.heading_n, command.heading_e, command.airspeed_mps, command.turn_rate_rad_s
+    side = command.side
     v_z = command.vertical_speed_mps - w_up  # through the air: what lift and power follow
     xs, ys = x, y
     prop_sum = out_sum = solar_sum = 0.0
     first = (0.0,) * 8
     for j in range(n_sub):
         if j > 0:
-            h_n, h_e, v, turn_rate = pattern_command(guide, row, xs, ys, floor, w_n, w_e, sun_n, sun_e, sub_s)
+            h_n, h_e, v, turn_rate, side = pattern_command(guide, row, xs, ys, floor, w_n, w_e, sun_n, sun_e, sub_s,
+                                                           side)  # fmt: skip
         tan_phi = v * turn_rate / G_MPS2
         load = math.sqrt(1.0 + tan_phi * tan_phi)  # n = 1 / cos(bank)
         sin_g = min(1.0, max(-1.0, v_z / v))
@@ -116,7 +119,7 @@ def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho
             first = (h_n, h_e, tan_phi, sin_g, cos_g, cl, cd, drag)
     h0_n, h0_e, tan0, sin0, cos0, cl0, cd0, drag0 = first
     return (h0_n, h0_e, tan0, sin0, cos0, cl0, cd0, drag0, prop_sum / n_sub, out_sum / n_sub, solar_sum / n_sub,
-            xs - x, ys - y)  # fmt: skip
+            xs - x, ys - y, side)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------- the flight summary
@@ -291,7 +294,7 @@ def _fly(
                                      dt_s)  # fmt: skip
                 v, level_prop_w, holding = cmd.airspeed_mps, cmd.level_prop_w, cmd.holding
                 (cos_psi, sin_psi, tan_phi, sin_theta, cos_theta, cl, cd, drag, prop_w, out_w, solar_w, dx,
-                 dy) = pattern_step(guide, airframe, row_k, cmd, n_sub, x, y, w_n, w_e, w_up, rho, mu, sun_n[k],
+                 dy, side) = pattern_step(guide, airframe, row_k, cmd, n_sub, x, y, w_n, w_e, w_up, rho, mu, sun_n[k],
                                     sun_e[k], sun_u[k], beam[k], solar[k], tilting, dt_s)  # fmt: skip
                 psi = wrap_2pi(math.atan2(sin_psi, cos_psi)) if record else 0.0
                 theta, alpha, beta = math.asin(sin_theta), 0.0, 0.0
