@@ -186,3 +186,27 @@ def test_an_energy_replan_never_asks_for_more_than_the_better_rule_reaches():
     on_plan = FlightState(20.0, *(float(np.interp(20.0, ref.time_h, c)) for c in
                                   (ref.x_m, ref.y_m, ref.altitude_m, ref.energy_wh)))  # fmt: skip
     assert r.terminal_target(20.0, 12.0, on_plan, central) == pytest.approx(r._reference_soc(32.0), abs=0.005)
+
+
+def test_the_days_aloft_map_gives_each_cell_its_median_worst_and_failure():
+    from aether_fdm.campaign.endurance import grids, markdown_lines, plot_map
+
+    days = {(20.0, 15.0): (0.6, 0.7, 0.9), (20.0, 166.0): (4.0, 9.0, 90.0), (40.0, 15.0): (1.2, 1.6, 1.7),
+            (40.0, 166.0): (90.0, 90.0, 61.5)}  # fmt: skip
+    rows = []
+    for (lat, day), aloft in days.items():
+        for seed, d in enumerate(aloft):
+            failed = d < 90.0
+            rows.append({"case_id": f"{lat:g}-{day:g}-{seed}", "scenario": "zephyr-class", "controller": "gravity",
+                         "model": "kinematic", "latitude_deg": lat, "day_of_year": day, "endurance_days": d,
+                         "failure_kind": "battery" if failed else "", "worst_day": 1,
+                         "worst_day_min_soc_pct": 9.9 if failed else 15.0})  # fmt: skip
+    ((key, (lats, launch, med, ended, worst)),) = grids(rows).items()
+    assert key == ("gravity", "kinematic") and lats.tolist() == [20.0, 40.0] and launch.tolist() == [15.0, 166.0]
+    assert med.tolist() == [[0.7, 9.0], [1.6, 90.0]] and worst.tolist() == [[0.6, 4.0], [1.2, 61.5]]
+    assert ended.tolist() == [["battery", "battery"], ["battery", ""]]  # most of the 40 N June cases lasted
+    text = "\n".join(markdown_lines(rows))
+    assert "| 40 | 1.6 / 1.2 battery | 90.0 / 61.5 |" in text
+    assert "| 20 | 0.7 / 0.6 battery | 9.0 / 4.0 battery |" in text
+    fig = plot_map("t", grids(rows), 90.0)
+    assert "1 cells reach 30 d, 1 cells reach 90 d" in fig.axes[0].get_title()

@@ -62,16 +62,19 @@ def summary(rows):
 
 def grids(rows):
     """{group: (latitudes, launch days, median days aloft (L, D), most common failure per
-    cell ("" when most lasted))} for the groups spanning >= 2 latitudes and >= 2 days."""
+    cell ("" when most lasted), worst days aloft (L, D))} for the groups spanning >= 2
+    latitudes and >= 2 days."""
     out = {}
     for key, (lats, days, cells) in latitude_day_cells(rows).items():
         med = np.full((len(lats), len(days)), np.nan)
+        worst = np.full((len(lats), len(days)), np.nan)
         ended = np.full((len(lats), len(days)), "", dtype=object)
         for (i, j), cell in cells.items():
             med[i, j] = np.median([r["endurance_days"] for r in cell])
+            worst[i, j] = min(r["endurance_days"] for r in cell)
             kinds = Counter(r.get("failure_kind") or "" for r in cell).most_common()
             ended[i, j] = kinds[0][0]
-        out[key] = (np.array(lats), np.array(days), med, ended)
+        out[key] = (np.array(lats), np.array(days), med, ended, worst)
     return out
 
 
@@ -80,7 +83,7 @@ def plot_map(name, maps, cap):
     n = len(maps)
     panel_w, panel_h = 10.0, 4.6
     fig = _figure(panel_w + 2.3, n * (panel_h + 0.9) + 0.5)
-    for k, (key, (lats, days, med, ended)) in enumerate(maps.items()):
+    for k, (key, (lats, days, med, ended, _)) in enumerate(maps.items()):
         ax = _place(fig, 0.9, 0.75 + (n - 1 - k) * (panel_h + 0.9), panel_w, panel_h)
         x, y = _edges(days), _edges(lats)
         mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(med), cmap="viridis", vmin=0.0, vmax=cap, shading="flat")
@@ -145,11 +148,11 @@ def markdown_lines(rows):
             f"{e['worst_day_min_soc_pct']:.1f} % on day {e['worst_day']} ({e['worst_case']})",
         ])  # fmt: skip
     lines += _table(head, body, True) + [""]
-    for key, (lats, days, med, ended) in grids(rows).items():
+    for key, (lats, days, med, ended, worst) in grids(rows).items():
         lines += [f"### Days aloft map: {group_label(key)}", "",
-                  "Median days aloft over the cell's cases, and what ended most of them.", ""]  # fmt: skip
+                  "Median / worst days aloft over the cell's cases, and what ended most of them.", ""]  # fmt: skip
         head = ["latitude"] + [day_label(d) for d in days]
-        body = [[f"{lats[i]:g}"] + [f"{med[i, j]:.0f}" + (f" {ended[i, j]}" if ended[i, j] else "")
+        body = [[f"{lats[i]:g}"] + [f"{med[i, j]:.1f} / {worst[i, j]:.1f}" + (f" {ended[i, j]}" if ended[i, j] else "")
                                     if np.isfinite(med[i, j]) else "-" for j in range(len(days))]
                 for i in reversed(range(len(lats)))]  # fmt: skip
         lines += _table(head, body, True) + [""]
