@@ -124,6 +124,26 @@ def test_a_replanned_flight_continues_the_state_across_replans(seed):
     assert rp.records[2].horizon_h == 12.0 and rp.records[-1].horizon_h == pytest.approx(6.0)
 
 
+def test_a_replanning_step_searches_on_its_own_budget(seed):
+    # the step's swarm, iterations and rounds are the scenario's replan_* keys, not the
+    # plan-before-take-off's; a swarm of one particle is refused, naming the key
+    sc = seed.with_options(particles=40)
+    budgets = []
+
+    def spy(scenario, **kwargs):
+        budgets.append((kwargs["particles"], kwargs["iterations"], kwargs["refine_rounds"]))
+        raise InputError("stop here")
+
+    rp = Replanner(sc, ae.upwind_schedule(sc), every_h=6.0, horizon_h=24.0, planner=spy)
+    fly_replanned(sc, rp)
+    opt = sc.optimizer
+    assert opt.n_particles == 40
+    assert (opt.replan_particles, opt.replan_iterations, opt.replan_refine_rounds) == (16, 10, 0)
+    assert budgets == [(16, 10, 0)] * 3
+    with pytest.raises(InputError, match=r"optimizer.replan_particles: 1 is outside \[2, 100000\]"):
+        ae.load_scenario("seed", overrides={"optimizer.replan_particles": 1})
+
+
 def test_a_failing_replanning_step_keeps_the_last_plan(seed):
     sc = quick(seed)
     plan = ae.upwind_schedule(sc)
