@@ -496,6 +496,43 @@ def test_the_report_redraws_from_a_results_file(tmp_path, capsys):
     assert summary(rows)[0]["failed"] == 1
 
 
+def test_the_report_flies_a_fleet_on_any_table_of_days_aloft(tmp_path, capsys):
+    # a table of missions of days without a [fleet] table (as the envelope's): --fleet SPEC
+    # applies SPEC's; 10 days aloft every launch day, the hand calendar of tests/test_fleet.py
+    axes = "latitude_deg = [32.7]\nday_of_year = [15, 196]\n"
+    spec = load_spec(spec_file(tmp_path, axes, settings="[settings]\ndays = 10\n"), check=False)
+    rows = [_row(c["case_id"], **c["axes"], margin_pp=1.0, endurance_days=10.0, failure_kind="battery",
+                 worst_day=10, worst_day_min_soc_pct=9.9) for c in spec.cases()]  # fmt: skip
+    path = tmp_path / "results.parquet"
+    write_atomic(path, table_bytes(rows, table_schema(spec)))
+    status, _, _ = cli(["--report", path], capsys)
+    assert status == 0 and "fleet" not in (tmp_path / "report" / "report.md").read_text()
+    hand = "[fleet]\ntransit_days = 1.0\nreturn_days = 1.0\nturnaround_days = 3.0\n"
+    hand += "handoff_days = 0.5\nmax_aircraft = 5\n"
+    fleet = spec_file(tmp_path, "", settings=f"[settings]\ndays = 10\n{hand}", name="hand")
+    status, _, _ = cli(["--report", path, "--fleet", fleet], capsys)
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert status == 0 and "## The fleet a station needs all year" in md
+    assert "| 2 / 2 / 2 |" in md and "1: 64.4 %" in md  # 235 of 365 days with one aircraft, all with two
+    assert (tmp_path / "report" / "fleet_year.png").exists()
+    # a spec without [fleet], --fleet without --report, a table with no missions of days
+    for args, message in (
+        (["--report", path, "--fleet", spec_file(tmp_path, axes, name="plain")], "no [fleet] table"),
+        (["t.toml", "--fleet", fleet], "--fleet: only with --report"),
+        (["--report", _table_without_days(tmp_path), "--fleet", fleet], "no missions of days"),
+    ):
+        status, _, err = cli(args, capsys)
+        assert status == 2 and message in err and err.count("\n") == 1, err
+
+
+def _table_without_days(tmp_path):
+    spec = load_spec(spec_file(tmp_path, "latitude_deg = [10]\n", name="nodays"), check=False)
+    path = tmp_path / "nodays.parquet"
+    write_atomic(path, table_bytes([_row(c["case_id"], **c["axes"], margin_pp=1.0) for c in spec.cases()],
+                                   table_schema(spec)))  # fmt: skip
+    return path
+
+
 def test_a_file_that_is_not_a_results_table_is_refused(tmp_path, capsys):
     (tmp_path / "x.parquet").write_text("not parquet")
     status, _, err = cli(["--report", tmp_path / "x.parquet"], capsys)

@@ -15,6 +15,7 @@ examples:
   python -m aether_fdm.campaign my_campaign.toml --out runs/mine
   python -m aether_fdm.campaign my_campaign.toml --scheduler tcp://head:8786
   python -m aether_fdm.campaign --report runs/mine/results.parquet
+  python -m aether_fdm.campaign --report runs/campaign-envelope/results.parquet --fleet fleet-yuma
 
 A campaign is the product of the axes of its spec (see docs/campaigns.md). Every finished
 case is appended to --out/results.parquet as it arrives; running the same command again
@@ -42,6 +43,12 @@ def parser():
                        "(default: one per core)")  # fmt: skip
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask cluster's scheduler, e.g. tcp://host:8786 "
                        "(default: DASK_SCHEDULER_ADDRESS, else a local cluster)")  # fmt: skip
+    p.add_argument(
+        "--fleet",
+        metavar="SPEC",
+        help="with --report: the fleet a station needs, by the [fleet] table of "
+        "SPEC (a TOML file or a shipped spec's name), from the table's days aloft",
+    )
     p.add_argument("--dashboard", action="store_true", help="serve the local cluster's dashboard (needs bokeh)")
     p.add_argument("--retry-failed", action="store_true", help="run the cases whose row has an error again")
     p.add_argument("--dry-run", action="store_true", help="list the cases and exit (nothing run or written)")
@@ -62,6 +69,8 @@ def _check_dependencies():
 def main(argv=None):
     args = parser().parse_args(argv)
     _check_dependencies()
+    if args.fleet is not None and args.report is None:
+        raise InputError("--fleet: only with --report RESULTS (a campaign's fleet is its spec's [fleet] table)")
     if args.report is not None:
         return report_command(args)
     name = args.spec if args.spec is not None else args.suite
@@ -132,11 +141,25 @@ def report_command(args):
     from .results import read_results
 
     rows, meta = read_results(args.report)
+    if args.fleet is not None:
+        meta = {**meta, "fleet": _fleet_table(args.fleet, args.report, rows)}
     folder = args.out or Path(args.report).resolve().parent / REPORT
     written, entries = write_report(rows, meta, folder)
     print("\n".join(summary_lines(entries)))
     print(f"wrote {written}/")
     return 0
+
+
+def _fleet_table(name, results, rows):
+    """The [fleet] table of the spec ``name`` for the rows of ``results``; InputError naming both."""
+    from .endurance import endurance_rows
+
+    fleet = load_spec(name).fleet
+    if fleet is None:
+        raise InputError(f"--fleet {name}: the spec has no [fleet] table (see docs/endurance.md)")
+    if not endurance_rows(rows):
+        raise InputError(f"{results}: no missions of days (settings.days) to fly a fleet on")
+    return fleet
 
 
 def dry_run_lines(spec):
