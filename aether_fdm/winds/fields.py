@@ -273,16 +273,15 @@ class GridWind(WindField):
         return GridWind(grid_axes, np.stack([north, east], axis=-1), name or getattr(source, "name", "grid"))
 
 
-def _cells(values, origin, step, n):
-    """``_cell`` of every value: (lower indices, upper indices, fractions)."""
+def axis_cells(values, origin, step, n):
+    """``_cell`` of every value: (lower indices, upper indices, fractions); held at the ends."""
     n = int(n)
     if n < 2:
         zero = np.zeros(len(values), dtype=int)
         return zero, zero, np.zeros(len(values))
     u = (np.asarray(values, dtype=float) - origin) / step
     low = np.clip(np.floor(u), 0, n - 2).astype(int)
-    frac = np.where(u <= 0.0, 0.0, np.where(u >= n - 1, 1.0, u - np.floor(u)))
-    return low, np.where(u <= 0.0, 1, low + 1), frac
+    return low, low + 1, np.clip(u - low, 0.0, 1.0)
 
 
 def regrid(wind, grid_axes, times=slice(None)):
@@ -294,7 +293,7 @@ def regrid(wind, grid_axes, times=slice(None)):
     nodes = grid_axes.nodes()
     nodes = (nodes[0][times], *nodes[1:])
     src = (wind.grid_axes.time_h, wind.grid_axes.altitude_m, wind.grid_axes.north_m, wind.grid_axes.east_m)
-    cells = [_cells(n, *a) for n, a in zip(nodes, src)]
+    cells = [axis_cells(n, *a) for n, a in zip(nodes, src)]
     first = int(min(cells[0][0].min(), cells[0][1].min()))
     out = wind.grid[first : int(max(cells[0][0].max(), cells[0][1].max())) + 1].astype(np.float64)  # times needed
     cells[0] = (cells[0][0] - first, cells[0][1] - first, cells[0][2])

@@ -29,6 +29,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .fields import axis_cells
+
 NONE, LEAD_TIME = "none", "lead-time"
 ERROR_MODELS = (NONE, LEAD_TIME)
 
@@ -131,11 +133,9 @@ def axis_weights(nodes, coarse, scale):
     one's weight) per node, both weights divided by the standard deviation that
     interpolation between correlated lattice nodes leaves there, so u has unit variance at
     every node."""
-    n, c = np.asarray(nodes, dtype=float), np.asarray(coarse, dtype=float)
+    c = np.asarray(coarse, dtype=float)
     step = c[1] - c[0]
-    u = (n - c[0]) / step
-    low = np.clip(np.floor(u), 0, len(c) - 2).astype(int)
-    frac = np.clip(u - low, 0.0, 1.0)
+    low, _, frac = axis_cells(nodes, c[0], step, len(c))
     rho = math.exp(-0.5 * (step / scale) ** 2)
     std = np.sqrt((1.0 - frac) ** 2 + frac**2 + 2.0 * frac * (1.0 - frac) * rho)
     return low, (1.0 - frac) / std, frac / std
