@@ -317,7 +317,7 @@ def bench_replanning(repeats):
 def bench_patterns(repeats, baseline=None):
     """(g): pattern rows against format-1 rows in the kernel; the zephyr-class command against a release's."""
     from aether_fdm.planning import guidance as gd
-    from aether_fdm.planning.planner import energy_box, energy_rows
+    from aether_fdm.planning.planner import ENERGY_VARS, energy_box, energy_rows
 
     sc = load_scenario("zephyr-class")
     rng = np.random.default_rng(0)
@@ -327,10 +327,12 @@ def bench_patterns(repeats, baseline=None):
                          rng.uniform(-0.05, 0.05, (n_p, n_seg))], axis=-1)  # fmt: skip
     lower, upper, _ = energy_box(sc, n_seg)
     x = lower + rng.random((n_p, lower.size)) * (upper - lower)
-    x[:, 3::4] = 0.0  # targets, not the gravity rule
-    x[:, 2::4] = 1.0  # ratio 1: the operator's orbit
+    x[:, 3::ENERGY_VARS] = 0.0  # targets, not the gravity rule
+    x[:, 2::ENERGY_VARS] = 1.0  # ratio 1: an orbit
+    x[:, 4::ENERGY_VARS] = 0.0  # no sun climb
+    x[:, 5::ENERGY_VARS] = sc.station.orbit_radius_m  # the operator's 3 km
     orbits = energy_rows(sc, x)
-    x[:, 2::4] = rng.uniform(1.1, 1.6, (n_p, n_seg))
+    x[:, 2::ENERGY_VARS] = rng.uniform(1.1, 1.6, (n_p, n_seg))
     racetracks = energy_rows(sc, x)
     gravity = orbits.copy()
     gravity[..., gd.K_ALTITUDE] = gd.GRAVITY

@@ -10,7 +10,9 @@ Paper <Season>/: their start at dawn, 24 h), in the kinematic model without wind
   remote IPOPT server).
 Their figures are integrals of their 8 s tables (shared/notes/station-keeping.md; a check of
 them by this project: harvest = sum of p_solar dt, need = sum of p_n dt).
-Usage: python scripts/byu_seasons.py [--seed N] [--seasons winter,summer]
+With --panel byu both flights use BYU's panel efficiency as a function of the irradiance
+(solar.panel_model = "byu", as their optimised flights did), else the constant 25 %.
+Usage: python scripts/byu_seasons.py [--seed N] [--seasons winter,summer] [--panel byu]
 """
 
 import argparse
@@ -36,8 +38,11 @@ BYU = {
 MJ_PER_KWH = 3.6
 
 
-def season(name, seed):
-    sc = ae.load_scenario("byu-aquila", {"mission.start_utc": STARTS[name]})
+def season(name, seed, panel="constant"):
+    overrides = {"mission.start_utc": STARTS[name]}
+    if panel == "byu":
+        overrides["solar.panel_model"] = "byu"
+    sc = ae.load_scenario("byu-aquila", overrides)
     cap_mj = sc.battery.capacity_wh * MJ_PER_KWH / 1000.0
     flown = {}
     for rule in ("orbit", "gravity"):
@@ -73,12 +78,14 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--seasons", default=",".join(STARTS))
+    p.add_argument("--panel", choices=("constant", "byu"), default="constant", help="the panels' efficiency model")
     args = p.parse_args()
-    print("byu-aquila, kinematic, no wind; ours / BYU's (MJ; gains in points of the 172.24 MJ capacity)")
+    print(f"byu-aquila, kinematic, no wind, {args.panel} panel efficiency; ours / BYU's (MJ; gains in points of "
+          "the 172.24 MJ capacity)")  # fmt: skip
     print(f"{'season':8s} {'harvest':>15s} {'need':>15s} {'orbit end':>13s} {'gravity':>8s} "
           f"{'plan end':>13s} {'plan gain':>13s} {'plan min SoC':>13s} {'plan s':>7s}")  # fmt: skip
     for name in args.seasons.split(","):
-        r = season(name, args.seed)
+        r = season(name, args.seed, args.panel)
         h, n, o, e, g = r["harvest"], r["need"], r["orbit_end"], r["plan_end"], r["plan_gain"]
         print(
             f"{name:8s} {h[0]:6.1f} / {h[1]:6.1f} {n[0]:6.1f} / {n[1]:6.1f} {o[0]:5.2f} / {o[1]:5.2f} "

@@ -125,6 +125,67 @@ def test_the_6dof_and_the_kinematic_model_agree_on_an_orbits_energy(zephyr):
     assert fdm.distance_m[900:].mean() == pytest.approx(kin.distance_m[15:].mean(), rel=0.03)
 
 
+# ---------------------------------------------------------------------------- the sun climb
+
+
+MORNING = {
+    "mission.start_time": {"value": 6.5, "unit": "h"},
+    "battery.initial_soc": {"value": 50, "unit": "%"},
+    "station.initial_altitude": {"value": 20, "unit": "km"},
+}
+
+
+def sun_climb_flight(climb_deg, model="kinematic", hours=1.0):
+    """A 12 km racetrack along the low morning sun at 20 km, its target the start's height."""
+    sc = ae.load_scenario("zephyr-class", MORNING)
+    row = command_row(
+        "racetrack", 30.0, 20000.0, 0.0, 0.0, 0.0, 2000.0, 1.0, 12000.0, True, 0.0, math.radians(climb_deg)
+    )
+    schedule = PatternSchedule(1.0, row[None])
+    if model == "kinematic":
+        return ae.simulate_schedule(sc, schedule, hours=hours)
+    from aether_fdm.sixdof.flight import fly_schedule
+
+    return fly_schedule(sc, schedule, hours=hours).trajectory
+
+
+def legs(sc, traj):
+    """+1 where the aircraft heads toward the sun, -1 away from it (its heading against the azimuth)."""
+    from aether_fdm.physics.solar import sun_beam
+
+    toward = [math.cos(h) * sun_beam(sc.sun, t)[1] + math.sin(h) * sun_beam(sc.sun, t)[2]
+              for t, h in zip(traj.time_h, traj.heading_rad)]  # fmt: skip
+    return np.sign(toward)
+
+
+def test_a_sun_climb_climbs_away_from_the_sun_glides_toward_it_and_harvests_more(zephyr):
+    flat, climbing = sun_climb_flight(0.0), sun_climb_flight(4.0)
+    assert np.ptp(flat.altitude_m) < 1.0  # no sun climb: the target's height
+    leg, climb = legs(zephyr, climbing), climbing.climb_mps
+    inside = np.r_[False, (leg[1:-1] == leg[:-2]) & (leg[1:-1] == leg[2:]), False]  # not where the leg turns
+    away, toward = (leg < 0) & inside, (leg > 0) & inside
+    assert away.sum() > 10 and toward.sum() > 10
+    assert np.all(climb[away] > 0.0)  # V sin(4 deg) = 2.1 m/s up, less what the target's law takes back
+    assert np.all(climb[toward] < 0.05) and np.median(climb[toward]) < -0.5  # the power-off glide toward it
+    assert climb[toward].max() < climb[away].min()  # the target's law, plus V sin(4 deg) away and minus it toward
+    assert 19_500 < climbing.altitude_m.min() and climbing.altitude_m.max() < 21_000  # the target holds the mean
+    step_h = zephyr.mission.time_step_s / 3600.0
+    gain = (climbing.solar_w.sum() - flat.solar_w.sum()) * step_h
+    assert gain > 0.03 * flat.solar_w.sum() * step_h  # the panels tilt toward the 5-15 deg sun on both legs
+
+
+@pytest.mark.slow
+def test_the_6dof_flies_the_sun_climb_as_the_kinematic_model_plans_it(zephyr):
+    kin = sun_climb_flight(4.0)
+    fdm = sun_climb_flight(4.0, model="6dof")
+    leg, climb = legs(zephyr, fdm), fdm.climb_mps
+    assert np.mean(climb[leg < 0] > 0) > 0.8 and np.mean(climb[leg > 0] < 0) > 0.8
+    assert fdm.solar_w[:-1].mean() == pytest.approx(kin.solar_w[:-1].mean(), rel=0.02)
+    assert fdm.altitude_m.mean() == pytest.approx(kin.altitude_m.mean(), abs=150.0)
+    flat = sun_climb_flight(0.0, model="6dof")
+    assert fdm.solar_w.mean() > 1.03 * flat.solar_w.mean()
+
+
 # ---------------------------------------------------------------------------- turns and tilt
 
 
@@ -236,7 +297,7 @@ def test_an_unknown_controller_is_a_one_line_error(tmp_path):
 def test_a_format_2_file_round_trips_and_flies_like_its_rows(zephyr, tmp_path):
     rows = np.array([
         command_row("orbit", 22.0, 18500.0, 0.0, 1000.0, -500.0, 2000.0, -1.0),
-        command_row("racetrack", 21.5, gd.GRAVITY, 0.3, 0.0, 0.0, 1000.0, 1.0, 3000.0, True, 26.0),
+        command_row("racetrack", 21.5, gd.GRAVITY, 0.3, 0.0, 0.0, 1000.0, 1.0, 3000.0, True, 26.0, math.radians(2.5)),
         command_row("heading", 24.0, 19000.0, math.radians(135.0)),
     ])  # fmt: skip
     schedule = PatternSchedule(2.0, rows)
@@ -244,6 +305,7 @@ def test_a_format_2_file_round_trips_and_flies_like_its_rows(zephyr, tmp_path):
     ae.save_schedule(path, schedule, scenario="zephyr-class")
     doc = json.loads(path.read_text())
     assert doc["format"] == "aether-schedule/2" and doc["segments"][1]["altitude"] == "gravity"
+    assert doc["segments"][1]["sun_climb_deg"] == pytest.approx(2.5) and "sun_climb_deg" not in doc["segments"][0]
     back = ae.load_schedule(path, zephyr)
     np.testing.assert_array_equal(np.nan_to_num(back.rows, nan=-1), np.nan_to_num(rows, nan=-1))
     a, b = ae.simulate_schedule(zephyr, schedule), ae.simulate_schedule(zephyr, back)
@@ -265,6 +327,8 @@ BAD_SEGMENTS = [
     ({"turn": "left"}, "turn: expected one of"),
     ({"airspeed_mps": 50.0}, "airspeed_mps: 50 m/s is outside"),
     ({"colour": "red"}, "colour: unknown field"),
+    ({"sun_climb_deg": 6.0}, "sun_climb_deg: 6 deg is steeper than the scenario's pitch bound 5 deg"),
+    ({"sun_climb_deg": -1.0}, "sun_climb_deg: -1 deg is outside [0, 45]"),
 ]
 
 
@@ -308,6 +372,29 @@ def test_a_plan_file_that_cannot_be_written_stops_before_the_run(tmp_path, targe
 
 
 # ---------------------------------------------------------------------------- energy plans
+
+
+def test_an_energy_plans_variables_round_trip_through_its_rows(zephyr):
+    from aether_fdm.planning.planner import ENERGY_VARS, energy_box, energy_rows, energy_vector, rule_vectors
+
+    lower, upper, _ = energy_box(zephyr, 24)
+    rng = np.random.default_rng(5)
+    x = lower + rng.random((8, lower.size)) * (upper - lower)
+    x[:, 3::ENERGY_VARS] = np.round(x[:, 3::ENERGY_VARS])  # the gravity switch as the rows keep it
+    x[:, 0::ENERGY_VARS] = rng.uniform(lower[0], 26.0, (8, 24))  # below the cap of the toward-sun airspeed (35 m/s)
+    x[:, 2::ENERGY_VARS] = np.where(rng.random((8, 24)) < 0.5, 1.0, rng.uniform(1.05, 1.3, (8, 24)))  # orbit: 1
+    for xi, rows in zip(x, energy_rows(zephyr, x)):
+        back = energy_vector(rows, 20000.0).reshape(-1, ENERGY_VARS)
+        want = xi.reshape(-1, ENERGY_VARS)
+        keep = want[:, 3] < 0.5  # a gravity segment's target is not kept
+        np.testing.assert_allclose(back[:, [0, 2, 3, 4, 5]], want[:, [0, 2, 3, 4, 5]], rtol=1e-12)
+        np.testing.assert_allclose(back[keep, 1], want[keep, 1], rtol=1e-12)
+        reach = rows[:, gd.K_RADIUS] + rows[:, gd.K_HALF_LENGTH]  # every pattern inside 80 % of the station
+        assert np.all(reach <= 0.8 * zephyr.station.radius_m + 1e-6) and np.all(rows[:, gd.K_RADIUS] > 0)
+    assert upper[5] == pytest.approx(40_000.0) and upper[4] == pytest.approx(zephyr.bounds.pitch_max_rad)
+    for rule in energy_rows(zephyr, rule_vectors(zephyr, 3)):  # the rules keep the scenario's 3 km circle
+        assert np.all(rule[:, gd.K_KIND] == gd.ORBIT) and np.all(rule[:, gd.K_RADIUS] == zephyr.station.orbit_radius_m)
+        assert np.all(rule[:, gd.K_SUN_CLIMB] == 0.0)
 
 
 def test_an_energy_plan_is_never_worse_than_the_rules_on_its_forecast():

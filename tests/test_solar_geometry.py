@@ -23,8 +23,10 @@ from aether_fdm.physics.solar import (
     declination_rad,
     direct_normal_irradiance_wpm2,
     earth_sun_distance_factor,
+    horizon_dip_rad,
     incidence_factor,
     irradiance_level_wpm2,
+    limb_air_mass,
     relative_air_mass_kasten_young,
     sun_azimuth_rad,
     sun_elevation_rad,
@@ -207,6 +209,79 @@ def test_transmittance():
     assert np.all(np.diff(values) > 0)
 
 
+# --- the sun below the horizontal, seen from altitude -----------------------------------------
+
+
+@pytest.mark.parametrize("altitude_m, dip_deg", [(18000.0, 4.30), (20000.0, 4.53), (22000.0, 4.75)])
+def test_the_horizon_dip_is_the_ray_tangent_to_the_earth(altitude_m, dip_deg):
+    dip = horizon_dip_rad(altitude_m)
+    assert deg(dip) == pytest.approx(dip_deg, abs=0.005)  # sqrt(2 h / R) to first order: 4.5 deg at 20 km
+    r0 = solar.MEAN_EARTH_RADIUS_M + altitude_m  # the ray at -dip from (0, r0) passes the centre at R
+    closest = abs(0.0 * math.sin(-dip) - r0 * math.cos(-dip))  # |p x d|, p = (0, r0), d = (cos, sin)
+    assert closest == pytest.approx(solar.MEAN_EARTH_RADIUS_M, rel=1e-12)
+    assert horizon_dip_rad(0.0) == 0.0 and horizon_dip_rad(-10.0) == 0.0
+
+
+def isothermal_column(elevation_rad, altitude_m, scale_height_m):
+    """Air along the ray from the aircraft to the sun over the vertical column above it [-],
+    an exponential atmosphere on a spherical Earth, by quadrature."""
+    from scipy.integrate import quad
+
+    r0 = solar.MEAN_EARTH_RADIUS_M + altitude_m
+    c, s = math.cos(elevation_rad), math.sin(elevation_rad)
+    density = lambda x: math.exp(-(math.hypot(x * c, r0 + x * s) - r0) / scale_height_m)  # noqa: E731
+    tangent = [-r0 * s] if elevation_rad < 0 else None
+    return quad(density, 0.0, 4.0e6, limit=500, points=tangent)[0] / scale_height_m
+
+
+def test_the_limb_air_mass_follows_the_grazing_column_of_the_stratosphere():
+    h, scale = 20000.0, solar.STRATOSPHERE_SCALE_HEIGHT_M
+    dip = horizon_dip_rad(h)
+    at_horizon = limb_air_mass(0.0, dip) / isothermal_column(0.0, h, scale)  # Kasten & Young's 37.9 against 39.8
+    assert at_horizon == pytest.approx(0.95, abs=0.01)
+    for el_deg in (-0.5, -1.0, -2.0, -3.0, -4.0):  # the shape below the horizontal, within 2 %
+        ratio = limb_air_mass(rad(el_deg), dip) / isothermal_column(rad(el_deg), h, scale)
+        assert ratio == pytest.approx(at_horizon, rel=0.02)
+
+
+def test_the_beam_fades_below_the_horizontal_and_ends_at_the_dip():
+    dip = horizon_dip_rad(20000.0)
+    above = transmittance(1e-9, RATIO_20KM, dip)
+    assert transmittance(-1e-9, RATIO_20KM, dip) == pytest.approx(above, rel=1e-6)  # continuous at 0
+    below = [transmittance(rad(e), RATIO_20KM, dip) for e in (0.0, -0.5, -1.0, -2.0, -3.0, -4.0, -4.5)]
+    assert np.all(np.diff(below) < 0) and below[3] == pytest.approx(0.25, abs=0.02)  # a quarter of the beam at -2 deg
+    assert transmittance(-dip, RATIO_20KM, dip) == 0.0 and transmittance(rad(-6.0), RATIO_20KM, dip) == 0.0
+    assert transmittance(rad(-1.0), RATIO_20KM) == 0.0  # no dip: the sun sets at the horizontal, as before
+    assert direct_normal_irradiance_wpm2(rad(-1.0), 172, RATIO_20KM, 1361.0, dip) == pytest.approx(
+        1361.0 * earth_sun_distance_factor(172) * transmittance(rad(-1.0), RATIO_20KM, dip), rel=1e-12
+    )
+
+
+def test_only_panels_tilted_toward_a_sun_below_the_horizontal_see_it():
+    import aether_fdm as ae
+
+    sc = ae.load_scenario("zephyr-class")
+    sun = sc.sun
+    assert sun.horizon_dip_rad == pytest.approx(horizon_dip_rad(sc.station.target_altitude_m))
+    sunset = 12.0 + day_length_h(sun.latitude_rad, sun.day_of_year) / 2.0
+    t = sunset + 0.05  # 3 minutes after sunset: the sun about half a degree below the horizontal
+    el, az = (
+        sun_elevation_rad(sun.latitude_rad, sun.day_of_year, t),
+        sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, t),
+    )
+    assert rad(-1.0) < el < 0.0
+    beam, _, _, up = solar.sun_beam(sun, t)
+    assert beam > 0.5 * sun.panel_efficiency * sun.panel_area_m2 * 1361.0 and up < 0.0
+    assert solar.solar_power_w(sun, t) == 0.0  # a level panel faces away from it
+    away = az + math.pi  # nose up, flying away from the sun: the panel tips back toward it
+    climbing = solar.solar_power_tilted_w(sun, t, 0.0, rad(8.0), away)
+    assert climbing == pytest.approx(beam * incidence_factor(el, az, 0.0, rad(8.0), away), rel=1e-12) and climbing > 0
+    assert solar.solar_power_tilted_w(sun, t, 0.0, rad(8.0), az) == 0.0  # nose up toward it: the panel faces away
+    late = sunset + 0.5  # the sun below the dip
+    assert sun_elevation_rad(sun.latitude_rad, sun.day_of_year, late) < -sun.horizon_dip_rad
+    assert solar.sun_beam(sun, late) == (0.0, 0.0, 0.0, 0.0)
+
+
 def test_level_irradiance_at_noon():
     phi = rad(35.0)
     el = sun_elevation_rad(phi, 172, 12.0)
@@ -329,6 +404,8 @@ def test_tilted_panel_power_uses_the_direct_normal_beam():
         ("sun_azimuth_rad", (rad(-20.0), 300, 15.25)),
         ("relative_air_mass_kasten_young", (rad(3.0),)),
         ("transmittance", (rad(12.0), RATIO_20KM)),
+        ("transmittance", (rad(-1.5), RATIO_20KM, rad(4.5))),
+        ("limb_air_mass", (rad(-2.0), rad(4.5))),
         ("direct_normal_irradiance_wpm2", (rad(12.0), 172.4, RATIO_20KM, 1361.0)),
         ("irradiance_level_wpm2", (rad(35.0), 172, 10.0, RATIO_20KM, 1361.0)),
         ("incidence_factor", (rad(30.0), rad(100.0), rad(15.0), rad(3.0), rad(60.0))),
@@ -403,3 +480,67 @@ def test_the_6dof_harvest_uses_the_aircrafts_attitude():
         assert traj.solar_w[k] == pytest.approx(
             beam * incidence_factor(el, az, roll, pitch, heading), rel=1e-9, abs=1e-9
         )
+
+
+# ------------------------------------------------------------------------ BYU's panel model
+
+
+def byu_by_hand(g):
+    """Martin et al.'s fit (BYU-PRISM hale-trajectory, aircraft_template.panel_efficiency), written again."""
+    return 0.12 * (1 - 0.0021888986107182 * (216.66 - 298.15 + (20.0310337470507 - 20) * g / 0.519455027587048)
+                   + 0.413220518404272 * math.log10(g + 0.01))  # fmt: skip
+
+
+def test_byus_panel_efficiency_is_their_fit_of_the_irradiance():
+    for g in (1.0, 10.0, 100.0, 500.0, 1000.0, 1300.0):
+        assert solar.byu_efficiency(g) == pytest.approx(byu_by_hand(g), rel=1e-12)
+    assert solar.byu_efficiency(1300.0) == pytest.approx(0.275, abs=0.001)  # the top of their tables' 0.12-0.274
+    assert solar.byu_efficiency(100.0) == pytest.approx(0.239, abs=0.001)
+    values = [solar.byu_efficiency(g) for g in np.geomspace(1.0, 1400.0, 40)]
+    assert np.all(np.diff(values) > 0) and 0.12 < values[0] < values[-1] < 0.28  # more light, better cells
+
+
+def test_the_byu_panel_gives_area_times_irradiance_times_its_efficiency_in_both_models():
+    import aether_fdm as ae
+
+    sc = ae.load_scenario("byu-aquila", {"solar.panel_model": "byu"})  # drops the file's 25 %
+    sun = sc.sun
+    assert sun.panel_model == solar.BYU_EFFICIENCY and sun.panel_efficiency == 1.0
+    t = 12.0
+    g_level = irradiance_level_wpm2(sun.latitude_rad, sun.day_of_year, t, sun.pressure_ratio, sun.irradiance_wpm2)
+    assert solar.solar_power_w(sun, t) == pytest.approx(60.0 * g_level * byu_by_hand(g_level), rel=1e-12)
+    el, az = (
+        sun_elevation_rad(sun.latitude_rad, sun.day_of_year, t),
+        sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, t),
+    )
+    beam, *_ = solar.sun_beam(sun, t)
+    g_tilted = beam / 60.0 * incidence_factor(el, az, rad(4.0), rad(6.0), rad(30.0))
+    assert solar.solar_power_tilted_w(sun, t, rad(4.0), rad(6.0), rad(30.0)) == pytest.approx(
+        60.0 * g_tilted * byu_by_hand(g_tilted), rel=1e-12
+    )
+    constant = ae.load_scenario("byu-aquila")
+    assert constant.sun.panel_model == solar.CONSTANT_EFFICIENCY and constant.sun.panel_efficiency == 0.25
+    # the kinematic kernel: every step's harvest is the panel law of its incidence (an orbit flight)
+    schedule = ae.upwind_schedule(sc)
+    traj = ae.simulate_schedule(sc, schedule, closed_loop=False, hours=1.0, start=ae.FlightState(t, 0, 0, 18288, 5000))
+    const = ae.simulate_schedule(constant, schedule, closed_loop=False, hours=1.0,
+                                 start=ae.FlightState(t, 0, 0, 18288, 5000))  # fmt: skip
+    rated = const.solar_w / 0.25  # A G at the same attitude: the flights are the same until the battery differs
+    g = rated[:50] / 60.0
+    assert traj.solar_w[:50] == pytest.approx(rated[:50] * np.array([byu_by_hand(x) for x in g]), rel=1e-9)
+
+
+def test_the_byu_panel_model_is_refused_beside_a_rated_efficiency(tmp_path):
+    import aether_fdm as ae
+    from aether_fdm.errors import InputError
+
+    path = tmp_path / "both.toml"
+    path.write_text(
+        'base = "byu-aquila"\n[solar]\npanel_model = "byu"\npanel_efficiency = { value = 25, unit = "%" }\n'
+    )
+    with pytest.raises(InputError, match=r"both.toml: solar.panel_efficiency: not used by the byu panel model"):
+        ae.load_scenario(str(path))
+    path.write_text('base = "byu-aquila"\n[solar]\npanel_model = "byu"\n')  # the base's 25 % is dropped
+    assert ae.load_scenario(str(path)).sun.panel_model == solar.BYU_EFFICIENCY
+    with pytest.raises(InputError, match=r'solar.panel_model: unknown model "sunpower"'):
+        ae.load_scenario("byu-aquila", {"solar.panel_model": "sunpower"})

@@ -105,6 +105,8 @@ OPTIONAL = {
     "station.orbit_radius",
     "optimizer.plan",
     "solar.tilting",
+    "solar.panel_model",
+    "solar.panel_efficiency",
     "optimizer.replan_particles",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
@@ -151,7 +153,7 @@ SCHEMA = {
     "solar": {
         "model": (TEXT, None), "panel_area": ("area", "m2", 0, 2_000), "panel_efficiency": ("fraction", "1", 0, 1),
         "irradiance": ("irradiance", "W/m2", 0, 2_000), "sunrise": ("time", "h", 0, 24), "sunset": ("time", "h", 0, 24),
-        "day_of_year": (NUMBER, None, 1, 366.999), "tilting": (BOOL, None),
+        "day_of_year": (NUMBER, None, 1, 366.999), "tilting": (BOOL, None), "panel_model": (TEXT, None),
     },
     "wind": {
         "kind": (TEXT, None), "model": (TEXT, None), "path": (TEXT, None),
@@ -665,6 +667,7 @@ def _raw_tables(label, doc, depth=0):
             for key in keys:
                 if key not in tables["solar"]:
                     merged["solar"].pop(key, None)
+    _drop_rated_efficiency(merged.setdefault("solar", {}), tables.get("solar", {}))
     kind = tables.get("wind", {}).get("kind")
     if isinstance(kind, str) and kind in winds.KIND_KEYS:  # a new wind kind drops the base's keys of the old one
         for key in (
@@ -679,6 +682,14 @@ AIRFRAME = "airframe"  # the [airframe] table: the aircraft as built (aether_fdm
 # anyway sets the planner's model apart from the aircraft (the parabola through cd0 and e)
 DERIVED = ("aspect_ratio", "oswald_efficiency", "cd0", "cl_max", "cl0", "lift_slope")  # and prop_efficiency
 SOLAR_MODEL_KEYS = {"half-sine": ("sunrise", "sunset"), "geometric": ("day_of_year",)}
+PANEL_MODELS = ("constant", "byu")  # solar.panel_model: eta_s = solar.panel_efficiency, or BYU's eta(G)
+
+
+def _drop_rated_efficiency(solar, given):
+    """BYU's panel model has no rated efficiency: a ``panel_model = "byu"`` given without a
+    ``panel_efficiency`` beside it drops the one it overrides (the base's, the file's)."""
+    if given.get("panel_model") == "byu" and "panel_efficiency" not in given:
+        solar.pop("panel_efficiency", None)
 
 
 def _resolve_wind_path(label, tables):
@@ -810,11 +821,26 @@ def _sun(label, values):
         for key in keys:
             if other != model and f"solar.{key}" in values:
                 raise InputError(f"{label}: solar.{key}: not used by the {model} model")
-    area, eff, irradiance = values["solar.panel_area"], values["solar.panel_efficiency"], values["solar.irradiance"]
+    panel = values.get("solar.panel_model", "constant")
+    if panel not in PANEL_MODELS:
+        raise InputError(f'{label}: solar.panel_model: unknown model {shown(panel)} (known: "constant", "byu")')
+    byu = panel == "byu"
+    if byu and "solar.panel_efficiency" in values:
+        raise InputError(
+            f"{label}: solar.panel_efficiency: not used by the byu panel model (its efficiency is a function "
+            "of the irradiance on the panel); remove it"
+        )
+    if not byu and "solar.panel_efficiency" not in values:
+        raise InputError(f"{label}: solar.panel_efficiency: missing (the constant panel model needs it)")
+    area, eff, irradiance = (
+        values["solar.panel_area"],
+        values.get("solar.panel_efficiency", 1.0),
+        values["solar.irradiance"],
+    )
     if model == "half-sine":
         if "solar.tilting" in values:
             raise InputError(f"{label}: solar.tilting: the half-sine day has no sun direction to tilt against")
-        return half_sine_sun(area, eff, irradiance, values["solar.sunrise"], values["solar.sunset"])
+        return half_sine_sun(area, eff, irradiance, values["solar.sunrise"], values["solar.sunset"], byu)
     day = values["solar.day_of_year"]
     if not 1 <= day < 367:
         raise InputError(f"{label}: solar.day_of_year: must be in [1, 366], got {day:g}")
@@ -826,6 +852,8 @@ def _sun(label, values):
         _pressure_ratio(values["station.target_altitude"]),
         irradiance,
         values.get("solar.tilting", True),
+        values["station.target_altitude"],
+        byu,
     )
 
 
@@ -1126,6 +1154,8 @@ def _values(name_or_path, overrides):
             where = dotted if str(dotted).isprintable() and len(str(dotted)) <= 60 else shown(dotted)  # one line
             raise InputError(f"{label}: {where}: unknown scenario parameter (section.key, e.g. aircraft.cd0)")
         tables.setdefault(section, {})[key] = raw
+    given = {k.rpartition(".")[2]: v for k, v in (overrides or {}).items() if str(k).startswith("solar.")}
+    _drop_rated_efficiency(tables.setdefault("solar", {}), given)
     values = {}
     for section, keys in SCHEMA.items():
         for key, entry in keys.items():

@@ -40,6 +40,7 @@ from ..physics.angles import compass_deg, wrap_pi
 from ..physics.atmosphere import temperature_pressure_scalar
 from ..physics.battery import pack
 from ..physics.geodesy import geodetic_from_local
+from ..physics.solar import CONSTANT_EFFICIENCY
 from ..planning import guidance as gd
 from ..planning.schedule import PatternSchedule
 from ..planning.trajectory import FDM_INDEX as _COL
@@ -411,7 +412,7 @@ def scenario_parameters(scenario, schedule, hours, closed_loop, rate_hz):
         ("BATT_RES_MOHM", 1e3 * b.resistance_ohm if b.cells_series else None),
         ("BATT_USABLE_PCT", 100 * b.usable_fraction if b.cells_series else None),
         ("SUN_PANEL_M2", s.panel_area_m2),
-        ("SUN_EFF_PCT", 100 * s.panel_efficiency),
+        ("SUN_EFF_PCT", 100 * s.panel_efficiency if s.panel_model == CONSTANT_EFFICIENCY else None),
         ("SUN_IRRAD_WPM2", s.irradiance_wpm2),
         ("SUN_RISE_H", getattr(s, "sunrise_h", None)),
         ("SUN_SET_H", getattr(s, "sunset_h", None)),

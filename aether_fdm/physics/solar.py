@@ -16,10 +16,12 @@ time or longitude enters. Limits: a 365-day year with Spencer's fixed calendar (
 and the drift of the equinox dates are ignored: against the Astronomical Almanac's
 low-precision Sun for 2021-2028 the declination is off by up to 0.35 deg near the equinoxes,
 under 0.04 deg within 3 days of the solstices, and (r0 / r)^2 by about 0.001); geometric elevation
-above the local horizontal (no refraction, no horizon dip: at 20 km the sun is still visible
-about 4.5 deg below the horizontal, this light is dropped); direct beam only (no diffuse, no
-albedo); pressure scaling of the whole optical depth puts only p / p0 of the ozone above the
-aircraft, while most of the ozone column lies above 20 km, so at 20 km the beam is
+above the local horizontal (no refraction); the sun is seen down to the dip of the horizon at
+the panels' altitude, acos(R / (R + h)) (4.5 deg at 20 km), through the limb of the air below
+the aircraft (``transmittance``: the grazing column of an isothermal stratosphere, dark within
+about 2 deg of the dip), so only panels tilted toward the sun see it below the horizontal;
+direct beam only (no diffuse, no albedo); pressure scaling of the whole optical depth puts only
+p / p0 of the ozone above the aircraft, while most of the ozone column lies above 20 km, so at 20 km the beam is
 overestimated by up to about 2 % (ozone absorbs roughly 2-3 % of the beam at zenith).
 """
 
@@ -31,6 +33,19 @@ from numba import njit
 from .angles import wrap_2pi
 
 HALF_SINE, GEOMETRIC = 0, 1  # Sun.model codes
+CONSTANT_EFFICIENCY, BYU_EFFICIENCY = 0, 1  # Sun.panel_model codes: eta_s fixed, or BYU's eta(G)
+
+# BYU's fit of their panel's efficiency to the irradiance on it at 20 km (BYU-PRISM
+# hale-trajectory, Aircraft/aircraft_template.py ``panel_efficiency``; Martin et al. 2019):
+# eta(G) = 0.12 (1 - beta (T_11 - T_ref + (T_noct - 20) G / G_noct) + gamma log10(G + 0.01)),
+# G [W/m^2] on the panel; 0.14 at 1 W/m^2, 0.24 at 100, 0.275 at 1300.
+BYU_ETA = 0.12
+BYU_BETA = 0.0021888986107182  # temperature coefficient [1/K]
+BYU_T_REF_K = 298.15
+BYU_GAMMA = 0.413220518404272  # irradiance coefficient [-]
+BYU_T_NOCT_K = 20.0310337470507  # their fit's nominal operating cell temperature term [K]
+BYU_G_NOCT_WPM2 = 0.519455027587048  # [W/m^2]
+BYU_T_AMBIENT_K = 216.66  # ISA temperature above 11 km [K]
 
 
 class Sun(NamedTuple):
@@ -46,28 +61,63 @@ class Sun(NamedTuple):
     day_of_year: float = 172.0  # geometric: day of year at t = 0 (1 = 1 January) [d]
     pressure_ratio: float = 0.0  # geometric: p / p0 at the planning altitude, for the transmittance [-]
     tilting: bool = False  # geometric: the panels tilt with the aircraft (False: level panels)
+    horizon_dip_rad: float = 0.0  # geometric: the sun is seen down to -dip (``horizon_dip_rad``) [rad]
+    panel_model: int = CONSTANT_EFFICIENCY  # BYU_EFFICIENCY: eta(G) of BYU's panel (panel_efficiency is then 1)
 
 
-def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.0, sunset_h=18.0):
-    """The seed document's day: P = eta A I_sc sin(pi (t - t_rise) / (t_set - t_rise))."""
-    return Sun(HALF_SINE, panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h, sunset_h)
+def half_sine_sun(panel_area_m2, panel_efficiency, irradiance_wpm2, sunrise_h=6.0, sunset_h=18.0, byu_panel=False):
+    """The seed document's day: P = eta A I_sc sin(pi (t - t_rise) / (t_set - t_rise))
+    (``byu_panel``: eta = ``byu_efficiency`` of the irradiance, ``panel_efficiency`` unused)."""
+    eta, model = (1.0, BYU_EFFICIENCY) if byu_panel else (panel_efficiency, CONSTANT_EFFICIENCY)
+    return Sun(HALF_SINE, panel_area_m2, eta, irradiance_wpm2, sunrise_h, sunset_h, panel_model=model)
 
 
 def geometric_sun(
-    panel_area_m2, panel_efficiency, latitude_rad, day_of_year, pressure_ratio, solar_constant_wpm2=None, tilting=False
+    panel_area_m2,
+    panel_efficiency,
+    latitude_rad,
+    day_of_year,
+    pressure_ratio,
+    solar_constant_wpm2=None,
+    tilting=False,
+    altitude_m=0.0,
+    byu_panel=False,
 ):
     """Panels under the real sun at a latitude and date (see the geometry below): level, or
-    ``tilting`` with the aircraft's attitude (``solar_power_tilted_w``)."""
+    ``tilting`` with the aircraft's attitude (``solar_power_tilted_w``), seen from
+    ``altitude_m`` [m] (the horizon's dip; 0: the sun sets at the horizontal); ``byu_panel``:
+    the efficiency is ``byu_efficiency`` of the irradiance on the panel (``panel_efficiency`` unused)."""
     s0 = SOLAR_CONSTANT_WPM2 if solar_constant_wpm2 is None else solar_constant_wpm2
+    eta, model = (1.0, BYU_EFFICIENCY) if byu_panel else (panel_efficiency, CONSTANT_EFFICIENCY)
     return Sun(
-        GEOMETRIC, panel_area_m2, panel_efficiency, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio, tilting
-    )
+        GEOMETRIC, panel_area_m2, eta, s0, 0.0, 0.0, latitude_rad, day_of_year, pressure_ratio, tilting,
+        horizon_dip_rad(altitude_m), model,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def byu_efficiency(irradiance_wpm2):
+    """BYU's panel efficiency [-] at ``irradiance_wpm2`` [W/m^2] on the panel (the fit above;
+    their cells at the 216.66 K of the stratosphere, warmed by the sun they absorb)."""
+    g = max(0.0, irradiance_wpm2)
+    temperature_term = BYU_T_AMBIENT_K - BYU_T_REF_K + (BYU_T_NOCT_K - 20.0) * g / BYU_G_NOCT_WPM2
+    return BYU_ETA * (1.0 - BYU_BETA * temperature_term + BYU_GAMMA * math.log10(g + 0.01))
+
+
+@njit(cache=True)
+def panel_power_w(sun, rated_w):
+    """The panels' electrical power [W] from ``rated_w`` = panel_efficiency A G, the power at
+    the rated efficiency: itself for a constant efficiency; for BYU's panel (rated at 1, so
+    ``rated_w`` is A G) A G eta(G), with G = ``rated_w`` / A the irradiance on the panel."""
+    if sun.panel_model != BYU_EFFICIENCY or rated_w <= 0.0 or sun.panel_area_m2 <= 0.0:
+        return rated_w
+    return rated_w * byu_efficiency(rated_w / sun.panel_area_m2)
 
 
 @njit(cache=True)
 def peak_power_w(sun):
-    """Half-sine model: P_max = eta_s A I_sc [W]."""
-    return sun.panel_efficiency * sun.panel_area_m2 * sun.irradiance_wpm2
+    """Half-sine model: P_max = eta_s A I_sc [W] (eta_s of I_sc for BYU's panel)."""
+    return panel_power_w(sun, sun.panel_efficiency * sun.panel_area_m2 * sun.irradiance_wpm2)
 
 
 @njit(cache=True)
@@ -78,26 +128,28 @@ def solar_power_w(sun, time_h):
         irradiance = irradiance_level_wpm2(
             sun.latitude_rad, sun.day_of_year, time_h, sun.pressure_ratio, sun.irradiance_wpm2
         )
-        return sun.panel_efficiency * sun.panel_area_m2 * irradiance
+        return panel_power_w(sun, sun.panel_efficiency * sun.panel_area_m2 * irradiance)
     tod = time_h % 24.0
     if tod < sun.sunrise_h or tod > sun.sunset_h:
         return 0.0
-    return peak_power_w(sun) * math.sin(math.pi * (tod - sun.sunrise_h) / (sun.sunset_h - sun.sunrise_h))
+    rated = sun.panel_efficiency * sun.panel_area_m2 * sun.irradiance_wpm2
+    return panel_power_w(sun, rated * math.sin(math.pi * (tod - sun.sunrise_h) / (sun.sunset_h - sun.sunrise_h)))
 
 
 @njit(cache=True)
 def sun_beam(sun, time_h):
-    """(eta A DNI [W], sun unit vector north, east, up) at ``time_h``: the electrical power a
-    panel facing the sun would give, and where the sun is (zeros at night and for the
-    half-sine day, which has no sun direction)."""
+    """(eta A DNI [W], sun unit vector north, east, up) at ``time_h``: the power a panel
+    facing the sun would give at the rated efficiency (``panel_power_w`` of beam x incidence
+    is the panels' output), and where the sun is (zeros at night and for the half-sine day,
+    which has no sun direction)."""
     if sun.model != GEOMETRIC:
         return 0.0, 0.0, 0.0, 0.0
     el = sun_elevation_rad(sun.latitude_rad, sun.day_of_year, time_h)
-    if el <= 0.0:
+    if el <= -sun.horizon_dip_rad:
         return 0.0, 0.0, 0.0, 0.0
     az = sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, time_h)
     d = day_of_year_at(sun.day_of_year, time_h)
-    dni = direct_normal_irradiance_wpm2(el, d, sun.pressure_ratio, sun.irradiance_wpm2)
+    dni = direct_normal_irradiance_wpm2(el, d, sun.pressure_ratio, sun.irradiance_wpm2, sun.horizon_dip_rad)
     ce = math.cos(el)
     return sun.panel_efficiency * sun.panel_area_m2 * dni, ce * math.cos(az), ce * math.sin(az), math.sin(el)
 
@@ -114,12 +166,15 @@ def solar_power_tilted_w(sun, time_h, roll_rad, pitch_rad, heading_rad):
         return 0.0
     el = sun_elevation_rad(sun.latitude_rad, sun.day_of_year, time_h)
     az = sun_azimuth_rad(sun.latitude_rad, sun.day_of_year, time_h)
-    return beam * incidence_factor(el, az, roll_rad, pitch_rad, heading_rad)
+    return panel_power_w(sun, beam * incidence_factor(el, az, roll_rad, pitch_rad, heading_rad))
 
 
 def daily_energy_wh(sun):
-    """Harvest of the first day [Wh]: (2 / pi) P_max (t_set - t_rise) for the half-sine day,
-    eta A times the daily irradiation for the geometric model."""
+    """Harvest of the first day [Wh] on level panels: (2 / pi) P_max (t_set - t_rise) for the
+    half-sine day, eta A times the daily irradiation for the geometric model (for BYU's panel,
+    the midpoint sum of ``solar_power_w`` over the day in 1-minute steps)."""
+    if sun.panel_model == BYU_EFFICIENCY:
+        return sum(solar_power_w(sun, (k + 0.5) / 60.0) for k in range(1440)) / 60.0
     if sun.model == GEOMETRIC:
         return (
             sun.panel_efficiency
@@ -135,6 +190,9 @@ def daily_energy_wh(sun):
 # equation of time is needed. A time >= 24 h is a later day; the year has 365 days and wraps.
 
 SOLAR_CONSTANT_WPM2 = 1361.0  # total solar irradiance at 1 AU, Kopp & Lean (2011) [W/m^2]
+MEAN_EARTH_RADIUS_M = 6371008.8  # IUGG mean Earth radius R1, for the horizon's dip [m]
+# Pressure scale height of the isothermal ISA stratosphere (11-20 km, 216.65 K): R T / g0 [m].
+STRATOSPHERE_SCALE_HEIGHT_M = 287.05287 * 216.65 / 9.80665
 DAYS_PER_YEAR = 365.0  # Spencer's (1971) year [d]
 HOUR_ANGLE_RAD_PER_H = math.pi / 12.0  # the Earth turns 15 deg per hour of solar time [rad/h]
 
@@ -282,30 +340,71 @@ def relative_air_mass_kasten_young(elevation_rad):
     return 1.0 / (math.sin(elevation_rad) + _KY89_A * (el_deg + _KY89_B_DEG) ** -_KY89_C)
 
 
+def horizon_dip_rad(altitude_m):
+    """Dip of the horizon [rad] seen from ``altitude_m`` [m] above a spherical Earth of mean
+    radius R: acos(R / (R + h)), the elevation of the ray tangent to the surface (0 at or
+    below sea level; 4.54 deg at 20 km). No refraction."""
+    if altitude_m <= 0.0:
+        return 0.0
+    return math.acos(MEAN_EARTH_RADIUS_M / (MEAN_EARTH_RADIUS_M + altitude_m))
+
+
 @njit(cache=True)
-def transmittance(elevation_rad, pressure_ratio):
+def limb_air_mass(elevation_rad, dip_rad):
+    """Relative air mass [-] of a ray below the horizontal (-dip < el <= 0), in units of the
+    vertical column above the observer: the ray from the sun grazes the limb down to the
+    tangent radius r_t = r_0 cos(el) (r_0 = R / cos(dip)) and climbs back to the aircraft.
+
+    Column along it = 2 N_h(r_t) - N(r_0, |el|): twice the horizontal column from the tangent
+    point, less the part beyond the aircraft, the column it would see at +|el|. In an
+    exponential atmosphere of scale height H (the isothermal stratosphere) the horizontal
+    column relative to the vertical one scales as (rho_t / rho_0) sqrt(r_t / r_0) =
+    exp((r_0 - r_t) / H) sqrt(r_t / r_0) (Chapman's grazing limit), taken relative to the
+    Kasten & Young air mass at the horizontal so that AM is continuous at el = 0:
+    AM = 2 AM_KY(0) exp((r_0 - r_t) / H) sqrt(r_t / r_0) - AM_KY(|el|). Elevation and
+    ``dip_rad`` [rad]; H = ``STRATOSPHERE_SCALE_HEIGHT_M``.
+    """
+    r0 = MEAN_EARTH_RADIUS_M / math.cos(dip_rad)
+    rt = r0 * math.cos(elevation_rad)
+    am0 = 1.0 / (_KY89_A * _KY89_B_DEG**-_KY89_C)
+    up = relative_air_mass_kasten_young(-elevation_rad) if elevation_rad < 0.0 else am0
+    return 2.0 * am0 * math.exp((r0 - rt) / STRATOSPHERE_SCALE_HEIGHT_M) * math.sqrt(rt / r0) - up
+
+
+@njit(cache=True)
+def transmittance(elevation_rad, pressure_ratio, dip_rad=0.0):
     """Clear-sky broadband direct-beam transmittance of the air above the aircraft [-].
 
     T = exp(-tau0 (p / p0) AM(el)), with tau0 = ``BROADBAND_OPTICAL_DEPTH`` (ESRA, Linke
-    turbidity 2), the Kasten & Young (1989) air mass, sun elevation [rad] and the static
-    pressure ratio p / p0 [-] (p0 = 101325 Pa); 0 with the sun at or below the horizon.
+    turbidity 2), the Kasten & Young (1989) air mass above the horizontal and
+    ``limb_air_mass`` below it, sun elevation [rad] and the static pressure ratio p / p0 [-]
+    (p0 = 101325 Pa); 0 with the sun at or below -``dip_rad``, the horizon's dip [rad]
+    (``horizon_dip_rad``; 0, the default, sets the sun at the horizontal).
     """
-    if elevation_rad <= 0.0:
+    if elevation_rad <= -dip_rad or (elevation_rad <= 0.0 and dip_rad <= 0.0):
         return 0.0
-    return math.exp(-BROADBAND_OPTICAL_DEPTH * pressure_ratio * relative_air_mass_kasten_young(elevation_rad))
+    if elevation_rad > 0.0:
+        air_mass = relative_air_mass_kasten_young(elevation_rad)
+    else:
+        air_mass = limb_air_mass(elevation_rad, dip_rad)
+    return math.exp(-BROADBAND_OPTICAL_DEPTH * pressure_ratio * air_mass)
 
 
 @njit(cache=True)
-def direct_normal_irradiance_wpm2(elevation_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2):
-    """Direct beam on a surface facing the sun [W/m^2]: S0 (r0 / r)^2 T(el, p / p0); 0 for el <= 0.
+def direct_normal_irradiance_wpm2(
+    elevation_rad, day_of_year, pressure_ratio, solar_constant_wpm2=SOLAR_CONSTANT_WPM2, dip_rad=0.0
+):
+    """Direct beam on a surface facing the sun [W/m^2]: S0 (r0 / r)^2 T(el, p / p0); 0 with
+    the sun at or below -``dip_rad`` (0: at or below the horizontal).
 
     Sun elevation [rad], fractional ``day_of_year`` [d] (``day_of_year_at``), pressure ratio
-    p / p0 [-], solar constant S0 [W/m^2]. Diffuse sky light and ground albedo are ignored.
-    Multiply by ``incidence_factor`` for a tilted panel.
+    p / p0 [-], solar constant S0 [W/m^2], the horizon's dip [rad]. Diffuse sky light and
+    ground albedo are ignored. Multiply by ``incidence_factor`` for a tilted panel.
     """
-    if elevation_rad <= 0.0:
+    tau = transmittance(elevation_rad, pressure_ratio, dip_rad)
+    if tau == 0.0:
         return 0.0
-    return solar_constant_wpm2 * earth_sun_distance_factor(day_of_year) * transmittance(elevation_rad, pressure_ratio)
+    return solar_constant_wpm2 * earth_sun_distance_factor(day_of_year) * tau
 
 
 @njit(cache=True)

@@ -43,7 +43,11 @@ the 6-DoF every second), so both fly one stable law at their own update interval
 Altitude (format 2): a target anywhere in the band, reached at the vertical speed
 (z_target - z) / max(interval, tau) within the climb and descent limits; a descent is at
 most the power-off glide (no energy thrown away by braking). The band is a hard limit: a
-target is inside it. ``gravity_climb`` is the operator's rule of climbing with the power
+target is inside it. An orbit or racetrack with a sun climb (K_SUN_CLIMB, gamma_s) adds
+V sin(gamma_s) through the air on the half of its way that heads away from the sun and takes
+it off on the half toward it (``leg_climb``): nose up with the sun behind, nose down with it
+ahead, the panels tilt toward a low sun on both halves, and the target's law holds the
+mean height. ``gravity_climb`` is the operator's rule of climbing with the power
 the full battery would curtail and gliding back to the floor at night.
 """
 
@@ -65,8 +69,8 @@ G_MPS2 = 9.80665
 DOCUMENT, HEADING, ORBIT, RACETRACK = 0, 1, 2, 3
 # Columns of a segment's command row (the format-2 controls; format 1 uses K_KIND..K_PITCH)
 (K_KIND, K_AIRSPEED, K_HEADING, K_PITCH, K_ALTITUDE, K_CENTER_N, K_CENTER_E, K_RADIUS, K_HALF_LENGTH, K_TURN,
- K_SUN_AXIS, K_AIRSPEED_TOWARD) = range(12)  # fmt: skip
-N_COMMAND = 12
+ K_SUN_AXIS, K_AIRSPEED_TOWARD, K_SUN_CLIMB) = range(13)  # fmt: skip
+N_COMMAND = 13
 GRAVITY = math.nan  # K_ALTITUDE of a segment flying the gravity rule
 
 
@@ -271,8 +275,10 @@ def racetrack_axis(row, sun_n, sun_e):
 @njit(cache=True, inline="always")
 def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun_e, interval_s, side=0.0):
     """Lateral command of a format-2 segment ``row`` (columns K_...): the unit air heading
-    (h_n, h_e), the airspeed [m/s], the turn rate [rad/s] (within the bank limit) and the
-    heading blend's turn side (``home_blend``; carried from call to call, as ``guidance``'s).
+    (h_n, h_e), the airspeed [m/s], the turn rate [rad/s] (within the bank limit), the
+    heading blend's turn side (``home_blend``; carried from call to call, as ``guidance``'s)
+    and the leg: +1 where the desired course heads toward the sun, -1 away from it, 0 at
+    night and on a heading segment.
 
     HEADING flies the row's heading with the station-ward blend of ``guidance`` (its alpha
     and its turn hysteresis: ``home_blend``); ORBIT
@@ -287,7 +293,7 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
     v_cmd = max(row[K_AIRSPEED], floor_mps)
     if kind == HEADING:
         heading, _, side = home_blend(params, row[K_HEADING], x_m, y_m, side)
-        return math.cos(heading), math.sin(heading), v_cmd, 0.0, side
+        return math.cos(heading), math.sin(heading), v_cmd, 0.0, side, 0.0
     axis_n, axis_e, half = 1.0, 0.0, 0.0  # a circle has no axis
     if kind == RACETRACK:
         axis_n, axis_e = racetrack_axis(row, sun_n, sun_e)
@@ -295,10 +301,12 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
     lookahead = max(params.lookahead_m, v_cmd * interval_s)
     d_n, d_e, rate, _ = path_course(kind, row[K_CENTER_N], row[K_CENTER_E], axis_n, axis_e, half, row[K_RADIUS],
                                     row[K_TURN], lookahead, x_m, y_m)  # fmt: skip
-    if kind == RACETRACK and row[K_AIRSPEED_TOWARD] > 0.0 and d_n * sun_n + d_e * sun_e > 0.0:
+    sunward = d_n * sun_n + d_e * sun_e
+    if kind == RACETRACK and row[K_AIRSPEED_TOWARD] > 0.0 and sunward > 0.0:
         v_cmd = max(row[K_AIRSPEED_TOWARD], floor_mps)
+    leg = 1.0 if sunward > 0.0 else (-1.0 if sunward < 0.0 else 0.0)
     h_n, h_e, v, ground, dpsi_dchi = wind_triangle(d_n, d_e, wind_n, wind_e, v_cmd, params.airspeed_max_mps)
-    return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0)), side
+    return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0)), side, leg
 
 
 @njit(cache=True)
@@ -362,26 +370,27 @@ def flight_command(params, airframe, row, x_m, y_m, altitude_m, wind_n, wind_e, 
         return Command(v, psi, math.nan, math.nan, theta, v * math.sin(theta) + wind_up, 0.0, alpha, beta, side,
                        math.inf, holding)  # fmt: skip
     floor = stall_floor_at_density(params, density_kgpm3)
-    h_n, h_e, v, turn, side = pattern_command(params, row, x_m, y_m, floor, wind_n, wind_e, sun_n, sun_e, interval_s,
-                                              side)  # fmt: skip
+    h_n, h_e, v, turn, side, leg = pattern_command(params, row, x_m, y_m, floor, wind_n, wind_e, sun_n, sun_e,
+                                                   interval_s, side)  # fmt: skip
     v_z, v_air, level_w, holding = pattern_climb(params, airframe, row, altitude_m, v, turn, density_kgpm3, mu_pas, soc,
-                                                 full, surplus_w, holding, climb_interval_s, wind_up)  # fmt: skip
+                                                 full, surplus_w, holding, climb_interval_s, wind_up, leg)  # fmt: skip
     gamma = math.asin(max(-1.0, min(1.0, v_air / v)))
     return Command(v, math.nan, h_n, h_e, gamma, v_z, turn, 0.0, 0.0, side, level_w, holding)
 
 
 @njit(cache=True)
 def pattern_climb(params, airframe, row, altitude_m, airspeed_mps, turn_rate_rad_s, density_kgpm3, mu_pas, soc, full,
-                  surplus_w, holding, interval_s, wind_up_mps):  # fmt: skip
+                  surplus_w, holding, interval_s, wind_up_mps, leg=0.0):  # fmt: skip
     """The altitude law of a pattern segment, one for both models: (vertical speed over the
     ground and through the air [m/s] in the upward wind ``wind_up_mps``, the level flight's
     propulsion power at this speed and turn [W], the gravity rule's holding).
 
     The row's target altitude (``held_target`` while the battery is full with power to spare)
     or, without one, the gravity rule, through ``vertical_speed`` over ``interval_s``; the
-    descent no steeper than the power-off glide of this speed and turn. The level power is what
-    the caller's surplus (curtailed power and the motors' spending beyond level flight) is
-    measured from."""
+    descent no steeper than the power-off glide of this speed and turn; on a ``leg`` (+1
+    toward the sun, -1 away) the row's sun climb on top (``leg_climb``). The level power is
+    what the caller's surplus (curtailed power and the motors' spending beyond level flight)
+    is measured from."""
     tan_phi = airspeed_mps * turn_rate_rad_s / G_MPS2
     load = math.sqrt(1.0 + tan_phi * tan_phi)
     _, _, drag_n, level_prop_w, _ = flight_power_turn(airframe, density_kgpm3, airspeed_mps, 1.0, 0.0, load, mu_pas)
@@ -393,7 +402,27 @@ def pattern_climb(params, airframe, row, altitude_m, airspeed_mps, turn_rate_rad
     else:
         target = held_target(target, altitude_m, full, surplus_w)
     ground, air = vertical_speed(params, target, altitude_m, airspeed_mps, glide, interval_s, wind_up_mps, cap)
+    if row[K_SUN_CLIMB] > 0.0 and leg != 0.0:
+        air = leg_climb(params, row[K_SUN_CLIMB], leg, air, altitude_m, airspeed_mps, glide, interval_s, wind_up_mps)
+        ground = air + wind_up_mps
     return ground, air, level_prop_w, holding
+
+
+@njit(cache=True)
+def leg_climb(params, sun_climb_rad, leg, air_mps, altitude_m, airspeed_mps, glide_sin, interval_s, wind_up_mps):
+    """The vertical speed through the air [m/s] of a sun climb: ``air_mps`` (the target's law)
+    plus V sin(gamma_s) on the leg away from the sun (``leg`` -1), minus it on the leg toward
+    it (+1); within the pitch bounds, no steeper than the power-off glide (``glide_sin``), and
+    inside the band over ``interval_s`` (the ground rate, with the upward wind, reaches the
+    band's edge at most)."""
+    air = air_mps - leg * airspeed_mps * math.sin(sun_climb_rad)
+    hi = airspeed_mps * math.sin(params.pitch_max_rad)
+    lo = airspeed_mps * max(math.sin(params.pitch_min_rad), glide_sin)
+    air = min(max(air, lo), hi)
+    step = max(interval_s, 1e-9)
+    top = (params.altitude_max_m - altitude_m) / step - wind_up_mps
+    bottom = (params.altitude_min_m - altitude_m) / step - wind_up_mps
+    return min(max(air, min(bottom, air_mps)), max(top, air_mps))
 
 
 @njit(cache=True)

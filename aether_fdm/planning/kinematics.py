@@ -29,7 +29,7 @@ from ..physics.aerodynamics import (
 from ..physics.angles import wrap_2pi
 from ..physics.atmosphere import air_state_scalar
 from ..physics.battery import PackState, is_full, pack_step
-from ..physics.solar import GEOMETRIC, incidence, solar_power_w, sun_beam
+from ..physics.solar import GEOMETRIC, incidence, panel_power_w, solar_power_w, sun_beam
 from ..winds.fields import WindSet, vertical_wind, wind_velocity
 from . import trajectory as tr
 from .guidance import (
@@ -65,7 +65,7 @@ def pattern_substeps(row, wind_n, wind_e, dt_s):
 
 @njit(cache=True, inline="always")
 def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho, mu, sun_n, sun_e, sun_u, beam,
-                 solar_level, tilting, dt_s):  # fmt: skip
+                 solar_level, sun, dt_s):  # fmt: skip
     """One step of a pattern segment (``row``) from its ``command`` (``guidance.flight_command``
     over the first of ``n_sub`` sub-steps): the path law in each sub-step, each flown as a
     coordinated turn at a constant rate (an arc of the air path, exact for a circle in still
@@ -78,6 +78,7 @@ def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho
     density and sun are those of the step's start.
     """
     sub_s = dt_s / n_sub
+    tilting = sun.model == GEOMETRIC and sun.tilting
     floor = stall_floor_at_density(guide, rho)
     h_n, h_e, v, turn_rate = command.heading_n, command.heading_e, command.airspeed_mps, command.turn_rate_rad_s
     side = command.side
@@ -87,8 +88,8 @@ def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho
     first = (0.0,) * 8
     for j in range(n_sub):
         if j > 0:
-            h_n, h_e, v, turn_rate, side = pattern_command(guide, row, xs, ys, floor, w_n, w_e, sun_n, sun_e, sub_s,
-                                                           side)  # fmt: skip
+            h_n, h_e, v, turn_rate, side, _ = pattern_command(guide, row, xs, ys, floor, w_n, w_e, sun_n, sun_e, sub_s,
+                                                              side)  # fmt: skip
         tan_phi = v * turn_rate / G_MPS2
         load = math.sqrt(1.0 + tan_phi * tan_phi)  # n = 1 / cos(bank)
         sin_g = min(1.0, max(-1.0, v_z / v))
@@ -101,7 +102,7 @@ def pattern_step(guide, airframe, row, command, n_sub, x, y, w_n, w_e, w_up, rho
             mid_n, mid_e = h_n * c_half - h_e * s_half, h_e * c_half + h_n * s_half
             cos_i = incidence(sun_n, sun_e, sun_u, mid_n, mid_e, cos_g * c_aoa - sin_g * s_aoa,
                               sin_g * c_aoa + cos_g * s_aoa, 1.0 / load, tan_phi / load)  # fmt: skip
-            solar_w = beam * max(0.0, cos_i)
+            solar_w = panel_power_w(sun, beam * max(0.0, cos_i))
         else:
             solar_w = solar_level
         v_h = v * cos_g
@@ -282,7 +283,7 @@ def _fly(
                 if tilting:  # panels at the pitch attitude (flight path + angle of attack), wings level
                     cos_att, sin_att = small_cos_sin(theta + angle_of_attack_rad(airframe, cl))
                     cos_i = incidence(sun_n[k], sun_e[k], sun_u[k], cos_psi, sin_psi, cos_att, sin_att, 1.0, 0.0)
-                    solar_w = beam[k] * max(0.0, cos_i)
+                    solar_w = panel_power_w(sun, beam[k] * max(0.0, cos_i))
                 else:
                     solar_w = solar[k]
                 dx, dy, tan_phi, level_prop_w = v_n * dt_s, v_e * dt_s, 0.0, math.inf
@@ -295,7 +296,7 @@ def _fly(
                 v, level_prop_w, holding = cmd.airspeed_mps, cmd.level_prop_w, cmd.holding
                 (cos_psi, sin_psi, tan_phi, sin_theta, cos_theta, cl, cd, drag, prop_w, out_w, solar_w, dx,
                  dy, side) = pattern_step(guide, airframe, row_k, cmd, n_sub, x, y, w_n, w_e, w_up, rho, mu, sun_n[k],
-                                    sun_e[k], sun_u[k], beam[k], solar[k], tilting, dt_s)  # fmt: skip
+                                    sun_e[k], sun_u[k], beam[k], solar[k], sun, dt_s)  # fmt: skip
                 psi = wrap_2pi(math.atan2(sin_psi, cos_psi)) if record else 0.0
                 theta, alpha, beta = math.asin(sin_theta), 0.0, 0.0
                 psi_last = theta_last = math.nan

@@ -10,15 +10,20 @@ bounded by the scenario; heading is circular. The search:
 Costs come from ``cost.cost_terms`` over the swarm simulated by ``kinematics.fly_swarm``.
 
 Energy plans (``optimizer.plan = "energy"``): per segment k [V_k [m/s], z_k [m], r_k [-],
-g_k [-]]: the airspeed, the target altitude anywhere in the band, the pattern and the
-height's mode. r_k at most 1 + RACETRACK_RATIO_MIN flies the operator's orbit (the
-scenario's orbit radius about the station); above, a racetrack whose legs lie along the
-sun's azimuth (``energy_pattern``: the largest that fits the orbit radius with ends the bank
-limit can turn at the floor), flying r_k V_k on the half of its way toward the sun. g_k > 0.5
-flies the gravity rule instead of the target. The cost is ``cost.energy_cost_terms``: the
+g_k [-], c_k [rad], s_k [m]]: the airspeed, the target altitude anywhere in the band, the
+pattern, the height's mode, the sun climb and the pattern's size. r_k at most
+1 + RACETRACK_RATIO_MIN flies an orbit about the station; above, a racetrack whose legs lie
+along the sun's azimuth, flying r_k V_k on the half of its way toward the sun. g_k > 0.5
+flies the gravity rule instead of the target. c_k is the flight-path angle climbed on the
+half of the pattern heading away from the sun and given back on the half toward it (up to
+SUN_CLIMB_MAX_RAD within the pitch bound; ``guidance.leg_climb``). s_k is the pattern's
+reach from the station (``energy_pattern``): the orbit's radius, or the racetrack's end
+radius (the tightest the floor's airspeed turns within 1 / TURN_RADIUS_MARGIN of the bank
+limit, at least a third of the orbit radius) plus half its legs, from the circle the fastest
+airspeed turns up to PATTERN_REACH_FRACTION of the station radius. The cost is ``cost.energy_cost_terms``: the
 total energy at the end and the lowest SoC. Seeds: the operator's rules exactly (``orbit``,
-``gravity``), so that no plan is worse than them on the forecast it is made on, and
-particles around them.
+``gravity``, at the scenario's orbit radius), so that no plan is worse than them on the
+forecast it is made on, and particles around them.
 
 Robust planning: the swarm flies every particle in each of M forecast members at once
 (P x M trajectories in one kernel call) and a particle's cost is a risk measure over its M
@@ -51,6 +56,8 @@ REFINE_STEP = 0.05  # initial compass-search step, fraction of each variable's r
 RATIO_MAX = 2.5  # energy plans: the largest toward-sun airspeed ratio searched (capped by the airspeed bound) [-]
 RACETRACK_RATIO_MIN = 0.01  # energy plans: a segment whose ratio is at most 1.01 flies the operator's orbit
 TURN_RADIUS_MARGIN = 1.2  # energy plans: the racetrack's ends turn at most 1 / 1.2 of the bank limit at the floor
+SUN_CLIMB_MAX_RAD = math.radians(8.0)  # energy plans: the steepest sun climb searched (BYU's optimum: pitch <= 11 deg)
+PATTERN_REACH_FRACTION = 0.8  # energy plans: the largest pattern reaches 80 % of the station radius (room to drift)
 
 
 def search_box(scenario, n_segments):
@@ -70,49 +77,65 @@ def search_box(scenario, n_segments):
     return lower, upper, circular
 
 
-def energy_pattern(scenario):
-    """(end radius [m], straight length [m]) of an energy plan's racetrack: its ends turn at
-    the floor's lowest airspeed within 1 / TURN_RADIUS_MARGIN of the bank limit (and no
-    tighter than a third of the orbit radius), and the whole reaches the orbit radius."""
+def energy_pattern(scenario, reach_m):
+    """(end radius [m], straight length [m]) of an energy plan's racetrack of ``reach_m`` [m]
+    from the station (arrays broadcast): its ends turn at the floor's lowest airspeed within
+    1 / TURN_RADIUS_MARGIN of the bank limit, and no tighter than a third of the orbit radius
+    (faster, the path law turns them within the bank limit); its legs take the rest. At the
+    orbit radius, the racetrack of the plans before the reach was a variable."""
     st, g = scenario.station, scenario.guidance
     v_low = search_box(scenario, 1)[0][0]
     tightest = TURN_RADIUS_MARGIN * v_low**2 / g.lateral_accel_max_mps2
-    radius = min(st.orbit_radius_m, max(st.orbit_radius_m / 3.0, tightest))
-    return radius, 2.0 * (st.orbit_radius_m - radius)
+    radius = np.minimum(reach_m, max(st.orbit_radius_m / 3.0, tightest))
+    return radius, 2.0 * (reach_m - radius)
 
 
-ENERGY_VARS = 4  # an energy plan's variables per segment: V, z, r, g
+def reach_bounds(scenario):
+    """(smallest, largest) pattern reach of an energy plan [m]: from the circle the fastest
+    airspeed turns within 1 / TURN_RADIUS_MARGIN of the bank limit to PATTERN_REACH_FRACTION
+    of the station radius, and always the scenario's orbit radius (the rules' circle)."""
+    st, b = scenario.station, scenario.bounds
+    tightest = TURN_RADIUS_MARGIN * b.airspeed_max_mps**2 / scenario.guidance.lateral_accel_max_mps2
+    lo = min(st.orbit_radius_m, tightest)
+    return lo, max(st.orbit_radius_m, lo, PATTERN_REACH_FRACTION * st.radius_m)
+
+
+ENERGY_VARS = 6  # an energy plan's variables per segment: V, z, r, g, c, s
 
 
 def energy_box(scenario, n_segments):
-    """(lower, upper, circular) of an energy plan's 4 N decision vector [V_k, z_k, r_k, g_k]."""
+    """(lower, upper, circular) of an energy plan's 6 N decision vector [V_k, z_k, r_k, g_k, c_k, s_k]."""
     b, st = scenario.bounds, scenario.station
     v_min = search_box(scenario, 1)[0][0]
-    lower = np.tile([v_min, st.altitude_min_m, 1.0, 0.0], n_segments)
-    upper = np.tile([b.airspeed_max_mps, st.altitude_max_m, RATIO_MAX, 1.0], n_segments)
+    climb_max = max(0.0, min(SUN_CLIMB_MAX_RAD, b.pitch_max_rad))
+    reach_lo, reach_hi = reach_bounds(scenario)
+    lower = np.tile([v_min, st.altitude_min_m, 1.0, 0.0, 0.0, reach_lo], n_segments)
+    upper = np.tile([b.airspeed_max_mps, st.altitude_max_m, RATIO_MAX, 1.0, climb_max, reach_hi], n_segments)
     return lower, upper, np.zeros(ENERGY_VARS * n_segments, bool)
 
 
 def energy_rows(scenario, positions):
-    """(P, K, N_COMMAND) command rows of energy-plan decision vectors (P, 4 K)."""
+    """(P, K, N_COMMAND) command rows of energy-plan decision vectors (P, 6 K)."""
     x = np.asarray(positions, dtype=float).reshape(len(positions), -1, ENERGY_VARS)
-    radius, length = energy_pattern(scenario)
-    track = x[..., 2] > 1.0 + RACETRACK_RATIO_MIN  # else the operator's orbit
+    track = x[..., 2] > 1.0 + RACETRACK_RATIO_MIN  # else an orbit
+    toward = np.minimum(scenario.bounds.airspeed_max_mps, x[..., 0] * x[..., 2])
+    reach = x[..., 5]
+    radius, length = energy_pattern(scenario, reach)
     rows = np.zeros(x.shape[:2] + (gd.N_COMMAND,))
     rows[..., gd.K_KIND] = np.where(track, gd.RACETRACK, gd.ORBIT)
     rows[..., gd.K_AIRSPEED] = x[..., 0]
     rows[..., gd.K_ALTITUDE] = np.where(x[..., 3] > 0.5, gd.GRAVITY, x[..., 1])
-    rows[..., gd.K_RADIUS] = np.where(track, radius, scenario.station.orbit_radius_m)
+    rows[..., gd.K_RADIUS] = np.where(track, radius, reach)
     rows[..., gd.K_HALF_LENGTH] = np.where(track, 0.5 * length, 0.0)
     rows[..., gd.K_TURN] = 1.0
     rows[..., gd.K_SUN_AXIS] = np.where(track, 1.0, 0.0)
-    toward = np.minimum(scenario.bounds.airspeed_max_mps, x[..., 0] * x[..., 2])
     rows[..., gd.K_AIRSPEED_TOWARD] = np.where(track, toward, 0.0)
+    rows[..., gd.K_SUN_CLIMB] = np.maximum(x[..., 4], 0.0)
     return rows
 
 
 def energy_vector(rows, altitude_m):
-    """The decision vector (4 K,) of format-2 rows (K, N_COMMAND); a gravity segment keeps
+    """The decision vector (6 K,) of format-2 rows (K, N_COMMAND); a gravity segment keeps
     ``altitude_m`` as its (unused) target."""
     rows = np.asarray(rows, dtype=float)
     v = rows[:, gd.K_AIRSPEED]
@@ -120,11 +143,12 @@ def energy_vector(rows, altitude_m):
     z = np.where(gravity, altitude_m, rows[:, gd.K_ALTITUDE])
     track = rows[:, gd.K_KIND] == gd.RACETRACK
     ratio = np.where(track, np.maximum(rows[:, gd.K_AIRSPEED_TOWARD] / v, 1.0 + 2 * RACETRACK_RATIO_MIN), 1.0)
-    return np.column_stack([v, z, ratio, gravity.astype(float)]).ravel()
+    reach = rows[:, gd.K_RADIUS] + rows[:, gd.K_HALF_LENGTH]
+    return np.column_stack([v, z, ratio, gravity.astype(float), rows[:, gd.K_SUN_CLIMB], reach]).ravel()
 
 
 def rule_vectors(scenario, n_segments, start=None):
-    """Energy-plan decision vectors (2, 4 K) of the operator's rules ``orbit`` and ``gravity``
+    """Energy-plan decision vectors (2, 6 K) of the operator's rules ``orbit`` and ``gravity``
     (their airspeed; the floor as target, or the gravity rule)."""
     z0 = scenario.station.initial_altitude_m if start is None else start.altitude_m
     return np.array([np.tile(energy_vector(rule_schedule(scenario, name).rows, z0), n_segments)

@@ -7,6 +7,7 @@ circular variables (heading) wrapped, their differences taken the short way roun
 The objective contract is ``cost(positions (P, D)) -> (P,)``: the whole swarm at once.
 """
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -39,7 +40,7 @@ class PSOResult:
 def difference(a, b, lower, upper, circular):
     """a - b per dimension; for circular dimensions the signed short-way difference."""
     d = a - b
-    span = upper - lower
+    span = np.where(circular, upper - lower, 1.0)  # a fixed dimension (no span) is never circular
     return np.where(circular, (d + 0.5 * span) % span - 0.5 * span, d)
 
 
@@ -59,7 +60,7 @@ def compute_velocity(x, v, personal_best, global_best, lower, upper, circular, o
 def compute_position(x, v, lower, upper, circular):
     """x + v, wrapped on circular dimensions and clipped (velocity zeroed) elsewhere."""
     moved = x + v
-    wrapped = lower + (moved - lower) % (upper - lower)
+    wrapped = lower + (moved - lower) % np.where(circular, upper - lower, 1.0)
     clipped = np.clip(moved, lower, upper)
     hit = ~circular & (clipped != moved)
     return np.where(circular, wrapped, clipped), np.where(hit, 0.0, v)
@@ -115,7 +116,8 @@ def minimize(cost, lower, upper, options, rng, circular=None, init=None, callbac
 
 def compass_search(cost, x0, f0, lower, upper, step_fraction, rounds, circular=None, shrink=0.5, callback=None):
     """Batched compass (pattern) search from x0: per round, evaluate x +- step e_d for every
-    dimension in one call, move to the best improvement, else shrink the steps.
+    dimension in one call, move to the best improvement, else shrink the steps. A step that
+    the bounds project back onto x is not evaluated (its cost is f: never an improvement).
 
     ``step_fraction`` is the initial step as a fraction of each range; ``callback(round,
     best_cost)`` is called after every round. Returns
@@ -131,7 +133,8 @@ def compass_search(cost, x0, f0, lower, upper, step_fraction, rounds, circular=N
     history, nfev = [], 0
     for _ in range(rounds):
         candidates = project(np.concatenate([x + eye * step, x - eye * step]), lower, upper, circular)
-        fc = np.asarray(cost(candidates), dtype=float)
+        candidates = candidates[np.any(candidates != x, axis=1)]
+        fc = np.asarray(cost(candidates), dtype=float) if len(candidates) else np.array([math.inf])
         nfev += len(candidates)
         j = int(np.argmin(fc))
         if fc[j] < f:

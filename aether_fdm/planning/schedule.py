@@ -52,7 +52,10 @@ PATTERN_FIELDS = {
     "orbit": ("center_north_m", "center_east_m", "radius_m", "turn"),
     "racetrack": ("center_north_m", "center_east_m", "radius_m", "turn", "length_m", "axis_deg"),
 }
-OPTIONAL_FIELDS = {"racetrack": ("axis_reference", "toward_sun_airspeed_mps")}
+OPTIONAL_FIELDS = {
+    "orbit": ("sun_climb_deg",),
+    "racetrack": ("axis_reference", "toward_sun_airspeed_mps", "sun_climb_deg"),
+}
 MAX_MISSION_DAYS = 90  # the longest mission: a schedule, a flight, a campaign case [d]
 MAX_HORIZON_H = 24.0 * MAX_MISSION_DAYS  # longest horizon a schedule may span [h]
 MIN_SEGMENT_H = 1.0 / 60.0  # the shortest segment: a minute, the kinematic model's step [h]
@@ -256,6 +259,8 @@ def segment_dict(row):
         out["axis_reference"] = "sun" if row[gd.K_SUN_AXIS] else "north"
         if row[gd.K_AIRSPEED_TOWARD] > 0:
             out["toward_sun_airspeed_mps"] = float(row[gd.K_AIRSPEED_TOWARD])
+    if name != "heading" and row[gd.K_SUN_CLIMB] > 0:
+        out["sun_climb_deg"] = math.degrees(float(row[gd.K_SUN_CLIMB]))
     out["airspeed_mps"] = float(row[gd.K_AIRSPEED])
     if math.isnan(row[gd.K_ALTITUDE]):
         out["altitude"] = "gravity"
@@ -265,9 +270,10 @@ def segment_dict(row):
 
 
 def command_row(pattern, airspeed_mps, altitude_m, heading_rad=0.0, center_n_m=0.0, center_e_m=0.0, radius_m=0.0,
-                turn=1.0, length_m=0.0, sun_axis=False, toward_sun_airspeed_mps=0.0):  # fmt: skip
+                turn=1.0, length_m=0.0, sun_axis=False, toward_sun_airspeed_mps=0.0, sun_climb_rad=0.0):  # fmt: skip
     """A format-2 command row (``guidance.K_...``) from its parts: ``pattern`` a name of
-    PATTERNS, ``altitude_m`` a target [m] or ``guidance.GRAVITY`` (NaN) for the rule."""
+    PATTERNS, ``altitude_m`` a target [m] or ``guidance.GRAVITY`` (NaN) for the rule,
+    ``sun_climb_rad`` the flight-path angle climbed away from the sun and given back toward it."""
     row = np.zeros(gd.N_COMMAND)
     row[gd.K_KIND] = PATTERNS[pattern]
     row[gd.K_AIRSPEED], row[gd.K_ALTITUDE] = airspeed_mps, altitude_m
@@ -276,6 +282,7 @@ def command_row(pattern, airspeed_mps, altitude_m, heading_rad=0.0, center_n_m=0
     row[gd.K_HALF_LENGTH] = 0.5 * length_m
     row[gd.K_SUN_AXIS] = 1.0 if sun_axis else 0.0
     row[gd.K_AIRSPEED_TOWARD] = toward_sun_airspeed_mps
+    row[gd.K_SUN_CLIMB] = sun_climb_rad
     return row
 
 
@@ -319,10 +326,13 @@ def _pattern_segment(label, i, seg):
     for key in ("length_m", "toward_sun_airspeed_mps"):
         if key in number and not number[key] >= 0:
             raise InputError(f"{label}: {where}.{key}: must be >= 0 (got {number[key]:g})")
+    if "sun_climb_deg" in number and not 0.0 <= number["sun_climb_deg"] <= 45.0:
+        raise InputError(f"{label}: {where}.sun_climb_deg: {number['sun_climb_deg']:g} deg is outside [0, 45]")
     return command_row(
         pattern, number["airspeed_mps"], altitude, math.radians(number.get("heading_deg", number.get("axis_deg", 0.0))),
         number.get("center_north_m", 0.0), number.get("center_east_m", 0.0), number.get("radius_m", 0.0), turn,
         number.get("length_m", 0.0), reference == "sun", number.get("toward_sun_airspeed_mps", 0.0),
+        math.radians(number.get("sun_climb_deg", 0.0)),
     )  # fmt: skip
 
 
@@ -343,6 +353,12 @@ def check_pattern_bounds(schedule, scenario, label="schedule"):
                     f"{where}.{key}: {v:g} m/s is outside the scenario's "
                     f"{b.airspeed_min_mps:g}-{b.airspeed_max_mps:g} m/s ({scenario.name})"
                 )
+        climb = row[gd.K_SUN_CLIMB]
+        if climb > b.pitch_max_rad + tol:
+            raise InputError(
+                f"{where}.sun_climb_deg: {math.degrees(climb):g} deg is steeper than the scenario's pitch bound "
+                f"{math.degrees(b.pitch_max_rad):g} deg ({scenario.name})"
+            )
         z = row[gd.K_ALTITUDE]
         if not math.isnan(z) and not st.altitude_min_m - tol <= z <= st.altitude_max_m + tol:
             raise InputError(
