@@ -71,7 +71,7 @@ SEGMENT_2 = {
     "radius_m": st.floats(100.0, 2e4), "length_m": st.floats(0.0, 2e4),
     "turn": st.sampled_from(["cw", "ccw"]), "axis_reference": st.sampled_from(["north", "sun"]),
     "toward_sun_airspeed_mps": st.floats(0.0, 40.0), "airspeed_mps": st.floats(10.0, 40.0),
-    "altitude_m": st.floats(17e3, 23e3), "altitude": st.just("gravity"),
+    "altitude_m": st.floats(17e3, 23e3), "altitude": st.just("gravity"), "sun_climb_deg": st.floats(-1.0, 8.0),
 }  # fmt: skip
 FIELDS = sorted({"pattern", *SEGMENT_1, *SEGMENT_2, "format", "segment_hours", "segments", "start_time_h"})
 

@@ -105,6 +105,6 @@ def test_the_turn_keeps_its_side_near_the_opposite_bearing(seed):
     row = np.zeros(gd.N_COMMAND)
     row[gd.K_KIND], row[gd.K_AIRSPEED], row[gd.K_HEADING] = gd.HEADING, 25.0, 0.0
     for side, expect in ((0.0, short), (1.0, kept)):
-        h_n, h_e, v, turn, side_out = pattern_command(g, row, *at(190.0), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, side)
+        h_n, h_e, v, turn, side_out, leg = pattern_command(g, row, *at(190.0), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, side)
         assert side_out == expect[5] and (h_n, h_e) == pytest.approx((math.cos(expect[1]), math.sin(expect[1])))
-        assert v == 25.0 and turn == 0.0
+        assert v == 25.0 and turn == 0.0 and leg == 0.0  # a heading segment has no leg toward the sun
