@@ -95,7 +95,7 @@ def geometric_sun(
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def byu_efficiency(irradiance_wpm2):
     """BYU's panel efficiency [-] at ``irradiance_wpm2`` [W/m^2] on the panel (the fit above;
     their cells at the 216.66 K of the stratosphere, warmed by the sun they absorb)."""
@@ -104,7 +104,7 @@ def byu_efficiency(irradiance_wpm2):
     return BYU_ETA * (1.0 - BYU_BETA * temperature_term + BYU_GAMMA * math.log10(g + 0.01))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def panel_power_w(sun, rated_w):
     """The panels' electrical power [W] from ``rated_w`` = panel_efficiency A G, the power at
     the rated efficiency: itself for a constant efficiency; for BYU's panel (rated at 1, so
