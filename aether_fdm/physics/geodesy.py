@@ -13,6 +13,7 @@ import math
 from .angles import wrap_180
 
 WGS84_A_M = 6378137.0  # semi-major axis [m]
+MEAN_EARTH_RADIUS_M = 6371008.8  # IUGG mean Earth radius R1: a spherical Earth's radius [m]
 WGS84_F = 1.0 / 298.257223563  # flattening [-]
 _E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared [-]
 

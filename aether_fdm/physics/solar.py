@@ -31,6 +31,8 @@ from typing import NamedTuple
 from numba import njit
 
 from .angles import wrap_2pi
+from .atmosphere import G0_MPS2, R_AIR_JPKGK, temperature_pressure_scalar
+from .geodesy import MEAN_EARTH_RADIUS_M
 
 HALF_SINE, GEOMETRIC = 0, 1  # Sun.model codes
 CONSTANT_EFFICIENCY, BYU_EFFICIENCY = 0, 1  # Sun.panel_model codes: eta_s fixed, or BYU's eta(G)
@@ -190,9 +192,8 @@ def daily_energy_wh(sun):
 # equation of time is needed. A time >= 24 h is a later day; the year has 365 days and wraps.
 
 SOLAR_CONSTANT_WPM2 = 1361.0  # total solar irradiance at 1 AU, Kopp & Lean (2011) [W/m^2]
-MEAN_EARTH_RADIUS_M = 6371008.8  # IUGG mean Earth radius R1, for the horizon's dip [m]
 # Pressure scale height of the isothermal ISA stratosphere (11-20 km, 216.65 K): R T / g0 [m].
-STRATOSPHERE_SCALE_HEIGHT_M = 287.05287 * 216.65 / 9.80665
+STRATOSPHERE_SCALE_HEIGHT_M = R_AIR_JPKGK * temperature_pressure_scalar(20000.0)[0] / G0_MPS2
 DAYS_PER_YEAR = 365.0  # Spencer's (1971) year [d]
 HOUR_ANGLE_RAD_PER_H = math.pi / 12.0  # the Earth turns 15 deg per hour of solar time [rad/h]
 

@@ -309,6 +309,16 @@ def pattern_command(params, row, x_m, y_m, floor_mps, wind_n, wind_e, sun_n, sun
     return h_n, h_e, v, bank_limited_turn(params, v, dpsi_dchi * rate * max(ground, 0.0)), side, leg
 
 
+@njit(cache=True, inline="always")
+def air_climb_limited(params, air_mps, airspeed_mps, glide_sin):
+    """A vertical speed through the air [m/s] within the climb and descent limits: at most
+    V sin(pitch_max) up, at most V max(sin(pitch_min), glide) down (``glide_sin``: sin of the
+    power-off glide path, negative)."""
+    hi = airspeed_mps * math.sin(params.pitch_max_rad)
+    lo = airspeed_mps * max(math.sin(params.pitch_min_rad), glide_sin)
+    return min(max(air_mps, lo), hi)
+
+
 @njit(cache=True)
 def vertical_speed(
     params, target_m, altitude_m, airspeed_mps, glide_sin, interval_s, wind_up_mps=0.0, cap_mps=math.inf
@@ -320,9 +330,7 @@ def vertical_speed(
     negative), and the ground rate at most ``cap_mps`` (a climb the power allows)."""
     target = min(max(target_m, params.altitude_min_m), params.altitude_max_m)
     rate = (target - altitude_m) / max(interval_s, params.altitude_tau_s) if abs(target - altitude_m) > 1e-6 else 0.0
-    hi = airspeed_mps * math.sin(params.pitch_max_rad)
-    lo = airspeed_mps * max(math.sin(params.pitch_min_rad), glide_sin)
-    air = min(max(rate - wind_up_mps, lo), hi)
+    air = air_climb_limited(params, rate - wind_up_mps, airspeed_mps, glide_sin)
     ground = min(air + wind_up_mps, cap_mps)
     return ground, ground - wind_up_mps
 
@@ -415,10 +423,7 @@ def leg_climb(params, sun_climb_rad, leg, air_mps, altitude_m, airspeed_mps, gli
     it (+1); within the pitch bounds, no steeper than the power-off glide (``glide_sin``), and
     inside the band over ``interval_s`` (the ground rate, with the upward wind, reaches the
     band's edge at most)."""
-    air = air_mps - leg * airspeed_mps * math.sin(sun_climb_rad)
-    hi = airspeed_mps * math.sin(params.pitch_max_rad)
-    lo = airspeed_mps * max(math.sin(params.pitch_min_rad), glide_sin)
-    air = min(max(air, lo), hi)
+    air = air_climb_limited(params, air_mps - leg * airspeed_mps * math.sin(sun_climb_rad), airspeed_mps, glide_sin)
     step = max(interval_s, 1e-9)
     top = (params.altitude_max_m - altitude_m) / step - wind_up_mps
     bottom = (params.altitude_min_m - altitude_m) / step - wind_up_mps

@@ -83,9 +83,8 @@ def energy_pattern(scenario, reach_m):
     1 / TURN_RADIUS_MARGIN of the bank limit, and no tighter than a third of the orbit radius
     (faster, the path law turns them within the bank limit); its legs take the rest. At the
     orbit radius, the racetrack of the plans before the reach was a variable."""
-    st, g = scenario.station, scenario.guidance
-    v_low = search_box(scenario, 1)[0][0]
-    tightest = TURN_RADIUS_MARGIN * v_low**2 / g.lateral_accel_max_mps2
+    st = scenario.station
+    tightest = TURN_RADIUS_MARGIN * gd.tightest_radius_m(scenario.guidance, search_box(scenario, 1)[0][0])
     radius = np.minimum(reach_m, max(st.orbit_radius_m / 3.0, tightest))
     return radius, 2.0 * (reach_m - radius)
 
@@ -94,8 +93,8 @@ def reach_bounds(scenario):
     """(smallest, largest) pattern reach of an energy plan [m]: from the circle the fastest
     airspeed turns within 1 / TURN_RADIUS_MARGIN of the bank limit to PATTERN_REACH_FRACTION
     of the station radius, and always the scenario's orbit radius (the rules' circle)."""
-    st, b = scenario.station, scenario.bounds
-    tightest = TURN_RADIUS_MARGIN * b.airspeed_max_mps**2 / scenario.guidance.lateral_accel_max_mps2
+    st = scenario.station
+    tightest = TURN_RADIUS_MARGIN * gd.tightest_radius_m(scenario.guidance, scenario.bounds.airspeed_max_mps)
     lo = min(st.orbit_radius_m, tightest)
     return lo, max(st.orbit_radius_m, lo, PATTERN_REACH_FRACTION * st.radius_m)
 

@@ -38,8 +38,7 @@ from ..errors import InputError
 from ..physics.angles import wrap_180
 from ..physics.atmosphere import EARTH_RADIUS_M as US76_EARTH_RADIUS_M
 from ..physics.atmosphere import G0_MPS2
-
-MEAN_EARTH_RADIUS_M = 6371008.8  # IUGG mean Earth radius R1, for the equirectangular offsets [m]
+from ..physics.geodesy import MEAN_EARTH_RADIUS_M  # for the equirectangular offsets
 
 TIME_NAMES = ("valid_time", "time")  # new CDS, old CDS
 LEVEL_NAMES = ("pressure_level", "level")
