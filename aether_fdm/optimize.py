@@ -23,7 +23,7 @@ from .io.cli import (
 from .io.figures import truth_figures
 from .io.files import check_output_dir, check_output_file, convergence_csv_text, json_text, write_atomic
 from .io.outputs import write_outputs
-from .io.report import evaluation_lines, rule_line, summary_table
+from .io.report import collocation_lines, evaluation_lines, rule_line, summary_table
 from .io.scenario import load_scenario
 from .planning.kinematics import simulate_schedule
 from .planning.planner import MAX_PLAN_SEGMENTS, optimize_schedule
@@ -41,6 +41,7 @@ examples:
   python -m aether_fdm.optimize --scenario zephyr-class --wind generative --members 16 --risk cvar:0.9
   python -m aether_fdm.optimize --scenario zephyr-class --day-of-year 355   # the December solstice
   python -m aether_fdm.optimize --scenario zephyr-class --export-qgc zephyr.plan  # for QGroundControl
+  python -m aether_fdm.optimize --scenario zephyr-class --method collocation     # the swarm's gap to an optimum
 
 writes best.json (the schedule), metrics.json, trajectory.csv, convergence.csv and
 fig1_convergence.png, fig2_energy.png, fig3_trajectory.png, fig4_distributions.png.
@@ -82,6 +83,14 @@ def parser():
         metavar="FILE.plan",
         help="also write the plan as a QGroundControl .plan file (loiter items, speed changes; MAVProxy reads its "
         "mission too); an existing file is replaced only with --force",
+    )
+    p.add_argument(
+        "--method",
+        choices=("swarm", "collocation"),
+        default="swarm",
+        help="swarm: the particle swarm (default); collocation: the swarm, then direct collocation (CasADi, IPOPT) "
+        "from its plan and from the gravity rule, a local optimum flown as one-minute heading segments: best.json is "
+        "the better of the two and the report prints the swarm's gap (needs aether_fdm[collocation])",
     )
     add_weather_options(p, planning=True)
     return p
@@ -126,6 +135,10 @@ def main(argv=None):
     from .planning.planner import parse_risk
 
     risk = parse_risk(args.risk)
+    if args.method == "collocation":
+        from .planning.collocation import check_supported
+
+        check_supported(scenario, args.members)
     out_dir = args.out or default_out(scenario.name, "plan")
     expected = check_output_dir(out_dir, ["best.json", "metrics.json", "trajectory.csv", "convergence.csv"], args.force)
     if args.export_qgc is not None:
@@ -150,11 +163,28 @@ def main(argv=None):
     finally:
         if bar is not None:
             bar.close()
-    traj = simulate_schedule(scenario, plan.schedule)
+    schedule = plan.schedule
+    traj = simulate_schedule(scenario, schedule)
     metrics = compute_metrics(scenario, traj)
+    collocation = None
+    if args.method == "collocation":
+        from .planning.collocation import refine
+        from .planning.rules import rule_schedule
+
+        if not args.quiet:
+            print("collocating from the swarm's plan and from the gravity rule (IPOPT) ...", file=sys.stderr)
+        refinement = refine(scenario, [("swarm", schedule), ("gravity", rule_schedule(scenario, "gravity"))])
+        collocation = refinement.report(metrics)
+        if refinement.best is not None and refinement.better_than(scenario, metrics):
+            schedule = refinement.schedule(scenario.mission.start_time_h)
+            traj = simulate_schedule(scenario, schedule)
+            metrics = compute_metrics(scenario, traj)
+            collocation["written"] = "collocation"
+        else:
+            collocation["written"] = "swarm"
     weather = {"wind": wind_record(scenario), "members": plan.members, "risk": plan.risk}
-    members = evaluate_on_members(scenario, plan.schedule, args.members) if plan.members > 1 else None
-    truths = evaluate_on_truths(scenario, plan.schedule, args.eval_truths) if args.eval_truths else None
+    members = evaluate_on_members(scenario, schedule, args.members) if plan.members > 1 else None
+    truths = evaluate_on_truths(scenario, schedule, args.eval_truths) if args.eval_truths else None
     report = {
         "scenario": scenario.name,
         "scenario_source": scenario.source,
@@ -165,10 +195,11 @@ def main(argv=None):
         "weather": weather,
         **({"members": members.summary()} if members else {}),
         **({"truths": truths.summary()} if truths else {}),
-        "rule": rule_report(scenario, metrics, hours=plan.schedule.duration_h),
+        "rule": rule_report(scenario, metrics, hours=schedule.duration_h),
+        **({"collocation": collocation} if collocation is not None else {}),
     }
     keep = ("avg_distance_km", "max_distance_km", "time_in_station_pct", "min_soc_pct", "final_soc_pct", "cost")
-    best = plan.schedule.to_dict(
+    best = schedule.to_dict(
         scenario=scenario.name,
         seed=plan.seed,
         generator=f"aether_fdm {__version__}",
@@ -196,13 +227,16 @@ def main(argv=None):
         from .mavlink.messages import mission_plan
         from .mavlink.qgc_plan import qgc_plan_text
 
-        write_atomic(args.export_qgc, qgc_plan_text(scenario, mission_plan(scenario, plan.schedule, traj)))
+        write_atomic(args.export_qgc, qgc_plan_text(scenario, mission_plan(scenario, schedule, traj)))
     if not args.quiet:
         against = f", against {plan.members} members ({plan.risk})" if plan.members > 1 else ""
         print(
             f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
             f"seed {plan.seed}{against}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
         )
+        if collocation is not None:
+            for line in collocation_lines(collocation):
+                print(line)
         print(summary_table(scenario, metrics))
         print(rule_line(report["rule"]))
         for line in evaluation_lines(scenario, members, truths):

@@ -67,6 +67,30 @@ def rule_line(rule):
     )
 
 
+def collocation_lines(collocation):
+    """The report's lines of ``optimize --method collocation`` (metrics.json's ``collocation``):
+    each start's local optimum, its own and as flown by the kinematic model, and the swarm's gap."""
+    lines = []
+    for s in collocation["starts"]:
+        head = f"  Collocation from {s['start']:<8s} IPOPT {s['status']}, {s['iterations']} it., {s['wall_s']:.0f} s"
+        if "flown_min_soc_pct" in s:
+            head += (
+                f": min SoC {s['min_soc_pct']:.2f} % (flown {s['flown_min_soc_pct']:.2f} %), total energy at the end "
+                f"{s['final_total_energy_pp']:.2f} pp (flown {s['flown_final_total_energy_kwh']:.2f} kWh)"
+            )
+        lines.append(head)
+    if collocation["converged"]:
+        lines.append(
+            f"  Swarm's gap            the collocation (a local optimum, not a bound) from {collocation['best_start']} "
+            f"flies {collocation['swarm_gap_min_soc_pp']:+.2f} pp of min SoC, "
+            f"{collocation['swarm_gap_final_total_energy_kwh']:+.2f} kWh at the end; best.json is the "
+            f"{collocation['written']}'s plan"
+        )
+    else:
+        lines.append("  Collocation did not converge from any start: best.json is the swarm's plan")
+    return lines
+
+
 def distribution_line(label, summary):
     """One line of a truths/members distribution (median / p10 / worst)."""
     d = summary
