@@ -19,6 +19,12 @@ azimuth with ``axis_reference = "sun"``), its ends half circles of ``radius_m``;
 ``toward_sun_airspeed_mps`` it flies that airspeed on the half of its way toward the sun.
 ``"altitude": "gravity"`` flies the operator's rule (climb with the power the full battery
 would curtail, glide back to the floor: ``guidance.gravity_climb``) instead of a target.
+A format-2 segment may carry its length, ``"hours"`` (every segment or none): each a whole
+multiple of ``segment_hours``, the grid (short segments where the sun is low, long ones
+elsewhere). Inside, such a schedule is the uniform grid with each segment's row repeated
+(``PatternSchedule.runs`` remembers the lengths, so the file is written back as it was read),
+and the models fly it as they fly any other; a plan whose ``planning`` block says it is
+periodic spans 24 h.
 
 Both formats may carry optional top-level keys (``scenario``, ``metrics``, ``seed`` ...)
 that readers ignore. ``start_time_h`` (optional) says when segment 0 starts on the model's
@@ -59,6 +65,8 @@ OPTIONAL_FIELDS = {
 MAX_MISSION_DAYS = 90  # the longest mission: a schedule, a flight, a campaign case [d]
 MAX_HORIZON_H = 24.0 * MAX_MISSION_DAYS  # longest horizon a schedule may span [h]
 MIN_SEGMENT_H = 1.0 / 60.0  # the shortest segment: a minute, the kinematic model's step [h]
+PERIODIC_DAY_H = 24.0  # the span of a periodic plan whose segments give their hours [h]
+CELL_TOLERANCE = 1e-6  # a segment's hours within this many grid cells of a whole number of them [-]
 
 
 @dataclass(frozen=True)
@@ -207,14 +215,37 @@ class PatternSchedule:
     segment_h: float
     rows: np.ndarray  # (K, guidance.N_COMMAND)
     start_time_h: float | None = None
+    # segments of several grid cells (format 2's ``hours``): the cells of each, in order,
+    # summing to K; None: every segment one cell
+    runs: tuple | None = None
+
+    @classmethod
+    def from_segments(cls, rows, cells, segment_h, start_time_h=None):
+        """From one command row per segment (S, N_COMMAND) and each segment's length in grid
+        cells of ``segment_h`` (S,): the uniform grid with each row repeated."""
+        cells = tuple(int(c) for c in cells)
+        grid = np.repeat(np.asarray(rows, dtype=float), cells, axis=0)
+        return cls(float(segment_h), grid, None if start_time_h is None else float(start_time_h), cells)
 
     def start_h(self, mission_start_h):
         """When segment 0 starts [h], given the mission's start."""
         return mission_start_h if self.start_time_h is None else self.start_time_h
 
     def controls(self):
-        """(K, N_COMMAND) command rows (a copy)."""
+        """(K, N_COMMAND) command rows on the uniform grid (a copy)."""
         return np.array(self.rows, dtype=float)
+
+    def segment_rows(self):
+        """(S, N_COMMAND) one command row per segment as written (``rows`` without ``runs``)."""
+        if self.runs is None:
+            return self.rows
+        return self.rows[np.concatenate([[0], np.cumsum(self.runs[:-1])]).astype(int)]
+
+    @property
+    def segment_hours(self):
+        """(S,) the length of each segment as written [h] (``segment_h`` each without ``runs``)."""
+        cells = np.ones(self.n_segments) if self.runs is None else np.array(self.runs, dtype=float)
+        return cells * self.segment_h
 
     @property
     def n_segments(self):
@@ -234,12 +265,16 @@ class PatternSchedule:
         return self.rows[:, gd.K_ALTITUDE]
 
     def with_start(self, start_time_h):
-        return PatternSchedule(self.segment_h, self.rows, None if start_time_h is None else float(start_time_h))
+        start = None if start_time_h is None else float(start_time_h)
+        return PatternSchedule(self.segment_h, self.rows, start, self.runs)
 
     def to_dict(self, **extra):
-        """The JSON document; ``extra`` adds optional top-level keys."""
+        """The JSON document (with ``runs``: one segment per run, with its ``hours``); ``extra``
+        adds optional top-level keys."""
         start = {} if self.start_time_h is None else {"start_time_h": float(self.start_time_h)}
-        segments = [segment_dict(row) for row in self.rows]
+        segments = [segment_dict(row) for row in self.segment_rows()]
+        if self.runs is not None:
+            segments = [{**seg, "hours": float(c * self.segment_h)} for seg, c in zip(segments, self.runs)]
         return {"format": FORMAT_2, "segment_hours": float(self.segment_h), **start, "segments": segments, **extra}
 
 
@@ -345,7 +380,7 @@ def check_pattern_bounds(schedule, scenario, label="schedule"):
     b, st, g = scenario.bounds, scenario.station, scenario.guidance
     tol = 1e-9
     v_low = max(b.airspeed_min_mps, stall_floor_mps(g, st.altitude_min_m))
-    for i, row in enumerate(schedule.rows):
+    for i, row in enumerate(schedule.segment_rows()):  # as the file numbers them
         where = f"{label}: segments[{i}]"
         for key, v in (("airspeed_mps", row[gd.K_AIRSPEED]), ("toward_sun_airspeed_mps", row[gd.K_AIRSPEED_TOWARD])):
             if (key == "airspeed_mps" or v > 0) and not b.airspeed_min_mps - tol <= v <= b.airspeed_max_mps + tol:
@@ -384,8 +419,43 @@ def check_pattern_bounds(schedule, scenario, label="schedule"):
 
 def pattern_schedule_from_dict(doc, label, segment_h, start):
     segments = doc["segments"]
-    rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(segments)])
-    return PatternSchedule(segment_h, rows, start)
+    timed = [isinstance(seg, dict) and "hours" in seg for seg in segments]
+    if not any(timed):
+        rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(segments)])
+        return PatternSchedule(segment_h, rows, start)
+    cells = [_segment_cells(label, i, seg, segment_h, timed[0]) for i, seg in enumerate(segments)]
+    rows = np.array([_pattern_segment(label, i, {k: v for k, v in seg.items() if k != "hours"})
+                     for i, seg in enumerate(segments)])  # fmt: skip
+    total_h = sum(cells) * segment_h
+    if total_h > MAX_HORIZON_H:
+        raise InputError(f"{label}: segments: their hours add up to {total_h:g} h, beyond the {MAX_HORIZON_H:g} h "
+                         "limit")  # fmt: skip
+    planning = doc.get("planning")
+    if isinstance(planning, dict) and planning.get("periodic") is True and abs(total_h - PERIODIC_DAY_H) > 1e-9:
+        raise InputError(
+            f"{label}: segments[{len(segments) - 1}].hours: the segments' hours add up to {total_h:g} h; "
+            f"a periodic plan (planning.periodic) spans {PERIODIC_DAY_H:g} h"
+        )
+    return PatternSchedule.from_segments(rows, cells, segment_h, start)
+
+
+def _segment_cells(label, i, seg, segment_h, first_timed):
+    """How many grid cells of ``segment_h`` format-2 segment ``seg`` spans (its ``hours``)."""
+    where = f"{label}: segments[{i}].hours"
+    if not isinstance(seg, dict):
+        return 1  # _pattern_segment says what is wrong with it
+    if "hours" not in seg:
+        given = "segments[0] has" if first_timed else "other segments have"
+        raise InputError(f"{where}: missing ({given} hours: give every segment its hours or none)")
+    hours = _number(label, f"segments[{i}].hours", seg["hours"])
+    if not 0 < hours <= MAX_HORIZON_H:
+        raise InputError(f"{where}: must be in (0, {MAX_HORIZON_H:g}] h (got {hours:g})")
+    if hours < MIN_SEGMENT_H - 1e-12:
+        raise InputError(f"{where}: must be at least a minute ({MIN_SEGMENT_H:.4g} h, the model's step), got {hours:g}")
+    cells = hours / segment_h
+    if abs(cells - round(cells)) > CELL_TOLERANCE or round(cells) < 1:
+        raise InputError(f"{where}: {hours:g} h is not a whole number of segment_hours ({segment_h:g} h, the grid)")
+    return int(round(cells))
 
 
 def repeated(schedule, hours):
@@ -396,7 +466,8 @@ def repeated(schedule, hours):
     if copies == 1:
         return schedule
     if isinstance(schedule, PatternSchedule):
-        return PatternSchedule(schedule.segment_h, np.tile(schedule.rows, (copies, 1)), schedule.start_time_h)
+        runs = None if schedule.runs is None else schedule.runs * copies
+        return PatternSchedule(schedule.segment_h, np.tile(schedule.rows, (copies, 1)), schedule.start_time_h, runs)
     return Schedule.from_controls(np.tile(schedule.controls(), (copies, 1)), schedule.segment_h, schedule.start_time_h)
 
 
