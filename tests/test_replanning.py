@@ -86,9 +86,9 @@ def test_the_warm_start_is_the_last_plan_shifted_by_the_elapsed_segments(seed):
     sc = quick(seed)
     plan = Schedule(2.0, np.arange(12) + 15.0, np.linspace(0, 5, 12), np.zeros(12))
     rp = Replanner(sc, plan, every_h=4.0, horizon_h=24.0)
-    warm = rp._warm_start(4.0, 10, 2.0)  # from 04:00, ten 2 h segments
+    warm = rp._warm_start(4.0, np.arange(10) * 2.0)  # from 04:00, ten 2 h segments
     np.testing.assert_array_equal(warm, plan.controls()[2:12])
-    tail = rp._warm_start(20.0, 4, 2.0)  # beyond the plan's end its last segment holds
+    tail = rp._warm_start(20.0, np.arange(4) * 2.0)  # beyond the plan's end its last segment holds
     np.testing.assert_array_equal(tail, plan.controls()[[10, 11, 11, 11]])
 
 

@@ -3,16 +3,19 @@ dawn and dusk segments: a schedule with hours is its uniform grid with rows repe
 models; it round-trips; its bad inputs are one line naming the file and field."""
 
 import json
+import math
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import aether_fdm as ae
 from aether_fdm.errors import InputError
+from aether_fdm.planning import guidance as gd
 from aether_fdm.planning.control import ScheduleCommands
-from aether_fdm.planning.schedule import repeated, schedule_from_dict
+from aether_fdm.planning.schedule import PatternSchedule, planning_block, repeated, schedule_from_dict
 
 # the periodic day of zephyr-class: from solar noon with a full battery at the band's floor
 NOON_FULL = {
@@ -156,3 +159,109 @@ def test_bad_hours_stop_the_clis_with_exit_2_and_nothing_written(tmp_path, chang
         assert r.returncode == 2, r.stderr
         assert r.stderr.count("\n") == 1 and f"{path}: {message}" in r.stderr and "Traceback" not in r.stderr
         assert not out.exists()
+
+
+# ---------------------------------------------------------------------------- dawn and dusk in the planner
+
+DAWN_DUSK = {**NOON_FULL, "optimizer.dawn_dusk_minutes": 15}
+
+
+def test_the_dawn_and_dusk_windows_are_at_geometric_sunrise_and_sunset():
+    from aether_fdm.physics.solar import sun_elevation_rad
+    from aether_fdm.planning.planner import sun_windows
+
+    sc = ae.load_scenario("zephyr-class", DAWN_DUSK)
+    windows = sun_windows(sc, 12.0, 36.0)
+    assert len(windows) == 2  # the day's sunset, the next morning's sunrise
+    for a, b in windows:
+        assert b - a == pytest.approx(2 * 2.0)
+        el = sun_elevation_rad(sc.sun.latitude_rad, sc.sun.day_of_year, 0.5 * (a + b))
+        assert abs(np.degrees(el)) < 0.05  # the sun's centre on the horizontal (the declination moves a little)
+    half_sine = ae.load_scenario("seed", {"optimizer.plan": "energy", "optimizer.dawn_dusk_minutes": 20})
+    assert sun_windows(half_sine, 0.0, 24.0) == [(4.0, 8.0), (16.0, 20.0)]  # the document's day: 6 h to 18 h
+
+
+def test_the_layout_adds_up_to_the_horizon_and_is_finer_inside_the_windows():
+    from aether_fdm.planning.planner import segment_layout, sun_windows
+
+    sc = ae.load_scenario("zephyr-class", DAWN_DUSK)
+    layout = segment_layout(sc, 12.0, 24)
+    hours = layout.cells * layout.grid_h
+    assert layout.grid_h == 0.25 and layout.cells.sum() * layout.grid_h == 24.0
+    starts = 12.0 + layout.starts_h
+    inside = np.array([any(t < b and t + h > a for a, b in sun_windows(sc, 12.0, 36.0)) for t, h in zip(starts, hours)])
+    assert np.all(hours[inside] == 0.25) and inside.sum() == 2 * 4 * 4 + 2  # 4 h each, and the pieces they touch
+    assert np.all(hours[~inside] <= 1.0) and np.all(np.isin(hours[~inside], [0.25, 0.5, 0.75, 1.0]))
+    # every hour of the mission's clock is a boundary: the segments stay aligned with the mission's
+    assert set(np.arange(12.0, 36.0)) <= set(starts)
+    off = segment_layout(ae.load_scenario("zephyr-class", NOON_FULL), 12.0, 24)
+    assert off.grid_h == 1.0 and np.all(off.cells == 1)
+
+
+def test_a_dawn_and_dusk_plan_flies_what_it_planned_and_writes_its_hours(tmp_path):
+    from aether_fdm.planning.planner import ENERGY_VARS, segment_layout
+
+    sc = ae.load_scenario("zephyr-class", DAWN_DUSK).with_options(particles=8, iterations=2)
+    plan = ae.optimize_schedule(sc, seed=1, refine_rounds=1)
+    layout = segment_layout(sc, 12.0, 24)
+    s = plan.schedule
+    assert isinstance(s, PatternSchedule) and s.segment_h == 0.25 and s.duration_h == 24.0
+    assert s.runs == tuple(layout.cells) and plan.x.size == ENERGY_VARS * len(layout.cells)
+    m = ae.compute_metrics(sc, ae.simulate_schedule(sc, s))
+    assert m["cost"] == pytest.approx(plan.fun, rel=1e-9)  # the schedule is the grid the planner flew
+    path = tmp_path / "best.json"
+    ae.save_schedule(path, s, planning=planning_block(sc))
+    doc = json.loads(path.read_text())
+    assert doc["planning"]["periodic"] and sum(seg["hours"] for seg in doc["segments"]) == 24.0
+    assert len(doc["segments"]) == len(layout.cells) and min(seg["hours"] for seg in doc["segments"]) == 0.25
+    back = ae.load_schedule(path, sc)
+    assert back.runs == s.runs and np.all(back.rows[:, gd.K_KIND] != gd.HEADING)  # orbits and racetracks
+
+
+def test_dawn_and_dusk_off_plans_as_before():
+    sc = ae.load_scenario("zephyr-class", NOON_FULL).with_options(particles=6, iterations=1)
+    plan = ae.optimize_schedule(sc, seed=0, refine_rounds=0)
+    assert plan.schedule.runs is None and plan.schedule.segment_h == 1.0 and plan.x.size == 6 * 24
+    assert "hours" not in plan.schedule.to_dict()["segments"][0]
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [({"optimizer.plan": "document"}, 'optimizer.dawn_dusk_minutes: needs optimizer.plan = "energy"'),
+     ({"optimizer.dawn_dusk_minutes": 60}, "optimizer.dawn_dusk_minutes: 60 min is not shorter than the mission's 60"),
+     ({"mission.segments": 7}, "optimizer.dawn_dusk_minutes: needs the mission's segments to be whole minutes"),
+     ({"mission.duration": {"value": 48, "unit": "h"}, "mission.segments": 48},
+      "optimizer.dawn_dusk_minutes: a periodic plan with dawn and dusk segments spans 24 h (the mission is 48 h)"),
+     ({"optimizer.dawn_dusk_window": {"value": 0, "unit": "h"}},
+      "optimizer.dawn_dusk_window: 0 h is outside [0.0166667, 12] h"),
+     ({"optimizer.dawn_dusk_minutes": -15}, "optimizer.dawn_dusk_minutes: -15 is outside [0, 1440]")],
+)  # fmt: skip
+def test_dawn_and_dusk_the_planner_cannot_use_are_refused(overrides, message):
+    with pytest.raises(InputError) as err:
+        sc = ae.load_scenario("zephyr-class", {**DAWN_DUSK, **overrides}).with_options(particles=4, iterations=0)
+        ae.optimize_schedule(sc, refine_rounds=0)
+    assert str(err.value).startswith(f"zephyr-class.toml (shipped): {message}"), str(err.value)
+
+
+def test_a_replanned_dawn_and_dusk_flight_warm_starts_each_step_on_its_own_segments():
+    from aether_fdm.planning.control import Replanner, fly_replanned
+    from aether_fdm.planning.planner import segment_layout
+
+    sc = ae.load_scenario("zephyr-class", DAWN_DUSK).with_options(particles=6, iterations=1)
+    sc = replace(sc, optimizer=sc.optimizer._replace(replan_particles=4, replan_iterations=1))
+    first = ae.optimize_schedule(sc, seed=0, refine_rounds=0).schedule
+    seen = []
+
+    def planner(scenario, **kw):
+        plan = ae.optimize_schedule(scenario, **kw)
+        t0 = kw["start"].time_h - kw["offset_h"]
+        n = math.ceil((kw["offset_h"] + kw["horizon_h"]) / scenario.segment_h - 1e-9)
+        seen.append((len(kw["warm_start"]), len(segment_layout(scenario, t0, n).cells), plan.schedule.runs))
+        return plan
+
+    rp = Replanner(sc, first, every_h=3.0, horizon_h=12.0, planner=planner)
+    traj = fly_replanned(sc, rp, hours=9.0)
+    assert len(seen) == 2 and all(w == n == len(runs) for w, n, runs in seen)
+    assert all(r.success for r in rp.records) and traj.time_h[-1] == pytest.approx(21.0)
+    step = rp.records[1].schedule  # a plan from 15 h: dusk on its 15-min segments, then hours
+    assert step.start_time_h == 15.0 and step.segment_h == 0.25 and max(step.runs) == 4 and min(step.runs) == 1

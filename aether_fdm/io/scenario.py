@@ -110,6 +110,8 @@ OPTIONAL = {
     "optimizer.replan_particles",
     "optimizer.replan_iterations",
     "optimizer.replan_refine_rounds",
+    "optimizer.dawn_dusk_minutes",
+    "optimizer.dawn_dusk_window",
     *(f"wind.{k}" for k in ("kind", "model", "path", "wind_seed", "base", "amplitude", "phase", "period", "shear",
                             "reference_altitude", "direction", "vertical")),
     *(f"forecast.{k}" for k in ("error_model", "sigma_issue", "sigma_reference", "reference_lead",
@@ -217,6 +219,7 @@ SCHEMA = {
         "replan_particles": (INTEGER, None, 2, 100_000), "replan_iterations": (INTEGER, None, 0, 100_000),
         "replan_refine_rounds": (INTEGER, None, 0, 100_000),
         "plan": (TEXT, None),
+        "dawn_dusk_minutes": (INTEGER, None, 0, 1440), "dawn_dusk_window": ("time", "h", 1 / 60, 12),
     },
 }  # fmt: skip
 
@@ -248,6 +251,8 @@ class OptimizerSettings(NamedTuple):
     replan_refine_rounds: int = 0  # its compass-search rounds
     plan: str = "document"  # "document": the document's heading schedule; "energy": patterns, height, energy
     replan_particles: int = 16  # the swarm of a replanning step
+    dawn_dusk_minutes: int = 0  # energy plans: segments this long [min] near sunrise and sunset (0: off)
+    dawn_dusk_window_h: float = 2.0  # ... within this many hours either side of them [h]
 
 
 class Station(NamedTuple):
@@ -527,6 +532,13 @@ class Scenario:
             ("optimizer.replan_particles", 2 <= o.replan_particles <= 100000, "must be in [2, 100000]"),
             ("optimizer.replan_iterations", 0 <= o.replan_iterations <= 100000, "must be in [0, 100000]"),
             ("optimizer.replan_refine_rounds", 0 <= o.replan_refine_rounds <= 100000, "must be in [0, 100000]"),
+            ("optimizer.dawn_dusk_minutes", 0 <= o.dawn_dusk_minutes <= 1440, "must be in [0, 1440] min"),
+            (
+                "optimizer.dawn_dusk_minutes",
+                o.dawn_dusk_minutes == 0 or o.plan == "energy",
+                'needs optimizer.plan = "energy" (the document\'s plans have segments of one length)',
+            ),
+            ("optimizer.dawn_dusk_window", 1 / 60 <= o.dawn_dusk_window_h <= 12, "must be in [1 min, 12 h]"),
         ]
         for key, ok, why in checks:
             if not ok:
@@ -1055,6 +1067,8 @@ def load_scenario(name_or_path="seed", overrides=None):
             v("optimizer.replan_refine_rounds", 0),
             v("optimizer.plan", "document"),
             v("optimizer.replan_particles", 16),
+            v("optimizer.dawn_dusk_minutes", 0),
+            v("optimizer.dawn_dusk_window", 2.0),
         ),
         fdm=FdmSettings(
             v("fdm.aircraft"),

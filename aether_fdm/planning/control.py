@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import InputError
 from . import guidance as gd
 from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule, summarize
-from .planner import Terminal, optimize_schedule, parse_risk
+from .planner import Terminal, optimize_schedule, parse_risk, segment_layout
 from .rules import CONTROLLERS, rule_schedule
 from .schedule import PatternSchedule, repeated, schedule_from_dict
 from .trajectory import CHANNELS, LONG_FLIGHT_H, FlightState, Trajectory
@@ -270,10 +270,11 @@ class Replanner:
             ends.append((flown.energy_wh[-1] + flown.potential_wh[-1]) / sc.battery.capacity_wh)
         return min(target, max(ends))
 
-    def _warm_start(self, t_h, n_segments, segment_h):
-        """The current plan's commands at the new segments' starts (its last held beyond it)."""
+    def _warm_start(self, t_h, starts_h):
+        """The current plan's commands at the new segments' starts, ``starts_h`` after ``t_h``
+        (its last held beyond it)."""
         cur = self.current
-        t_s = (t_h - self.flight_start_h) * 3600.0 + np.arange(n_segments) * segment_h * 3600.0
+        t_s = (t_h - self.flight_start_h) * 3600.0 + starts_h * 3600.0
         idx = np.minimum(((t_s - cur.offset_s) / cur.segment_s).astype(int), len(cur.controls) - 1)
         return cur.controls[np.maximum(idx, 0)]
 
@@ -331,6 +332,9 @@ class Replanner:
         plan_start_h = self.flight_start_h + seg_h * math.floor((t_h - self.flight_start_h) / seg_h + 1e-9)
         offset_h = t_h - plan_start_h
         n_seg = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9))
+        starts_h = np.arange(n_seg) * seg_h  # the new plan's segments (dawn and dusk: those the planner lays out)
+        if sc.optimizer.plan == "energy" and sc.optimizer.dawn_dusk_minutes:
+            starts_h = segment_layout(sc, t_h - offset_h, n_seg, seg_h).starts_h
         weather = sc.weather
         central = weather.forecast_issued(t_h, self.truth_seed, horizon_h)  # over the horizon only
         terminal = None
@@ -347,7 +351,7 @@ class Replanner:
                 risk=self.risk,
                 start=state,
                 horizon_h=horizon_h,
-                warm_start=self._warm_start(plan_start_h, n_seg, seg_h),
+                warm_start=self._warm_start(plan_start_h, starts_h),
                 terminal=terminal,
                 particles=self.particles,
                 iterations=self.iterations,

@@ -25,6 +25,14 @@ total energy at the end and the lowest SoC. Seeds: the operator's rules exactly 
 ``gravity``, at the scenario's orbit radius), so that no plan is worse than them on the
 forecast it is made on, and particles around them.
 
+Dawn and dusk (``optimizer.dawn_dusk_minutes`` > 0, energy plans): the sun climbs from the
+horizon to 10 deg in under an hour, so within ``dawn_dusk_window`` hours of geometric sunrise
+and sunset (the sun's centre at the horizontal; the dip of the horizon at the aircraft's
+height is minutes of it) the planned segments are ``dawn_dusk_minutes`` long, elsewhere the
+mission's (``segment_layout``). Each planned segment has its 6 variables; the kernel flies
+them on the uniform grid of the two lengths' greatest common divisor, each segment's row
+repeated, and the plan is written with each segment's ``hours``.
+
 Robust planning: the swarm flies every particle in each of M forecast members at once
 (P x M trajectories in one kernel call) and a particle's cost is a risk measure over its M
 member costs: ``mean``, ``cvar:a`` (the mean of the worst 1 - a of the members, fractional
@@ -41,6 +49,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..physics.angles import wrap_2pi
+from ..physics.solar import GEOMETRIC, day_length_h
 from ..winds.fields import WindSet
 from . import guidance as gd
 from . import kinematics as kin
@@ -48,7 +57,7 @@ from .cost import cost_terms, energy_cost_terms, total_energy_pp
 from .guidance import stall_floor_mps
 from .pso import PSOOptions, compass_search, minimize
 from .rules import rule_schedule
-from .schedule import PatternSchedule, Schedule
+from .schedule import PERIODIC_DAY_H, PatternSchedule, Schedule
 from .trajectory import S_ALTITUDE_FINAL
 
 MAX_PLAN_SEGMENTS = 1000  # the most segments one optimisation plans (a longer mission flies a day's plan or replans)
@@ -154,6 +163,82 @@ def rule_vectors(scenario, n_segments, start=None):
                      for name in ("orbit", "gravity")])  # fmt: skip
 
 
+class SegmentLayout(NamedTuple):
+    """The planned segments of a horizon: each ``cells`` grid cells of ``grid_h`` long."""
+
+    grid_h: float  # the grid's cell [h]
+    cells: np.ndarray  # (S,) grid cells of each planned segment, in order
+
+    @property
+    def starts_h(self):
+        """(S,) when each planned segment starts, after the first's start [h]."""
+        return np.concatenate([[0], np.cumsum(self.cells[:-1])]) * self.grid_h
+
+
+def sun_windows(scenario, start_h, end_h):
+    """[(from [h], to [h]), ...]: ``dawn_dusk_window`` hours either side of every sunrise and
+    sunset of the model's clock touching [start_h, end_h): geometric, when the sun's centre
+    crosses the horizontal (``solar.day_length_h`` of each day; none in polar day or night),
+    or the half-sine day's sunrise and sunset."""
+    sun, w = scenario.sun, scenario.optimizer.dawn_dusk_window_h
+    out = []
+    for day in range(math.floor((start_h - w) / 24.0) - 1, math.ceil((end_h + w) / 24.0) + 1):
+        if sun.model == GEOMETRIC:
+            length_h = day_length_h(sun.latitude_rad, sun.day_of_year + day)
+            if not 0.0 < length_h < 24.0:
+                continue
+            rise_h, set_h = 12.0 - 0.5 * length_h, 12.0 + 0.5 * length_h
+        else:
+            rise_h, set_h = sun.sunrise_h, sun.sunset_h
+        for t in (24.0 * day + rise_h, 24.0 * day + set_h):
+            if t + w > start_h and t - w < end_h:
+                out.append((t - w, t + w))
+    return out
+
+
+def segment_layout(scenario, start_h, n_segments, segment_h=None):
+    """The ``SegmentLayout`` of ``n_segments`` of the mission's segments (``segment_h``) from
+    ``start_h`` on the model's clock: each split into pieces of ``dawn_dusk_minutes`` (the last
+    one shorter) that are kept where they touch a ``sun_windows`` window and joined again
+    elsewhere; one cell per segment when ``dawn_dusk_minutes`` is 0."""
+    seg_h = scenario.segment_h if segment_h is None else float(segment_h)
+    fine_min = scenario.optimizer.dawn_dusk_minutes
+    if fine_min == 0:
+        return SegmentLayout(seg_h, np.ones(n_segments, int))
+    seg_min = seg_h * 60.0
+    if abs(seg_min - round(seg_min)) > 1e-6 or round(seg_min) < 1:
+        raise InputError(
+            f"{scenario.source or scenario.name}: optimizer.dawn_dusk_minutes: needs the mission's segments to be "
+            f"whole minutes (mission.duration / mission.segments = {seg_min:g} min)"
+        )
+    seg_min = int(round(seg_min))
+    if fine_min >= seg_min:
+        raise InputError(
+            f"{scenario.source or scenario.name}: optimizer.dawn_dusk_minutes: {fine_min} min is not shorter than the "
+            f"mission's {seg_min} min segments"
+        )
+    grid_min = math.gcd(seg_min, fine_min)
+    per_segment, per_piece = seg_min // grid_min, fine_min // grid_min
+    grid_h = grid_min / 60.0
+    windows = sun_windows(scenario, start_h, start_h + n_segments * seg_h)
+    cells = []
+    for j in range(n_segments):
+        coarse = 0  # cells of the current run outside every window
+        for first in range(0, per_segment, per_piece):
+            n = min(per_piece, per_segment - first)
+            t0 = start_h + j * seg_h + first * grid_h
+            if any(t0 < b and t0 + n * grid_h > a for a, b in windows):
+                if coarse:
+                    cells.append(coarse)
+                cells.append(n)
+                coarse = 0
+            else:
+                coarse += n
+        if coarse:
+            cells.append(coarse)
+    return SegmentLayout(grid_h, np.array(cells, int))
+
+
 def upwind_schedule(scenario, n_segments=None, samples_per_segment=16, start=None, wind=None, segment_h=None):
     """Head into each segment's mean wind at the start's altitude, airspeed = its speed.
 
@@ -227,12 +312,14 @@ def risk_measure(costs, risk):
 
 
 def swarm_cost(
-    scenario, segment_h, closed_loop=None, wind=None, risk=None, start=None, hours=None, terminal=None, offset_h=0.0
-):
+    scenario, segment_h, closed_loop=None, wind=None, risk=None, start=None, hours=None, terminal=None, offset_h=0.0,
+    cells=None,
+):  # fmt: skip
     """The objective ``cost(positions (P, 3 N)) -> (P,)``: each schedule flown from ``start``
     in ``wind`` (a field, or a WindSet whose member costs ``risk`` combines), with the
     ``terminal`` cost in place of the scenario's periodic one when given, starting
-    ``offset_h`` into the schedules."""
+    ``offset_h`` into the schedules; with ``cells`` (energy plans), segment k of the
+    positions spans cells[k] segments of ``segment_h``."""
     b, st = scenario.battery, scenario.station
     risk = Risk("mean") if risk is None else risk
     weights, target = scenario.cost, b.initial_soc
@@ -247,6 +334,8 @@ def swarm_cost(
     def cost(positions):
         if energy:
             controls = energy_rows(scenario, positions)
+            if cells is not None:
+                controls = np.repeat(controls, cells, axis=1)
         else:
             controls = np.asarray(positions, dtype=float).reshape(len(positions), -1, 3)
         summary, _ = kin.fly_swarm(
@@ -342,7 +431,10 @@ def energy_swarm(scenario, n_segments, rng, start=None, warm_start=None, n_parti
     if warm_start is not None:
         warm = np.asarray(warm_start, dtype=float)
         z0 = scenario.station.initial_altitude_m if start is None else start.altitude_m
-        bases.insert(0, warm.ravel() if warm.ndim == 1 else energy_vector(warm, z0))
+        warm = warm.ravel() if warm.ndim == 1 else energy_vector(warm, z0)
+        if warm.size != lower.size:
+            raise ValueError(f"warm_start: {warm.size} variables, the plan has {lower.size} ({n_segments} segments)")
+        bases.insert(0, warm)
     n_guided = max(len(bases), int(round(s.guided_fraction * s.n_particles)))
     picks = np.arange(n_guided) % len(bases)
     guided = np.array([bases[i] for i in picks])
@@ -373,7 +465,8 @@ def optimize_schedule(
     (``mean``, ``cvar:0.9``, ``worst``); ``wind`` plans on a given field or WindSet
     instead. Planning from any state: ``start`` (a FlightState; default the mission's
     start), over ``horizon_h`` (default the mission's; segments keep their length), warm
-    started from ``warm_start`` (K, 3), with a ``Terminal`` cost, seeded upwind in ``central``
+    started from ``warm_start`` (K, 3; energy plans: rows or a decision vector, one row per
+    planned segment of ``segment_layout``), with a ``Terminal`` cost, seeded upwind in ``central``
     (default: ``wind``, or the scenario's forecast for a set), the plan's segment 0 having
     started ``offset_h`` before ``start`` (segments aligned with the mission's); ``particles``,
     ``iterations`` and ``refine_rounds`` override the scenario's search budget. ``callback(iteration,
@@ -394,14 +487,25 @@ def optimize_schedule(
     else:
         n_seg, hours = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9)), float(horizon_h)
     energy = s.plan == "energy"
-    lower, upper, circular = energy_box(scenario, n_seg) if energy else search_box(scenario, n_seg)
+    layout, cells, fly_h, n_var = None, None, seg_h, n_seg  # the planned segments, as the kernel flies them
+    if energy and s.dawn_dusk_minutes:
+        t0 = (scenario.mission.start_time_h if start is None else start.time_h) - offset_h
+        layout = segment_layout(scenario, t0, n_seg, seg_h)
+        cells, fly_h, n_var = layout.cells, layout.grid_h, len(layout.cells)
+        if hours is None and scenario.cost.periodic and abs(n_seg * seg_h - PERIODIC_DAY_H) > 1e-9:
+            raise InputError(
+                f"{scenario.source or scenario.name}: optimizer.dawn_dusk_minutes: a periodic plan with dawn and dusk "
+                f"segments spans {PERIODIC_DAY_H:g} h (the mission is {n_seg * seg_h:g} h)"
+            )
+    lower, upper, circular = energy_box(scenario, n_var) if energy else search_box(scenario, n_seg)
     cost = swarm_cost(
-        scenario, seg_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h
-    )
+        scenario, fly_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h,
+        cells=cells,
+    )  # fmt: skip
     if central is None:
         central = scenario.weather.forecast if isinstance(wind, WindSet) else wind
     if energy:
-        init = energy_swarm(scenario, n_seg, rng, start, warm_start, s.n_particles)
+        init = energy_swarm(scenario, n_var, rng, start, warm_start, s.n_particles)
     else:
         upwind = None
         if start is not None or horizon_h is not None:
@@ -424,8 +528,10 @@ def optimize_schedule(
         cost, pso.x, pso.fun, lower, upper, REFINE_STEP, n_refine, circular=circular, callback=refine_callback
     )
     pso_nfev = s.n_particles * (np.arange(n_it + 1) + 1)
-    refine_nfev = pso.nfev + 6 * n_seg * (np.arange(n_refine) + 1)
-    if energy:
+    refine_nfev = pso.nfev + 6 * n_var * (np.arange(n_refine) + 1)
+    if layout is not None:
+        schedule = PatternSchedule.from_segments(energy_rows(scenario, x[None])[0], cells, fly_h)
+    elif energy:
         schedule = PatternSchedule(seg_h, energy_rows(scenario, x[None])[0])
     else:
         schedule = Schedule.from_controls(x.reshape(-1, 3), seg_h)
