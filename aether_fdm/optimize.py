@@ -104,6 +104,12 @@ def latitude(text):
     return value
 
 
+def planned_segments(schedule):
+    """How many segments a plan has as its file writes them (segments with hours: their number)."""
+    runs = getattr(schedule, "runs", None)
+    return schedule.n_segments if runs is None else len(runs)
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     scenario = load_scenario(args.scenario or "seed").with_options(
@@ -200,7 +206,8 @@ def main(argv=None):
     if not args.quiet:
         against = f", against {plan.members} members ({plan.risk})" if plan.members > 1 else ""
         print(
-            f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in {plan.schedule.n_segments} segments, "
+            f"Aether plan: {scenario.name}, {plan.schedule.duration_h:g} h in "
+            f"{planned_segments(plan.schedule)} segments, "
             f"seed {plan.seed}{against}: {plan.nfev} schedules evaluated in {plan.wall_s:.2f} s"
         )
         print(summary_table(scenario, metrics))

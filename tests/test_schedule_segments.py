@@ -117,6 +117,7 @@ BAD_HOURS = [
     (lambda d: d["segments"][3].update(hours="1 h"), "segments[3].hours: expected a number, got \"1 h\""),
     (lambda d: d["segments"][3].update(hours=True), "segments[3].hours: expected a number, got true"),
     (lambda d: d["segments"][3].update(hours=1e-9), "segments[3].hours: must be at least a minute"),
+    (lambda d: d["segments"].append(5), "segments[10]: expected an object with pattern"),
     (lambda d: d.update(planning={"periodic": True}) or d["segments"][9].update(hours=5.0),
      "segments[9].hours: the segments' hours add up to 23 h; a periodic plan (planning.periodic) spans 24 h"),
 ]  # fmt: skip
@@ -146,7 +147,7 @@ def test_a_bound_is_named_by_the_segment_as_the_file_numbers_it(noon):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("change, message", [BAD_HOURS[0], BAD_HOURS[2], BAD_HOURS[3], BAD_HOURS[5], BAD_HOURS[8]])
+@pytest.mark.parametrize("change, message", [BAD_HOURS[i] for i in (0, 2, 3, 5, 9)])
 def test_bad_hours_stop_the_clis_with_exit_2_and_nothing_written(tmp_path, change, message):
     doc = timed_doc()
     change(doc)
@@ -265,3 +266,25 @@ def test_a_replanned_dawn_and_dusk_flight_warm_starts_each_step_on_its_own_segme
     assert all(r.success for r in rp.records) and traj.time_h[-1] == pytest.approx(21.0)
     step = rp.records[1].schedule  # a plan from 15 h: dusk on its 15-min segments, then hours
     assert step.start_time_h == 15.0 and step.segment_h == 0.25 and max(step.runs) == 4 and min(step.runs) == 1
+
+
+@pytest.mark.slow
+def test_optimize_writes_a_dawn_and_dusk_plan_that_simulate_flies(tmp_path):
+    path = tmp_path / "dd.toml"
+    path.write_text('base = "zephyr-class"\nname = "dd"\n[mission]\nstart_time = { value = 12, unit = "h" }\n'
+                    "[optimizer]\ndawn_dusk_minutes = 15\nparticles = 4\niterations = 1\n"
+                    "refine_rounds = 0\n")  # fmt: skip
+    plan = tmp_path / "plan"
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.optimize", "--scenario", str(path), "--out", str(plan),
+                        "--no-figures"], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "24 h in 50 segments" in r.stdout
+    doc = json.loads((plan / "best.json").read_text())
+    assert doc["segment_hours"] == 0.25 and sum(s["hours"] for s in doc["segments"]) == 24.0
+    flown = tmp_path / "flown"
+    r = subprocess.run([sys.executable, "-m", "aether_fdm.simulate", "--schedule", str(plan / "best.json"),
+                        "--scenario", str(path), "--out", str(flown), "--no-figures"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    planned, replayed = (json.loads((d / "metrics.json").read_text()) for d in (plan, flown))
+    assert replayed["min_soc_pct"] == planned["min_soc_pct"]

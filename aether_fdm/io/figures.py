@@ -308,7 +308,9 @@ def _pattern_panels(axes, scenario, schedule, what, edges):
         axes[1].text(0.01, 0.9, "shaded: the gravity rule", transform=axes[1].transAxes, fontsize=9)
     axes[1].set_ylim(st.altitude_min_m / 1000.0 - 0.3, st.altitude_max_m / 1000.0 + 0.3)
     axes[2].set_ylim(0, max(1.0, 1.2 * float(np.nanmax(reach_km))))
-    _set_title(axes[0], f"{what}: {schedule.n_segments} segments of {schedule.segment_h:g} h (dashed: bounds)")
+    hours = schedule.segment_hours  # as the file writes them (segments with hours: several grid cells each)
+    span = f"{hours[0]:g} h" if np.all(hours == hours[0]) else f"{hours.min():g}-{hours.max():g} h"
+    _set_title(axes[0], f"{what}: {len(hours)} segments of {span} (dashed: bounds)")
 
 
 def _schedule_panels(axes, scenario, schedule, what):

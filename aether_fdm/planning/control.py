@@ -11,7 +11,9 @@ start, given the state it measured. Two sources:
   ``horizon_h`` (cut at the mission's end), on the forecast issued at that time (for a
   truth: truth minus a new error that grows from that issue time, ``Weather.
   forecast_issued``; with ``members`` > 1 an ensemble of draws around it), warm-started
-  from its last plan shifted to now (plus the usual upwind-seeded particles). A horizon
+  from its last plan shifted to now (plus the usual upwind-seeded particles; an energy plan
+  with dawn and dusk segments, ``planner.segment_layout``, sampled at the new step's own
+  segments). A horizon
   that ends before the mission does carries a terminal cost standing for the rest of the
   mission: lambda_periodic (max(0, SoC_ref - SoC_end)^2 + d_end^2), with SoC_ref the state
   of charge the plan made before take-off has at that hour; a horizon that reaches the

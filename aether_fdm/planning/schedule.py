@@ -424,8 +424,8 @@ def pattern_schedule_from_dict(doc, label, segment_h, start):
         rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(segments)])
         return PatternSchedule(segment_h, rows, start)
     cells = [_segment_cells(label, i, seg, segment_h, timed[0]) for i, seg in enumerate(segments)]
-    rows = np.array([_pattern_segment(label, i, {k: v for k, v in seg.items() if k != "hours"})
-                     for i, seg in enumerate(segments)])  # fmt: skip
+    untimed = [{k: v for k, v in seg.items() if k != "hours"} if isinstance(seg, dict) else seg for seg in segments]
+    rows = np.array([_pattern_segment(label, i, seg) for i, seg in enumerate(untimed)])
     total_h = sum(cells) * segment_h
     if total_h > MAX_HORIZON_H:
         raise InputError(f"{label}: segments: their hours add up to {total_h:g} h, beyond the {MAX_HORIZON_H:g} h "
