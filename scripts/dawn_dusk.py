@@ -5,13 +5,19 @@ sunset, seed by seed, the two plans of a seed made one after the other (wall and
 each, so their ratio is measured side by side on a noisy machine), and the gravity rule.
 
     python scripts/dawn_dusk.py --seeds 0 1 2 --minutes 15
+
+``--warm``: the finer plan also warm started from the seed's 1-h plan (its rows at the finer
+segments' starts), so that its search starts from a plan it can only improve on.
 """
 
 import argparse
 import json
 import time
 
+import numpy as np
+
 import aether_fdm as ae
+from aether_fdm.planning.planner import segment_layout
 from aether_fdm.planning.rules import rule_schedule
 
 NOON_FULL = {
@@ -31,6 +37,7 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--minutes", type=int, default=15, help="dawn_dusk_minutes of the finer plan")
     p.add_argument("--window", type=float, default=2.0, help="dawn_dusk_window [h]")
+    p.add_argument("--warm", action="store_true", help="also the finer plan warm started from the 1-h plan")
     args = p.parse_args()
     coarse = ae.load_scenario("zephyr-class", NOON_FULL)
     window = {"value": args.window, "unit": "h"}
@@ -39,11 +46,17 @@ def main():
     )
     print(json.dumps({"plan": "gravity", **outcome(coarse, rule_schedule(coarse, "gravity"))}), flush=True)
     ae.optimize_schedule(coarse, seed=0, iterations=1, refine_rounds=0)  # compile before the clock runs
+    layout = segment_layout(fine, fine.mission.start_time_h, fine.mission.n_segments)
+    in_coarse = np.floor(layout.starts_h / coarse.segment_h + 1e-9).astype(int)  # the 1-h segment each starts in
     for seed in args.seeds:
-        for name, sc in (("1h", coarse), (f"{args.minutes}min", fine)) if seed % 2 == 0 else (
-                (f"{args.minutes}min", fine), ("1h", coarse)):  # fmt: skip
+        runs = [("1h", coarse), (f"{args.minutes}min", fine)]
+        runs = runs if seed % 2 == 0 else runs[::-1]
+        runs += [(f"{args.minutes}min warm", fine)] if args.warm else []
+        plans = {}
+        for name, sc in runs:
+            warm = plans["1h"].schedule.rows[in_coarse] if name.endswith("warm") else None
             wall, cpu = time.perf_counter(), time.process_time()
-            plan = ae.optimize_schedule(sc, seed=seed)
+            plan = plans[name] = ae.optimize_schedule(sc, seed=seed, warm_start=warm)
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             row = {"plan": name, "seed": seed, "segments": len(plan.schedule.segment_hours), "variables": plan.x.size,
                    "wall_s": wall, "cpu_s": cpu, "cost": plan.fun, **outcome(sc, plan.schedule)}  # fmt: skip

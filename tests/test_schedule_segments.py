@@ -244,8 +244,8 @@ def test_dawn_and_dusk_the_planner_cannot_use_are_refused(overrides, message):
     assert str(err.value).startswith(f"zephyr-class.toml (shipped): {message}"), str(err.value)
 
 
-def test_a_replanned_dawn_and_dusk_flight_warm_starts_each_step_on_its_own_segments():
-    from aether_fdm.planning.control import Replanner, fly_replanned
+def test_a_replanned_dawn_and_dusk_flight_warm_starts_each_step_on_its_own_segments(tmp_path):
+    from aether_fdm.planning.control import Replanner, fly_replanned, plans_jsonl_text, read_plans
     from aether_fdm.planning.planner import segment_layout
 
     sc = ae.load_scenario("zephyr-class", DAWN_DUSK).with_options(particles=6, iterations=1)
@@ -266,6 +266,9 @@ def test_a_replanned_dawn_and_dusk_flight_warm_starts_each_step_on_its_own_segme
     assert all(r.success for r in rp.records) and traj.time_h[-1] == pytest.approx(21.0)
     step = rp.records[1].schedule  # a plan from 15 h: dusk on its 15-min segments, then hours
     assert step.start_time_h == 15.0 and step.segment_h == 0.25 and max(step.runs) == 4 and min(step.runs) == 1
+    path = tmp_path / "plans.jsonl"  # plans.jsonl keeps each plan's hours
+    path.write_text(plans_jsonl_text(rp.records))
+    assert [r.schedule.runs for r in read_plans(path, sc)] == [r.schedule.runs for r in rp.records]
 
 
 @pytest.mark.slow
