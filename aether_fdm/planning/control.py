@@ -11,7 +11,9 @@ start, given the state it measured. Two sources:
   ``horizon_h`` (cut at the mission's end), on the forecast issued at that time (for a
   truth: truth minus a new error that grows from that issue time, ``Weather.
   forecast_issued``; with ``members`` > 1 an ensemble of draws around it), warm-started
-  from its last plan shifted to now (plus the usual upwind-seeded particles). A horizon
+  from its last plan shifted to now (plus the usual upwind-seeded particles; an energy plan
+  with dawn and dusk segments, ``planner.segment_layout``, sampled at the new step's own
+  segments). A horizon
   that ends before the mission does carries a terminal cost standing for the rest of the
   mission: lambda_periodic (max(0, SoC_ref - SoC_end)^2 + d_end^2), with SoC_ref the state
   of charge the plan made before take-off has at that hour; a horizon that reaches the
@@ -39,7 +41,7 @@ import numpy as np
 from ..errors import InputError
 from . import guidance as gd
 from .kinematics import command_rows, fly_swarm, initial_state, simulate_schedule, summarize
-from .planner import Terminal, optimize_schedule, parse_risk
+from .planner import Terminal, optimize_schedule, parse_risk, segment_layout
 from .rules import CONTROLLERS, rule_schedule
 from .schedule import PatternSchedule, repeated, schedule_from_dict
 from .trajectory import CHANNELS, LONG_FLIGHT_H, FlightState, Trajectory
@@ -270,10 +272,11 @@ class Replanner:
             ends.append((flown.energy_wh[-1] + flown.potential_wh[-1]) / sc.battery.capacity_wh)
         return min(target, max(ends))
 
-    def _warm_start(self, t_h, n_segments, segment_h):
-        """The current plan's commands at the new segments' starts (its last held beyond it)."""
+    def _warm_start(self, t_h, starts_h):
+        """The current plan's commands at the new segments' starts, ``starts_h`` after ``t_h``
+        (its last held beyond it)."""
         cur = self.current
-        t_s = (t_h - self.flight_start_h) * 3600.0 + np.arange(n_segments) * segment_h * 3600.0
+        t_s = (t_h - self.flight_start_h) * 3600.0 + starts_h * 3600.0
         idx = np.minimum(((t_s - cur.offset_s) / cur.segment_s).astype(int), len(cur.controls) - 1)
         return cur.controls[np.maximum(idx, 0)]
 
@@ -331,6 +334,9 @@ class Replanner:
         plan_start_h = self.flight_start_h + seg_h * math.floor((t_h - self.flight_start_h) / seg_h + 1e-9)
         offset_h = t_h - plan_start_h
         n_seg = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9))
+        starts_h = np.arange(n_seg) * seg_h  # the new plan's segments (dawn and dusk: those the planner lays out)
+        if sc.optimizer.plan == "energy" and sc.optimizer.dawn_dusk_minutes:
+            starts_h = segment_layout(sc, t_h - offset_h, n_seg, seg_h).starts_h
         weather = sc.weather
         central = weather.forecast_issued(t_h, self.truth_seed, horizon_h)  # over the horizon only
         terminal = None
@@ -347,7 +353,7 @@ class Replanner:
                 risk=self.risk,
                 start=state,
                 horizon_h=horizon_h,
-                warm_start=self._warm_start(plan_start_h, n_seg, seg_h),
+                warm_start=self._warm_start(plan_start_h, starts_h),
                 terminal=terminal,
                 particles=self.particles,
                 iterations=self.iterations,
