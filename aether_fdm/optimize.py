@@ -179,7 +179,8 @@ def main(argv=None):
 
         if not args.quiet:
             print("collocating from the swarm's plan and from the gravity rule (IPOPT) ...", file=sys.stderr)
-        refinement = refine(scenario, [("swarm", schedule), ("gravity", rule_schedule(scenario, "gravity"))])
+        starts = [("swarm", schedule), ("gravity", rule_schedule(scenario, "gravity"))]
+        refinement = refine(scenario, starts, lambda flight: compute_metrics(scenario, flight))
         collocation = refinement.report(metrics)
         if refinement.best is not None and refinement.better_than(scenario, metrics):
             schedule = refinement.schedule(scenario.mission.start_time_h)

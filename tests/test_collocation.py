@@ -144,7 +144,8 @@ def test_optimize_method_collocation_end_to_end(tmp_path, capsys):
     assert status == 0
     report = json.loads((out / "metrics.json").read_text())["collocation"]
     assert [s["start"] for s in report["starts"]] == ["swarm", "gravity"]
-    assert report["converged"] and report["local_optimum"]
+    assert report["feasible"] and report["local_optimum"]
+    assert all(s["converged"] for s in report["starts"])
     # the collocation, flown, is at least as good as the swarm's few iterations on this night
     assert report["swarm_gap_min_soc_pp"] >= -0.01
     assert "Swarm's gap" in text and "a local optimum, not a bound" in text

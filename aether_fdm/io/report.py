@@ -79,7 +79,7 @@ def collocation_lines(collocation):
                 f"{s['final_total_energy_pp']:.2f} pp (flown {s['flown_final_total_energy_kwh']:.2f} kWh)"
             )
         lines.append(head)
-    if collocation["converged"]:
+    if collocation["feasible"]:
         lines.append(
             f"  Swarm's gap            the collocation (a local optimum, not a bound) from {collocation['best_start']} "
             f"flies {collocation['swarm_gap_min_soc_pp']:+.2f} pp of min SoC, "
@@ -87,7 +87,7 @@ def collocation_lines(collocation):
             f"{collocation['written']}'s plan"
         )
     else:
-        lines.append("  Collocation did not converge from any start: best.json is the swarm's plan")
+        lines.append("  Collocation found no feasible trajectory from any start: best.json is the swarm's plan")
     return lines
 
 

@@ -69,6 +69,7 @@ from . import trajectory as tr
 from .schedule import PatternSchedule, command_row
 
 EXTRA_CL_POINTS = 40  # the drag table's linear continuation beyond its CL range, in grid steps
+INCIDENCE_SMOOTHING = 0.003  # the panels' max(0, cos i) rounded over this (an error of 0.2 % of the beam at 0)
 HEATER_SMOOTHING = 0.05  # the thermostat's ramp rounded over this fraction of its band [-]
 POLAR_DEGREES = (6, 2)  # the drag table's polynomial: degree in CL, in ln Re
 PROP_DEGREE = 8  # the propeller's eta(ln K)
@@ -79,7 +80,9 @@ MAX_ITERATIONS = 3000  # IPOPT's iteration limit
 # flat: a full battery's afternoon does not care what is flown), within max_wall_time
 IPOPT_OPTIONS = {"acceptable_tol": 1e-3, "acceptable_obj_change_tol": 1e-5, "acceptable_iter": 10,
                  "acceptable_constr_viol_tol": 1e-4}  # fmt: skip
-MAX_WALL_S = 900.0  # IPOPT's wall-time limit [s]: it returns its last iterate then
+CHECK_EVERY = 10  # iterations between looks at the iterate (keep the best feasible one)
+FEASIBLE_VIOLATION = 1e-4  # an iterate this close to every (scaled) constraint counts as feasible
+MAX_WALL_S = 600.0  # IPOPT's wall-time limit [s]: it returns its last iterate then
 TOLERANCE = 1e-6  # IPOPT's (scaled) optimality tolerance
 
 
@@ -196,9 +199,11 @@ class Laws:
     def propulsive_efficiency(self, ca, rho, v, shaft_w):
         a = self.a
         if self.prop is not None:
-            k = ca.fmax(shaft_w, 0.0) / v / (rho * v * v * a.prop_disk_m2)
+            k = shaft_w / v / (rho * v * v * a.prop_disk_m2)
             r, powers, coef = self.prop
-            ln_k = ca.log(ca.fmin(ca.fmax(k, math.exp(r.low)), math.exp(r.high)))
+            # held at the table's first K smoothly (a glide's zero shaft power sits on that corner)
+            k_low = math.exp(r.low)
+            ln_k = ca.log(ca.fmin(ca.sqrt(k * k + k_low * k_low), math.exp(r.high)))
             return a.prop_efficiency * _poly(powers, coef, (r.scaled(ln_k),))
         if a.prop_disk_area_m2 <= 0.0:
             return a.prop_efficiency
@@ -225,7 +230,7 @@ class Laws:
         along = h_n * sun_n + h_e * sun_e
         right = -h_e * sun_n + h_n * sun_e
         cos_i = ca.cos(phi) * (ca.cos(pitch) * sun_u - ca.sin(pitch) * along) + ca.sin(phi) * right
-        rated = beam_w * ca.fmax(cos_i, 0.0)
+        rated = beam_w * softplus(ca, cos_i, INCIDENCE_SMOOTHING)  # max(0, cos i), its corner rounded
         if sun.panel_model != BYU_EFFICIENCY:
             return rated
         return rated * byu_efficiency(ca, rated / sun.panel_area_m2)
@@ -244,7 +249,7 @@ class Laws:
             i_c = (-ocv + ca.sqrt(ocv * ocv + 4.0 * r * charge_t)) / (2.0 * r)
             i_d = (ocv - ca.sqrt(ca.fmax(ocv * ocv - 4.0 * r * discharge_t, 0.0))) / (2.0 * r)
             chemical = ocv * (i_c - i_d)
-            joule = (i_c * i_c + i_d * i_d) * r
+            joule = (i_c - i_d) ** 2 * r  # the net current heats: charging and discharging at once warms nothing
         else:
             chemical, joule = charge_t - discharge_t, 0.0 * charge_t
         if not thermal:
@@ -256,11 +261,14 @@ class Laws:
         return chemical, joule, heater, b.capacity_wh * fade * cap_factor
 
 
+def softplus(ca, u, width):
+    """max(0, u) with its corner rounded over ``width``: width ln(1 + exp(u / width)), overflow-free."""
+    return width * (ca.fmax(u / width, 0.0) + ca.log1p(ca.exp(-ca.fabs(u / width))))
+
+
 def smooth_clip(ca, u):
-    """min(1, max(0, u)) with its corners rounded over HEATER_SMOOTHING (softplus)."""
-    w = HEATER_SMOOTHING
-    softplus = lambda s: w * (ca.fmax(s / w, 0.0) + ca.log1p(ca.exp(-ca.fabs(s / w))))  # noqa: E731
-    return softplus(u) - softplus(u - 1.0)
+    """min(1, max(0, u)) with its corners rounded over HEATER_SMOOTHING."""
+    return softplus(ca, u, HEATER_SMOOTHING) - softplus(ca, u - 1.0, HEATER_SMOOTHING)
 
 
 def _flight_ranges(scenario):
@@ -306,6 +314,8 @@ def wind(ca, scenario, x, y, z, t_h):
 
 # ---------------------------------------------------------------------------- the problem
 
+SWAP_TURN_RAD = 1.5  # a guess turning faster than this a node step takes the orbit rule's circle
+NODE_STEPS = 1  # the nodes are this many of the mission's time steps apart
 TURN_PER_NODE_RAD = 1.0  # the air heading turns at most this much between nodes (a one-minute heading segment flies it)
 REGULARISATION_PP = 1e-4  # per kWh charged, discharged or curtailed: makes the bus's split unique [pp]
 # the controls' changes from node to node, each in these units, cost REGULARISATION_PP squared: the
@@ -363,6 +373,7 @@ class CollocationResult:
     iterations: int
     wall_s: float
     start_name: str  # which trajectory it started from
+    feasible: bool = True  # converged, or stopped with a feasible iterate kept (FEASIBLE_VIOLATION)
 
     def schedule(self, start_time_h):
         """One-minute heading segments (air heading at mid-interval, the interval's mean
@@ -377,19 +388,20 @@ class CollocationResult:
 
 
 def node_times(scenario, hours=None):
-    """(node times [h], node step [s]) of the mission's horizon at its time step."""
+    """(node times [h], node step [s]) of the mission's horizon: NODE_STEPS of its time step apart."""
     m = scenario.mission
     horizon_h = m.duration_h if hours is None else float(hours)
-    n = max(1, int(round(horizon_h * 3600.0 / m.time_step_s)))
+    n = max(1, int(round(horizon_h * 3600.0 / (NODE_STEPS * m.time_step_s))))
     return m.start_time_h + np.linspace(0.0, horizon_h, n + 1), horizon_h * 3600.0 / n
 
 
 def guess_from_trajectory(traj, n_nodes):
-    """Initial states and controls from a recorded kinematic flight of the same nodes: its
+    """Initial states and controls from a recorded kinematic flight (every NODE_STEPS-th of its
+    rows are the nodes): its
     positions, altitudes, energies, airspeeds and flight paths, the air heading of each
     interval from its ground track less the wind (so that the guess's headings and banks agree
     with its positions) and the bus's split from its powers."""
-    d = traj.data
+    d = traj.data[::NODE_STEPS]
     if d.shape[0] != n_nodes:
         raise ValueError(f"the guess has {d.shape[0]} rows, the problem {n_nodes} nodes")
     col = lambda name: np.asarray(d[:, tr.CHANNELS.index(name)], dtype=float)  # noqa: E731
@@ -523,20 +535,44 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
             **IPOPT_OPTIONS,
         },
     )
+    # the best iterate within FEASIBLE_VIOLATION of every constraint, every CHECK_EVERY iterations:
+    # an interior point can wander off late, and a limit of time stops it wherever it is
+    used = [k for k in STATES + CONTROLS if k != "temperature_k" or thermal]
+    flat = ca.vertcat(*(ca.vec(var[k]) for k in used), low, short)
+    best = {"objective": math.inf, "x": None}
+    look = ca.Function("look", [flat], [opti.g, objective]).expand()
+    g_lo, g_hi = (np.ravel(np.asarray(ca.evalf(bound), dtype=float)) for bound in (opti.lbg, opti.ubg))
+
+    def keep_best(iteration):
+        if iteration % CHECK_EVERY:
+            return
+        x = np.asarray(opti.debug.value(flat), dtype=float)
+        g_val, f = look(x)
+        g_val = np.ravel(np.asarray(g_val, dtype=float))
+        violation = float(np.max(np.maximum(g_lo - g_val, g_val - g_hi), initial=0.0))
+        if violation <= FEASIBLE_VIOLATION and float(f) < best["objective"]:
+            best.update(objective=float(f), x=x)
+
+    opti.callback(keep_best)
     try:
         sol = opti.solve()
         value, success = sol.value, True
     except RuntimeError:
         value, success = opti.debug.value, False
     stats = opti.stats()
-    success = success or stats.get("return_status") == "Solved_To_Acceptable_Level"
+    status = str(stats.get("return_status", ""))
+    success = success or status == "Solved_To_Acceptable_Level"
+    if not success and best["x"] is not None:  # the best feasible iterate seen
+        kept = best["x"]
+        value = lambda expr: ca.evalf(ca.substitute(expr, flat, ca.DM(kept)))  # noqa: E731
+        status += " (best feasible iterate kept)"
     val = lambda expr: np.ravel(np.asarray(value(expr), dtype=float))  # noqa: E731
     states = {k: val(phys[k]) for k in STATES}
     controls = {k: val(phys[k]) for k in CONTROLS}
     return CollocationResult(
         times, states, controls, float(np.min(states["energy_wh"])) / b.capacity_wh, float(val(end_pp)[0]),
-        float(val(objective)[0]), success, str(stats.get("return_status", "")), int(stats.get("iter_count", 0)),
-        time.perf_counter() - t0, start_name,
+        float(val(objective)[0]), success, status, int(stats.get("iter_count", 0)),
+        time.perf_counter() - t0, start_name, success or best["x"] is not None,
     )  # fmt: skip
 
 
@@ -546,7 +582,7 @@ LATERAL = ("x", "y", "psi", "bank")
 def collocation_guesses(scenario, schedules, start=None, hours=None):
     """(name, guess) of each of ``schedules`` ((name, schedule) pairs) flown by the kernel. A
     flight that turns faster than the nodes resolve (a racetrack's tight ends: more than
-    TURN_PER_NODE_RAD a step) keeps its airspeeds, heights, flight paths and energies, and takes
+    SWAP_TURN_RAD a step) keeps its airspeeds, heights, flight paths and energies, and takes
     its positions, headings and banks from the orbit rule's steady circle."""
     from .kinematics import simulate_schedule
     from .rules import rule_schedule
@@ -561,7 +597,7 @@ def collocation_guesses(scenario, schedules, start=None, hours=None):
     out = []
     for name, schedule in schedules:
         guess = flown(schedule)
-        if np.max(np.abs(np.diff(guess["psi"]))) > TURN_PER_NODE_RAD:
+        if np.max(np.abs(np.diff(guess["psi"]))) > SWAP_TURN_RAD:
             circle = flown(rule_schedule(scenario, "orbit")) if circle is None else circle
             guess.update({k: circle[k] for k in LATERAL})
         out.append((name, guess))
@@ -588,12 +624,13 @@ class Refinement:
         starts = []
         for r, m in zip(self.results, self.flown):
             starts.append({
-                "start": r.start_name, "converged": r.success, "status": r.status, "iterations": r.iterations,
-                "wall_s": r.wall_s, "min_soc_pct": 100.0 * r.min_soc, "final_total_energy_pp": r.final_total_pp,
+                "start": r.start_name, "converged": r.success, "feasible": r.feasible, "status": r.status,
+                "iterations": r.iterations, "wall_s": r.wall_s, "min_soc_pct": 100.0 * r.min_soc,
+                "final_total_energy_pp": r.final_total_pp,
                 **({"flown_min_soc_pct": m["min_soc_pct"], "flown_final_total_energy_kwh":
                     m["final_total_energy_kwh"]} if m else {}),
             })  # fmt: skip
-        out = {"local_optimum": True, "starts": starts, "converged": self.best is not None}
+        out = {"local_optimum": True, "starts": starts, "feasible": self.best is not None}
         if self.best is not None:
             m = self.flown[self.best]
             out["best_start"] = self.results[self.best].start_name
@@ -625,21 +662,21 @@ def check_supported(scenario, members=1):
     _casadi()
 
 
-def refine(scenario, schedules, start=None, verbose=False):
+def refine(scenario, schedules, measure, start=None, verbose=False, max_wall_s=MAX_WALL_S):
     """Collocate the scenario's horizon from each of ``schedules`` ((name, schedule) pairs:
-    the swarm's plan, the rules), fly each converged result's schedule in the kernel and
-    pick the best by the energy plans' own measure ((100 - E_end) + (100 - SoC_min))."""
-    from ..evaluation.metrics import compute_metrics
+    the swarm's plan, the rules), fly each converged result's schedule in the kernel, measure
+    it (``measure``: a trajectory's metrics, ``evaluation.metrics.compute_metrics``) and pick
+    the best by the energy plans' own measure ((100 - E_end) + (100 - SoC_min))."""
     from .kinematics import initial_state, simulate_schedule
 
     start = initial_state(scenario) if start is None else start
     results, flown = [], []
     for name, guess in collocation_guesses(scenario, schedules, start):
-        r = collocate(scenario, guess, start, start_name=name, verbose=verbose)
+        r = collocate(scenario, guess, start, start_name=name, verbose=verbose, max_wall_s=max_wall_s)
         results.append(r)
         m = None
-        if r.success:
-            m = compute_metrics(scenario, simulate_schedule(scenario, r.schedule(start.time_h), start=start))
+        if r.feasible:
+            m = measure(simulate_schedule(scenario, r.schedule(start.time_h), start=start))
         flown.append(m)
     done = [i for i, m in enumerate(flown) if m is not None]
     best = min(done, key=lambda i: energy_measure(scenario, flown[i])) if done else None
