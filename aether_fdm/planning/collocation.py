@@ -56,6 +56,7 @@ from ..physics.atmosphere import (
     _BASE_H_M,
     _BASE_P_PA,
     _BASE_T_K,
+    _LAPSE_KPM,
     EARTH_RADIUS_M,
     R_AIR_JPKGK,
     RHO0_KGPM3,
@@ -64,11 +65,12 @@ from ..physics.atmosphere import (
     air_state_scalar,
 )
 from ..physics.solar import BYU_EFFICIENCY, GEOMETRIC, solar_power_w, sun_beam
-from ..physics.thermal import FADE_AT_Q80, R_GAS_JPMOLK
+from ..physics.thermal import R_GAS_JPMOLK, fade_factor
+from ..winds.fields import LINEAR_SHEAR
 from . import trajectory as tr
+from .guidance import stall_floor_at_density
 from .schedule import PatternSchedule, command_row
 
-EXTRA_CL_POINTS = 40  # the drag table's linear continuation beyond its CL range, in grid steps
 INCIDENCE_SMOOTHING = 0.003  # the panels' max(0, cos i) rounded over this (an error of 0.2 % of the beam at 0)
 HEATER_SMOOTHING = 0.05  # the thermostat's ramp rounded over this fraction of its band [-]
 POLAR_DEGREES = (6, 2)  # the drag table's polynomial: degree in CL, in ln Re
@@ -105,7 +107,7 @@ def atmosphere(ca, z):
     geopotential (``atmosphere.temperature_pressure_scalar``'s layers 1 and 2)."""
     h = EARTH_RADIUS_M * z / (EARTH_RADIUS_M + z)
     t1, p1 = _BASE_T_K[1], _BASE_P_PA[1]
-    t2, p2, lapse = _BASE_T_K[2], _BASE_P_PA[2], 0.001
+    t2, p2, lapse = _BASE_T_K[2], _BASE_P_PA[2], _LAPSE_KPM[2]
     t_low, p_low = t1, p1 * ca.exp(-G_MPS2 * (h - _BASE_H_M[1]) / (R_AIR_JPKGK * t1))
     t_high = t2 + lapse * (h - _BASE_H_M[2])
     p_high = p2 * (t_high / t2) ** (-G_MPS2 / (R_AIR_JPKGK * lapse))
@@ -181,8 +183,8 @@ class Laws:
             self.fit_error["eta_p"] = float(np.max(np.abs(_poly(*self.prop[1:], (ln_k.scaled(grid),)) / eta - 1.0)))
         if b.cells_series > 0:
             soc = np.linspace(0.0, 1.0, b.ocv_v.size)
-            self.ocv = (Range(0.0, 1.0), *_fit((2.0 * soc - 1.0,), b.ocv_v, (OCV_DEGREE,)))
-            self.fit_error["ocv"] = float(np.max(np.abs(_poly(*self.ocv[1:], (2.0 * soc - 1.0,)) / b.ocv_v - 1.0)))
+            self.ocv = _fit((2.0 * soc - 1.0,), b.ocv_v, (OCV_DEGREE,))
+            self.fit_error["ocv"] = float(np.max(np.abs(_poly(*self.ocv, (2.0 * soc - 1.0,)) / b.ocv_v - 1.0)))
 
     def drag_coefficient(self, ca, cl, rho, v, mu):
         a = self.a
@@ -245,7 +247,7 @@ class Laws:
         charge_t, discharge_t = b.charge_efficiency * p_charge_w, p_discharge_w / b.discharge_efficiency
         if b.cells_series > 0 and b.resistance_ohm > 0.0:
             soc = ca.fmin(ca.fmax(energy_wh / b.capacity_wh, 0.0), 1.0)
-            ocv = _poly(*self.ocv[1:], (2.0 * soc - 1.0,))
+            ocv = _poly(*self.ocv, (2.0 * soc - 1.0,))
             i_c = (-ocv + ca.sqrt(ocv * ocv + 4.0 * r * charge_t)) / (2.0 * r)
             i_d = (ocv - ca.sqrt(ca.fmax(ocv * ocv - 4.0 * r * discharge_t, 0.0))) / (2.0 * r)
             chemical = ocv * (i_c - i_d)
@@ -257,8 +259,7 @@ class Laws:
         on = (b.heater_setpoint_k + b.heater_band_k - temperature_k) / b.heater_band_k
         heater = b.heater_max_w * smooth_clip(ca, on)
         cap_factor = ca.fmin(1.0, 1.0 - b.capacity_slope_per_k * (b.reference_k - temperature_k))
-        fade = max(0.0, 1.0 - FADE_AT_Q80 * (max(b.initial_cycles, 0.0) / b.fade_cycles_80) ** b.fade_exponent)
-        return chemical, joule, heater, b.capacity_wh * fade * cap_factor
+        return chemical, joule, heater, b.capacity_wh * fade_factor(b, b.initial_cycles) * cap_factor
 
 
 def softplus(ca, u, width):
@@ -278,8 +279,7 @@ def _flight_ranges(scenario):
     cls, res = [], []
     for z in (st.altitude_min_m, st.altitude_max_m):
         rho, mu, _ = air_state_scalar(z)
-        floor = g.stall_margin * g.stall_speed_eas_mps * math.sqrt(RHO0_KGPM3 / rho) if g.stall_margin > 0 else 0.0
-        for v in (max(floor, scenario.bounds.airspeed_min_mps), g.airspeed_max_mps):
+        for v in (max(stall_floor_at_density(g, rho), scenario.bounds.airspeed_min_mps), g.airspeed_max_mps):
             cls.append(flight_power_turn(a, rho, v, 1.0, 0.0, 1.0, mu)[0])
             res.append(math.log(rho * v * a.chord_m / mu / a.reynolds_ref))
     cl_hi = max(max(cls) * 1.1, a.cl_max)
@@ -453,9 +453,9 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     point = point_function(ca, scenario).map(n, "serial")
 
     opti = ca.Opti()
-    var = {name: opti.variable(1, n) for name in STATES + CONTROLS}
+    var = {name: opti.variable(1, n) for name in STATES + CONTROLS if name != "temperature_k" or thermal}
     phys = {name: SCALES[name] * v for name, v in var.items()}
-    if not thermal:
+    if not thermal:  # a pack at a constant temperature
         phys["temperature_k"] = b.initial_temperature_k + 0.0 * var["x"]
     sun = ca.DM(sun_at(scenario, times))
     rates, residual, floor, cl, shaft, capacity, _, _ = point(
@@ -491,7 +491,7 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     opti.subject_to(v >= floor)
     opti.subject_to(opti.bounded(scenario.bounds.airspeed_min_mps, v, g.airspeed_max_mps))
     opti.subject_to(cl <= a.cl_max)
-    bank = math.atan(g.lateral_accel_max_mps2 / G_MPS2)
+    bank = scenario.fdm.bank_limit_rad
     opti.subject_to(opti.bounded(-bank, var["bank"], bank))
     opti.subject_to(opti.bounded(-TURN_PER_NODE_RAD, var["psi"][1:] - var["psi"][:-1], TURN_PER_NODE_RAD))
     opti.subject_to(opti.bounded(g.pitch_min_rad, var["gamma"], g.pitch_max_rad))
@@ -513,11 +513,10 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     opti.minimize(objective + REGULARISATION_PP * (through + smooth))
 
     for name in STATES + CONTROLS:
-        if name != "temperature_k" or thermal:
+        if name in var:
             opti.set_initial(var[name], np.asarray(guess[name]) / SCALES[name])
     # the guess inside the bounds the problem sets its controls (a pattern's tight ends bank harder)
-    bank_limit = math.atan(g.lateral_accel_max_mps2 / G_MPS2)
-    clipped = {"bank": (-bank_limit, bank_limit), "gamma": (g.pitch_min_rad, g.pitch_max_rad),
+    clipped = {"bank": (-bank, bank), "gamma": (g.pitch_min_rad, g.pitch_max_rad),
                "airspeed": (scenario.bounds.airspeed_min_mps, g.airspeed_max_mps)}  # fmt: skip
     for name, (lo, hi) in clipped.items():
         opti.set_initial(var[name], np.clip(np.asarray(guess[name]), lo, hi) / SCALES[name])
@@ -537,8 +536,7 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     )
     # the best iterate within FEASIBLE_VIOLATION of every constraint, every CHECK_EVERY iterations:
     # an interior point can wander off late, and a limit of time stops it wherever it is
-    used = [k for k in STATES + CONTROLS if k != "temperature_k" or thermal]
-    flat = ca.vertcat(*(ca.vec(var[k]) for k in used), low, short)
+    flat = ca.vertcat(*(ca.vec(v) for v in var.values()), low, short)
     best = {"objective": math.inf, "x": None}
     look = ca.Function("look", [flat], [opti.g, objective]).expand()
     g_lo, g_hi = (np.ravel(np.asarray(ca.evalf(bound), dtype=float)) for bound in (opti.lbg, opti.ubg))
@@ -654,7 +652,7 @@ def check_supported(scenario, members=1):
     if members > 1:
         raise InputError(f"--members {members}: --method collocation plans on one forecast (drop --members)")
     ws = scenario.weather.forecast.as_set()
-    if ws.size != 1 or ws.kind != 0:
+    if ws.size != 1 or ws.kind != LINEAR_SHEAR:
         raise InputError(
             f"{label}: wind.kind: --method collocation flies the linear-shear field only (the grids' "
             "interpolation is not written for CasADi)"
