@@ -45,11 +45,13 @@ def test_flight_and_panels_are_the_kernels(z, above_floor, gamma, bank):
     v = min(above_floor * stall_floor_mps(sc.guidance, z), sc.guidance.airspeed_max_mps)
     time_h = 7.3  # a low morning sun: the tilt matters
     state = {"x": 0.0, "y": 0.0, "z": z, "psi": 1.1, "energy_wh": 5000.0, "temperature_k": 280.0}
-    control = {"airspeed": v, "bank": bank, "gamma": gamma, "charge_w": 0.0, "discharge_w": 0.0, "curtailed_w": 0.0}
+    control = {"airspeed": v, "bank": bank, "gamma": gamma, "pack_w": 0.0, "curtailed_w": 0.0}
     p = point_values(sc, state, control, time_h)
     rho, mu, _ = air_state_scalar(z)
     cl, cd, drag, prop_w, out_w = flight_power_turn(a, rho, v, math.cos(gamma), math.sin(gamma), 1 / math.cos(bank), mu)
-    assert p["cl"] == pytest.approx(cl, rel=1e-9)  # the atmosphere and the lift: exactly
+    # the atmosphere and the lift: exactly, but for the layers' corner at 20 km rounded over 100 m
+    exact = 1e-9 if abs(z - 20000.0) > 1000.0 else 1e-4
+    assert p["cl"] == pytest.approx(cl, rel=exact)
     # the drag table's polynomial: within its fit (1.4 % at most over the band's flight)
     assert p["shaft"] == pytest.approx(drag * v + a.mass_kg * 9.80665 * v * math.sin(gamma), rel=0.015)
     assert p["out"] == pytest.approx(out_w, rel=0.025)  # with the propeller's fit; no heater at 280 K
@@ -58,7 +60,7 @@ def test_flight_and_panels_are_the_kernels(z, above_floor, gamma, bank):
     cos_i = incidence(sn, se, su, math.cos(1.1), math.sin(1.1), math.cos(gamma + aoa), math.sin(gamma + aoa),
                       math.cos(bank), math.sin(bank))  # fmt: skip
     assert beam > 0
-    assert p["solar"] == pytest.approx(panel_power_w(sc.sun, beam * max(0.0, cos_i)), rel=1e-9)
+    assert p["solar"] == pytest.approx(panel_power_w(sc.sun, beam * max(0.0, cos_i)), rel=exact)
     # the kinematics: ground velocity = air velocity + wind, the turn rate of the bank
     w_n, w_e = sc.weather.forecast.velocity_mps(0.0, 0.0, z, time_h)
     assert p["rates"][0] == pytest.approx(v * math.cos(gamma) * math.cos(1.1) + w_n, rel=1e-12)
@@ -75,8 +77,7 @@ def test_pack_is_the_kernels(net_w, temperature_k):
     b = sc.battery
     energy = 0.55 * b.capacity_wh
     state = {"x": 0.0, "y": 0.0, "z": 19000.0, "psi": 0.0, "energy_wh": energy, "temperature_k": temperature_k}
-    control = {"airspeed": 26.0, "bank": 0.0, "gamma": 0.0, "charge_w": max(net_w, 0.0),
-               "discharge_w": max(-net_w, 0.0), "curtailed_w": 0.0}  # fmt: skip
+    control = {"airspeed": 26.0, "bank": 0.0, "gamma": 0.0, "pack_w": net_w, "curtailed_w": 0.0}
     p = point_values(sc, state, control, 0.0)  # midnight: no sun
     rho, mu, t_air = air_state_scalar(19000.0)
     flight_w = flight_power_turn(sc.airframe, rho, 26.0, 1.0, 0.0, 1.0, mu)[4]
@@ -104,8 +105,8 @@ def test_the_known_optimum_at_night_is_level_flight_at_the_minimum_power_speed()
     n = len(times)
     guess = {"x": 20.0 * 3600.0 * (times - times[0]), "y": 0.0 * times, "z": 18000.0 + 0 * times,
              "psi": 0.0 * times, "energy_wh": start.energy_wh - 0 * times, "temperature_k": 298.15 + 0 * times,
-             "airspeed": 20.0 + 0 * times, "bank": 0 * times, "gamma": 0 * times, "charge_w": 0 * times,
-             "discharge_w": 700.0 + 0 * times, "curtailed_w": 0 * times}  # fmt: skip
+             "airspeed": 20.0 + 0 * times, "bank": 0 * times, "gamma": 0 * times, "pack_w": -700.0 + 0 * times,
+             "curtailed_w": 0 * times}  # fmt: skip
     r = co.collocate(sc, guess, start, reach_m=1e7)
     assert r.success, r.status
     rho, mu, _ = air_state_scalar(18000.0)
@@ -119,6 +120,25 @@ def test_the_known_optimum_at_night_is_level_flight_at_the_minimum_power_speed()
     # its schedule, flown by the kernel, uses the same energy
     traj = ae.simulate_schedule(sc, r.schedule(sc.mission.start_time_h))
     assert start.energy_wh - traj.energy_wh[-1] == pytest.approx(used_wh, rel=3e-3)
+
+
+def test_a_schedule_written_from_the_nodes_keeps_its_targets_in_the_band():
+    """IPOPT holds a bound to within its tolerance: a node at 22,000.000001 m still writes a
+    target the schedule reader accepts (it refused such a file once)."""
+    from aether_fdm.planning.guidance import K_ALTITUDE, K_HEADING
+
+    times = np.linspace(12.0, 12.05, 4)
+    top = 22000.0 + 1e-6
+    zero = np.zeros(4)
+    states = {"x": zero, "y": zero, "z": np.array([21990.0, top, top, 18000.0 - 1e-6]),
+              "psi": np.array([0.0, 0.5, 1.0, 1.5]), "energy_wh": zero, "temperature_k": zero}  # fmt: skip
+    controls = {"airspeed": np.full(4, 25.0), "bank": np.zeros(4), "gamma": np.zeros(4), "pack_w": np.zeros(4),
+                "curtailed_w": np.zeros(4)}  # fmt: skip
+    r = co.CollocationResult(times, states, controls, 0.5, 100.0, 0.0, True, "", 0, 0.0, "test",
+                             band_m=(18000.0, 22000.0))  # fmt: skip
+    rows = r.schedule(12.0).rows
+    assert list(rows[:, K_ALTITUDE]) == [22000.0, 22000.0, 18000.0]
+    assert rows[:, K_HEADING] == pytest.approx([0.25, 0.75, 1.25])  # the mid-interval air heading
 
 
 @pytest.mark.slow

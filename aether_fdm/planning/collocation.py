@@ -7,14 +7,14 @@ no patterns, no segments, every minute its own airspeed, bank and flight path.
 States at the nodes t_k = t_0 + k dt (dt the mission's time step): position north x and
 east y, altitude z [m], air heading psi [rad], stored energy E [Wh] and, for a pack with a
 thermal model, its temperature T [K]. Controls: true airspeed V, bank phi, air-relative
-flight-path angle gamma, and the bus's split into power charged p_c, discharged p_d and
-curtailed c [W]. The dynamics (trapezoidal collocation between the nodes):
+flight-path angle gamma, the bus's net power into the pack p (charging if positive) and
+the power curtailed c [W]. The dynamics (trapezoidal collocation between the nodes):
 
     x' = V cos(gamma) cos(psi) + W_n,  y' = V cos(gamma) sin(psi) + W_e,  z' = V sin(gamma) + w_up
     psi' = g tan(phi) / V
-    E' = OCV I_c - OCV I_d  (the cells' chemical power; I from the terminal powers eta_c p_c, p_d / eta_d)
+    E' = OCV I  (the cells' chemical power; OCV I + R I^2 = eta_c p charging, p / eta_d discharging)
     C T' = I^2 R(T) + P_heater(T) - G (T - T_air(z))
-    P_solar - P_out - P_heater - c = p_c - p_d,  p_c, p_d, c >= 0
+    P_solar - P_out - P_heater - c = p,  c >= 0
 
 with the kernel's laws written again: the US76 atmosphere (11-32 km), the lift CL = n m g
 cos(gamma) / (q S), the aircraft's drag table CD(CL, ln Re) (bilinear, continued linearly in
@@ -22,9 +22,9 @@ CL, held in Re) or the parabolic polar, its propeller's eta(K) table (or the fix
 actuator-disk efficiency), the avionics, the panels at the pitch attitude gamma + alpha(CL)
 and the bank (the sun's beam and direction precomputed by ``physics.solar`` at the nodes),
 BYU's eta(G) when chosen, the pack's OCV(SoC) and R(T), its capacity factor, heater and heat
-balance. The split into charge and discharge is a relaxation (both at once would throw energy
-away, which the optimum never does where storing it pays); curtailment is a free slack, the
-pack's room the bound E <= E_max(T).
+balance. One net current, as the kernel's bus (a split into charge and discharge at once
+would be a relaxation with a flat direction wherever the pack is full); curtailment is a
+free slack, the pack's room the bound E <= E_max(T).
 
 Constraints: the altitude band, within ``reach`` of the station (by default the heading
 blend's start, so that the flown schedule's guidance does not bend it), the stall floor
@@ -71,6 +71,8 @@ from . import trajectory as tr
 from .guidance import stall_floor_at_density
 from .schedule import PatternSchedule, command_row
 
+BUS_SMOOTHING_W = 2.0  # the pack's charge / discharge efficiency corner rounded over this [W]
+ATMOSPHERE_BLEND_M = 100.0  # the US76's corner at 20 km rounded over this [m]
 INCIDENCE_SMOOTHING = 0.003  # the panels' max(0, cos i) rounded over this (an error of 0.2 % of the beam at 0)
 HEATER_SMOOTHING = 0.05  # the thermostat's ramp rounded over this fraction of its band [-]
 POLAR_DEGREES = (6, 2)  # the drag table's polynomial: degree in CL, in ln Re
@@ -104,16 +106,20 @@ def _casadi():
 
 def atmosphere(ca, z):
     """(density [kg/m^3], viscosity [Pa s], temperature [K]) of the US76 from 11 to 32 km
-    geopotential (``atmosphere.temperature_pressure_scalar``'s layers 1 and 2)."""
+    geopotential (``atmosphere.temperature_pressure_scalar``'s layers 1 and 2), the layers'
+    corner at 20 km rounded over ATMOSPHERE_BLEND_M (each layer's formula continued beyond
+    it, blended: the two agree there in T, p and dp/dh, so the density is within 7e-5 of the
+    US76's; the band's flights cross 20 km twice a day, and a corner in the density's slope
+    there is one the solver's Newton steps cannot see)."""
     h = EARTH_RADIUS_M * z / (EARTH_RADIUS_M + z)
     t1, p1 = _BASE_T_K[1], _BASE_P_PA[1]
     t2, p2, lapse = _BASE_T_K[2], _BASE_P_PA[2], _LAPSE_KPM[2]
     t_low, p_low = t1, p1 * ca.exp(-G_MPS2 * (h - _BASE_H_M[1]) / (R_AIR_JPKGK * t1))
     t_high = t2 + lapse * (h - _BASE_H_M[2])
     p_high = p2 * (t_high / t2) ** (-G_MPS2 / (R_AIR_JPKGK * lapse))
-    below = h < _BASE_H_M[2]
-    t = ca.if_else(below, t_low, t_high)
-    p = ca.if_else(below, p_low, p_high)
+    above = 0.5 * (1.0 + ca.tanh((h - _BASE_H_M[2]) / ATMOSPHERE_BLEND_M))
+    t = t_low + above * (t_high - t_low)
+    p = p_low + above * (p_high - p_low)
     return p / (R_AIR_JPKGK * t), SUTHERLAND_BETA * t**1.5 / (t + SUTHERLAND_S_K), t
 
 
@@ -237,23 +243,24 @@ class Laws:
             return rated
         return rated * byu_efficiency(ca, rated / sun.panel_area_m2)
 
-    def pack(self, ca, energy_wh, temperature_k, p_charge_w, p_discharge_w):
+    def pack(self, ca, energy_wh, temperature_k, pack_w):
         """(chemical power into the cells [W], Joule heat [W], heater [W], usable capacity [Wh])
-        of the bus's charging and discharging powers (``battery.battery_step``, ``pack_step``)."""
+        of the bus's net power into the pack ``pack_w`` (charging if positive; ``battery.battery_step``,
+        ``pack_step``)."""
         b = self.b
         thermal = b.heat_capacity_jpk > 0.0
         r_factor = ca.exp(b.activation_energy_jpmol / R_GAS_JPMOLK * (1.0 / temperature_k - 1.0 / b.reference_k))
         r = b.resistance_ohm * (r_factor if thermal else 1.0)
-        charge_t, discharge_t = b.charge_efficiency * p_charge_w, p_discharge_w / b.discharge_efficiency
+        # at the terminals: eta_c p charging, p / eta_d discharging, the corner rounded over BUS_SMOOTHING_W
+        terminal = (b.charge_efficiency * softplus(ca, pack_w, BUS_SMOOTHING_W)
+                    - softplus(ca, -pack_w, BUS_SMOOTHING_W) / b.discharge_efficiency)  # fmt: skip
         if b.cells_series > 0 and b.resistance_ohm > 0.0:
             soc = ca.fmin(ca.fmax(energy_wh / b.capacity_wh, 0.0), 1.0)
             ocv = _poly(*self.ocv, (2.0 * soc - 1.0,))
-            i_c = (-ocv + ca.sqrt(ocv * ocv + 4.0 * r * charge_t)) / (2.0 * r)
-            i_d = (ocv - ca.sqrt(ca.fmax(ocv * ocv - 4.0 * r * discharge_t, 0.0))) / (2.0 * r)
-            chemical = ocv * (i_c - i_d)
-            joule = (i_c - i_d) ** 2 * r  # the net current heats: charging and discharging at once warms nothing
+            current = (-ocv + ca.sqrt(ca.fmax(ocv * ocv + 4.0 * r * terminal, 0.0))) / (2.0 * r)
+            chemical, joule = ocv * current, current**2 * r
         else:
-            chemical, joule = charge_t - discharge_t, 0.0 * charge_t
+            chemical, joule = terminal, 0.0 * terminal
         if not thermal:
             return chemical, joule, 0.0 * chemical, b.capacity_wh
         on = (b.heater_setpoint_k + b.heater_band_k - temperature_k) / b.heater_band_k
@@ -315,16 +322,22 @@ def wind(ca, scenario, x, y, z, t_h):
 # ---------------------------------------------------------------------------- the problem
 
 SWAP_TURN_RAD = 1.5  # a guess turning faster than this a node step takes the orbit rule's circle
-NODE_STEPS = 1  # the nodes are this many of the mission's time steps apart
-TURN_PER_NODE_RAD = 1.0  # the air heading turns at most this much between nodes (a one-minute heading segment flies it)
-REGULARISATION_PP = 1e-4  # per kWh charged, discharged or curtailed: makes the bus's split unique [pp]
-# the controls' changes from node to node, each in these units, cost REGULARISATION_PP squared: the
-# trajectory is unique where energy does not care (a full battery's afternoon)
-SMOOTHING_STEPS = {"airspeed": 1.0, "bank": 0.01, "gamma": 0.01}
+TURN_RATE_RAD_S = 1.0 / 60.0  # the air heading turns at most 1 rad a minute (a one-minute heading segment flies it)
+
+REGULARISATION_PP = 1e-4  # per kWh curtailed [pp]
+# the controls' changes from node to node, each in these (scaled) units, cost REGULARISATION_PP
+# squared: the trapezoid's alternating controls (+a, -a, ...) move no state, and the trajectory is
+# unique where energy does not care (a full battery's afternoon)
+# the air heading's distance from the guess's costs this per rad^2 at each node: where the heading
+# does not matter (the night, a high sun, a station held with room) its turns are otherwise free, and
+# a minute's bank moves the rest of the day's track (the solver's steps ran along those flat
+# directions for thousands of iterations); 1 rad at every one-minute node of a day costs 0.014 pp
+HEADING_ANCHOR_PP = 1e-5
+SMOOTHING_STEPS = {"airspeed": 1.0, "bank": 0.01, "gamma": 0.01, "pack_w": 0.05, "curtailed_w": 0.05}
 STATES = ("x", "y", "z", "psi", "energy_wh", "temperature_k")
-CONTROLS = ("airspeed", "bank", "gamma", "charge_w", "discharge_w", "curtailed_w")
+CONTROLS = ("airspeed", "bank", "gamma", "pack_w", "curtailed_w")
 SCALES = {"x": 1e3, "y": 1e3, "z": 1e3, "psi": 1.0, "energy_wh": 1e3, "temperature_k": 100.0, "airspeed": 1.0,
-          "bank": 1.0, "gamma": 1.0, "charge_w": 1e3, "discharge_w": 1e3, "curtailed_w": 1e3}  # fmt: skip
+          "bank": 1.0, "gamma": 1.0, "pack_w": 1e3, "curtailed_w": 1e3}  # fmt: skip
 
 
 def point_function(ca, scenario):
@@ -337,14 +350,14 @@ def point_function(ca, scenario):
     g = scenario.guidance
     sym = {name: ca.SX.sym(name) for name in STATES + CONTROLS + ("t_h", "beam", "sun_n", "sun_e", "sun_u", "level")}
     x, y, z, psi, e_wh, temp = (sym[k] for k in STATES)
-    v, phi, gam, pc, pd, cu = (sym[k] for k in CONTROLS)
+    v, phi, gam, p_pack, cu = (sym[k] for k in CONTROLS)
     w_n, w_e, w_up = wind(ca, scenario, x, y, z, sym["t_h"])
     rho, t_air, cl, shaft, prop, aoa = laws.flight(ca, z, v, gam, phi)
     if sun.model == GEOMETRIC and sun.tilting:
         solar = laws.panels(ca, sym["beam"], sym["sun_n"], sym["sun_e"], sym["sun_u"], psi, gam + aoa, phi)
     else:
         solar = sym["level"]
-    chem, joule, heater, capacity = laws.pack(ca, e_wh, temp, pc, pd)
+    chem, joule, heater, capacity = laws.pack(ca, e_wh, temp, p_pack)
     out = prop + a.avionics_power_w + heater
     rates = [v * ca.cos(gam) * ca.cos(psi) + w_n, v * ca.cos(gam) * ca.sin(psi) + w_e, v * ca.sin(gam) + w_up,
              G_MPS2 * ca.tan(phi) / v, chem / 3600.0]  # fmt: skip
@@ -354,7 +367,7 @@ def point_function(ca, scenario):
         rates.append(0.0 * temp)
     floor = g.stall_margin * g.stall_speed_eas_mps * ca.sqrt(RHO0_KGPM3 / rho) if g.stall_margin > 0 else 0.0 * v
     inputs = [sym[k] for k in STATES + CONTROLS + ("t_h", "beam", "sun_n", "sun_e", "sun_u", "level")]
-    outputs = [ca.vertcat(*rates), solar - out - cu - pc + pd, floor, cl, shaft, capacity, solar, out]
+    outputs = [ca.vertcat(*rates), solar - out - cu - p_pack, floor, cl, shaft, capacity, solar, out]
     return ca.Function("point", inputs, outputs)
 
 
@@ -364,7 +377,7 @@ class CollocationResult:
 
     times_h: np.ndarray  # (N + 1,) node times [h]
     states: dict  # name -> (N + 1,) x, y, z, psi, energy_wh, temperature_k
-    controls: dict  # name -> (N + 1,) airspeed, bank, gamma, charge_w, discharge_w, curtailed_w
+    controls: dict  # name -> (N + 1,) airspeed, bank, gamma, pack_w, curtailed_w
     min_soc: float  # the collocation's own lowest SoC [-]
     final_total_pp: float  # battery plus height above the floor at the end [pp of capacity]
     objective: float
@@ -374,6 +387,7 @@ class CollocationResult:
     wall_s: float
     start_name: str  # which trajectory it started from
     feasible: bool = True  # converged, or stopped with a feasible iterate kept (FEASIBLE_VIOLATION)
+    band_m: tuple = (-math.inf, math.inf)  # the altitude band [m]: the targets inside it (IPOPT's bounds are to 1e-8)
 
     def schedule(self, start_time_h):
         """One-minute heading segments (air heading at mid-interval, the interval's mean
@@ -383,25 +397,25 @@ class CollocationResult:
         psi = s["psi"]
         mid = np.arctan2(np.sin(psi[:-1]) + np.sin(psi[1:]), np.cos(psi[:-1]) + np.cos(psi[1:]))
         v = 0.5 * (c["airspeed"][:-1] + c["airspeed"][1:])
-        rows = np.array([command_row("heading", v[k], s["z"][k + 1], heading_rad=mid[k]) for k in range(len(v))])
+        z = np.clip(s["z"], *self.band_m)
+        rows = np.array([command_row("heading", v[k], z[k + 1], heading_rad=mid[k]) for k in range(len(v))])
         return PatternSchedule(dt_h, rows, start_time_h)
 
 
 def node_times(scenario, hours=None):
-    """(node times [h], node step [s]) of the mission's horizon: NODE_STEPS of its time step apart."""
+    """(node times [h], node step [s]) of the mission's horizon: a node at each of its time steps."""
     m = scenario.mission
     horizon_h = m.duration_h if hours is None else float(hours)
-    n = max(1, int(round(horizon_h * 3600.0 / (NODE_STEPS * m.time_step_s))))
+    n = max(1, int(round(horizon_h * 3600.0 / m.time_step_s)))
     return m.start_time_h + np.linspace(0.0, horizon_h, n + 1), horizon_h * 3600.0 / n
 
 
 def guess_from_trajectory(traj, n_nodes):
-    """Initial states and controls from a recorded kinematic flight (every NODE_STEPS-th of its
-    rows are the nodes): its
-    positions, altitudes, energies, airspeeds and flight paths, the air heading of each
-    interval from its ground track less the wind (so that the guess's headings and banks agree
-    with its positions) and the bus's split from its powers."""
-    d = traj.data[::NODE_STEPS]
+    """Initial states and controls from a recorded kinematic flight (its rows are the nodes):
+    its positions, altitudes, energies, airspeeds and flight paths,
+    the air heading of each interval from its ground track less the wind (so that the guess's
+    headings and banks agree with its positions) and the bus's net power from its powers."""
+    d = traj.data
     if d.shape[0] != n_nodes:
         raise ValueError(f"the guess has {d.shape[0]} rows, the problem {n_nodes} nodes")
     col = lambda name: np.asarray(d[:, tr.CHANNELS.index(name)], dtype=float)  # noqa: E731
@@ -417,8 +431,7 @@ def guess_from_trajectory(traj, n_nodes):
     return {
         "x": col("x_m"), "y": col("y_m"), "z": col("altitude_m"), "psi": psi,
         "energy_wh": col("energy_wh"), "temperature_k": col("pack_temperature_k"), "airspeed": v,
-        "bank": bank, "gamma": col("pitch_rad"), "charge_w": np.maximum(surplus, 0.0),
-        "discharge_w": np.maximum(-surplus, 0.0), "curtailed_w": col("curtailed_w"),
+        "bank": bank, "gamma": col("pitch_rad"), "pack_w": surplus, "curtailed_w": col("curtailed_w"),
     }  # fmt: skip
 
 
@@ -473,8 +486,8 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
         opti.subject_to(var["temperature_k"][0] == t_start / 100.0)
     # the bus balances; the pack's room
     opti.subject_to(residual / 1e3 == 0.0)
-    for name in ("charge_w", "discharge_w", "curtailed_w"):
-        opti.subject_to(opti.bounded(0.0, var[name], 5.0))
+    opti.subject_to(opti.bounded(-5.0, var["pack_w"], 5.0))
+    opti.subject_to(opti.bounded(0.0, var["curtailed_w"], 5.0))
     opti.subject_to(var["energy_wh"] >= 0.0)
     # the cold stops charging and takes nothing away (``pack_step``): a pack above its cold
     # capacity keeps that energy until it first drains below it (when the guess does)
@@ -493,9 +506,13 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     opti.subject_to(cl <= a.cl_max)
     bank = scenario.fdm.bank_limit_rad
     opti.subject_to(opti.bounded(-bank, var["bank"], bank))
-    opti.subject_to(opti.bounded(-TURN_PER_NODE_RAD, var["psi"][1:] - var["psi"][:-1], TURN_PER_NODE_RAD))
+    turn = TURN_RATE_RAD_S * dt
+    opti.subject_to(opti.bounded(-turn, var["psi"][1:] - var["psi"][:-1], turn))
     opti.subject_to(opti.bounded(g.pitch_min_rad, var["gamma"], g.pitch_max_rad))
     opti.subject_to(shaft / 1e3 >= 0.0)
+    # the heading's turns of 2 pi change nothing: the first within half a turn of the guess's
+    psi_0 = float(np.asarray(guess["psi"])[0])
+    opti.subject_to(opti.bounded(psi_0 - math.pi, var["psi"][0], psi_0 + math.pi))
 
     # the objective: energy plans' J_energy, the floor's penalty
     e_wh, z = phys["energy_wh"], phys["z"]
@@ -507,10 +524,11 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     end_pp = total(e_wh[-1], z[-1])
     if scenario.cost.periodic:
         opti.subject_to(end_pp >= total(start.energy_wh, start.altitude_m))
-    through = sum(ca.sum2(var[k]) for k in ("charge_w", "discharge_w", "curtailed_w")) * dt / 3600.0  # [kWh]
+    through = ca.sum2(var["curtailed_w"]) * dt / 3600.0  # [kWh]
     objective = (100.0 - end_pp) + (100.0 - 100.0 * low) + scenario.cost.lambda_soc * short**2
     smooth = sum(ca.sumsqr((var[k][1:] - var[k][:-1]) / step) for k, step in SMOOTHING_STEPS.items())
-    opti.minimize(objective + REGULARISATION_PP * (through + smooth))
+    anchor = HEADING_ANCHOR_PP * ca.sumsqr(var["psi"] - np.asarray(guess["psi"])[None, :])
+    opti.minimize(objective + REGULARISATION_PP * (through + smooth) + anchor)
 
     for name in STATES + CONTROLS:
         if name in var:
@@ -571,6 +589,7 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
         times, states, controls, float(np.min(states["energy_wh"])) / b.capacity_wh, float(val(end_pp)[0]),
         float(val(objective)[0]), success, status, int(stats.get("iter_count", 0)),
         time.perf_counter() - t0, start_name, success or best["x"] is not None,
+        (st.altitude_min_m, st.altitude_max_m),
     )  # fmt: skip
 
 
