@@ -7,8 +7,13 @@ first seed's plan), each for at most ``--seconds`` of IPOPT; each collocation's 
 SoC and end-of-day energy and those of its schedule flown by the kernel. ``--json`` keeps
 the collocation's schedules (format 2, one-minute heading segments).
 
+``--own-start`` flies the scenario's own start instead (byu-aquila's: BYU's winter day from
+dawn at 20 %); ``--latitude`` and ``--day-of-year`` move the station.
+
     python scripts/collocation_day.py
     python scripts/collocation_day.py --starts gravity swarm --seconds 900 --json /tmp/col
+    python scripts/collocation_day.py --latitude 40 --day-of-year 120
+    python scripts/collocation_day.py --scenario byu-aquila --own-start
 """
 
 import argparse
@@ -40,10 +45,16 @@ def main():
     p.add_argument("--starts", nargs="+", default=["gravity"], choices=("gravity", "orbit", "swarm"))
     p.add_argument("--seconds", type=float, default=600.0, help="IPOPT's wall-time limit per start [s]")
     p.add_argument("--json", help="a folder for the collocation's schedules")
+    p.add_argument("--own-start", action="store_true", help="the scenario's own start, not the periodic noon day")
+    p.add_argument("--latitude", type=float, help="station latitude [deg]")
+    p.add_argument("--day-of-year", type=int)
     args = p.parse_args()
-    sc = ae.load_scenario(args.scenario, NOON_FULL)
+    sc = ae.load_scenario(args.scenario, None if args.own_start else NOON_FULL).with_options(
+        day_of_year=args.day_of_year, latitude_deg=args.latitude
+    )
     measure = lambda schedule: ae.compute_metrics(sc, ae.simulate_schedule(sc, schedule))  # noqa: E731
-    print(f"{sc.name} periodic day (noon, full battery, at the floor), kinematic, no forecast error")
+    day = "its own start" if args.own_start else "periodic day (noon, full battery, at the floor)"
+    print(f"{sc.name} {day}, day {sc.sun.day_of_year:g}, kinematic, no forecast error")
     print(line("gravity rule", measure(rule_schedule(sc, "gravity"))))
     plans = {}
     for seed in range(args.seeds):
