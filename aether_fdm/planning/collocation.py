@@ -27,7 +27,8 @@ would be a relaxation with a flat direction wherever the pack is full); curtailm
 free slack, the pack's room the bound E <= E_max(T).
 
 Constraints: the altitude band, within ``reach`` of the station (by default the heading
-blend's start, so that the flown schedule's guidance does not bend it), the stall floor
+blend's start, so that the flown schedule's guidance does not bend it, or the guess's
+farthest point if that is farther), the stall floor
 V >= margin V_s,EAS sqrt(rho_0 / rho) and CL <= CL_max, the airspeed bound, the bank limit,
 the pitch bounds on gamma and no braking (shaft power >= 0: a descent is at most the
 power-off glide). Objective: the energy plans' own, (100 - E_end) + (100 - SoC_min) in
@@ -462,7 +463,8 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     n = len(times)
     a, b, st, g = scenario.airframe, scenario.battery, scenario.station, scenario.guidance
     thermal = b.heat_capacity_jpk > 0.0
-    reach = g.alpha_start_m if reach_m is None else float(reach_m)
+    # by default the heading blend's start, or as far as the guess flies (an orbit rule wider than it)
+    reach = max(g.alpha_start_m, float(np.max(np.hypot(guess["x"], guess["y"])))) if reach_m is None else float(reach_m)
     point = point_function(ca, scenario).map(n, "serial")
 
     opti = ca.Opti()
@@ -486,8 +488,10 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
         opti.subject_to(var["temperature_k"][0] == t_start / 100.0)
     # the bus balances; the pack's room
     opti.subject_to(residual / 1e3 == 0.0)
-    opti.subject_to(opti.bounded(-5.0, var["pack_w"], 5.0))
-    opti.subject_to(opti.bounded(0.0, var["curtailed_w"], 5.0))
+    # the bus's powers within the panels' peak and the guess's (a bound, not a limit the optimum meets) [kW]
+    bus_kw = 1.5 * max(float(np.max(sun_at(scenario, times)[0])), float(np.max(np.abs(guess["pack_w"])))) / 1e3 + 1.0
+    opti.subject_to(opti.bounded(-bus_kw, var["pack_w"], bus_kw))
+    opti.subject_to(opti.bounded(0.0, var["curtailed_w"], bus_kw))
     opti.subject_to(var["energy_wh"] >= 0.0)
     # the cold stops charging and takes nothing away (``pack_step``): a pack above its cold
     # capacity keeps that energy until it first drains below it (when the guess does)
