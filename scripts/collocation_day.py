@@ -23,7 +23,6 @@ import time
 
 import aether_fdm as ae
 from aether_fdm.planning import collocation as co
-from aether_fdm.planning.kinematics import initial_state
 from aether_fdm.planning.rules import rule_schedule
 
 NOON_FULL = {
@@ -62,15 +61,17 @@ def main():
         plans[seed] = ae.optimize_schedule(sc, seed=seed).schedule
         print(line(f"swarm, seed {seed}", measure(plans[seed]), f"  planned in {time.perf_counter() - t0:.1f} s"))
     starts = [(s, plans[0] if s == "swarm" else rule_schedule(sc, s)) for s in args.starts]
-    for name, guess in co.collocation_guesses(sc, starts):
-        r = co.collocate(sc, guess, initial_state(sc), start_name=name, max_wall_s=args.seconds)
-        schedule = r.schedule(sc.mission.start_time_h)
-        m = measure(schedule)
+    flight_metrics = lambda flight: ae.compute_metrics(sc, flight)  # noqa: E731
+    refinement = co.refine(sc, starts, flight_metrics, max_wall_s=args.seconds)
+    for r, m in zip(refinement.results, refinement.flown):
         print(
-            f"  collocation from {name}: IPOPT {r.status}, {r.iterations} iterations, {r.wall_s:.0f} s; own "
+            f"  collocation from {r.start_name}: IPOPT {r.status}, {r.iterations} iterations, {r.wall_s:.0f} s; own "
             f"min SoC {100 * r.min_soc:.2f} %, total energy {r.final_total_pp:.2f} % of capacity"
         )
+        if m is None:  # no feasible iterate: nothing to fly
+            continue
         print(line("  flown by the kernel", m))
+        schedule, name = r.schedule(sc.mission.start_time_h), r.start_name
         if args.json:
             os.makedirs(args.json, exist_ok=True)
             with open(os.path.join(args.json, f"collocation-{name}.json"), "w") as f:

@@ -472,7 +472,8 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     phys = {name: SCALES[name] * v for name, v in var.items()}
     if not thermal:  # a pack at a constant temperature
         phys["temperature_k"] = b.initial_temperature_k + 0.0 * var["x"]
-    sun = ca.DM(sun_at(scenario, times))
+    sun_nodes = sun_at(scenario, times)
+    sun = ca.DM(sun_nodes)
     rates, residual, floor, cl, shaft, capacity, _, _ = point(
         *(phys[k] for k in STATES + CONTROLS), ca.DM(times).T, sun[0, :], sun[1, :], sun[2, :], sun[3, :], sun[4, :]
     )
@@ -489,7 +490,7 @@ def collocate(scenario, guess, start, hours=None, reach_m=None, start_name="gues
     # the bus balances; the pack's room
     opti.subject_to(residual / 1e3 == 0.0)
     # the bus's powers within the panels' peak and the guess's (a bound, not a limit the optimum meets) [kW]
-    bus_kw = 1.5 * max(float(np.max(sun_at(scenario, times)[0])), float(np.max(np.abs(guess["pack_w"])))) / 1e3 + 1.0
+    bus_kw = 1.5 * max(float(np.max(sun_nodes[0])), float(np.max(np.abs(guess["pack_w"])))) / 1e3 + 1.0
     opti.subject_to(opti.bounded(-bus_kw, var["pack_w"], bus_kw))
     opti.subject_to(opti.bounded(0.0, var["curtailed_w"], bus_kw))
     opti.subject_to(var["energy_wh"] >= 0.0)
