@@ -5,6 +5,7 @@ sunset, seed by seed, the two plans of a seed made one after the other (wall and
 each, so their ratio is measured side by side on a noisy machine), and the gravity rule.
 
     python scripts/dawn_dusk.py --seeds 0 1 2 --minutes 15
+    python scripts/dawn_dusk.py --warm --latitude 40 --day-of-year 120
 
 ``--warm``: the finer plan also warm started from the seed's 1-h plan (its rows at the finer
 segments' starts), so that its search starts from a plan it can only improve on.
@@ -38,12 +39,15 @@ def main():
     p.add_argument("--minutes", type=int, default=15, help="dawn_dusk_minutes of the finer plan")
     p.add_argument("--window", type=float, default=2.0, help="dawn_dusk_window [h]")
     p.add_argument("--warm", action="store_true", help="also the finer plan warm started from the 1-h plan")
+    p.add_argument("--latitude", type=float, help="station latitude [deg]")
+    p.add_argument("--day-of-year", type=int)
     args = p.parse_args()
-    coarse = ae.load_scenario("zephyr-class", NOON_FULL)
+    moved = dict(day_of_year=args.day_of_year, latitude_deg=args.latitude)
+    coarse = ae.load_scenario("zephyr-class", NOON_FULL).with_options(**moved)
     window = {"value": args.window, "unit": "h"}
     fine = ae.load_scenario(
         "zephyr-class", {**NOON_FULL, "optimizer.dawn_dusk_minutes": args.minutes, "optimizer.dawn_dusk_window": window}
-    )
+    ).with_options(**moved)
     print(json.dumps({"plan": "gravity", **outcome(coarse, rule_schedule(coarse, "gravity"))}), flush=True)
     ae.optimize_schedule(coarse, seed=0, iterations=1, refine_rounds=0)  # compile before the clock runs
     layout = segment_layout(fine, fine.mission.start_time_h, fine.mission.n_segments)
