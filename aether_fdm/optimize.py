@@ -26,7 +26,7 @@ from .io.outputs import write_outputs
 from .io.report import collocation_lines, evaluation_lines, rule_line, summary_table
 from .io.scenario import load_scenario
 from .planning.kinematics import simulate_schedule
-from .planning.planner import MAX_PLAN_SEGMENTS, optimize_schedule
+from .planning.planner import MAX_PLAN_SEGMENTS, optimize_schedule, plan_stages
 from .planning.schedule import planning_block, wind_record
 
 EXAMPLES = """
@@ -156,7 +156,7 @@ def main(argv=None):
     if not args.quiet:
         from tqdm import tqdm
 
-        total = scenario.optimizer.n_iterations + scenario.optimizer.refine_rounds
+        total = plan_stages(scenario) * (scenario.optimizer.n_iterations + scenario.optimizer.refine_rounds)
         bar = tqdm(total=total, desc="optimising", unit="it", file=sys.stderr, dynamic_ncols=True, disable=None)
 
     def progress(iteration, best):

@@ -7,8 +7,10 @@ each, so their ratio is measured side by side on a noisy machine), and the gravi
     python scripts/dawn_dusk.py --seeds 0 1 2 --minutes 15
     python scripts/dawn_dusk.py --warm --latitude 40 --day-of-year 120
 
-``--warm``: the finer plan also warm started from the seed's 1-h plan (its rows at the finer
-segments' starts), so that its search starts from a plan it can only improve on.
+The finer plan is made as ``optimize_schedule`` makes it: the 1-h plan first, then the finer
+search from it (``planner.plan_stages``), so its time includes both. ``--warm`` also makes it
+from the 1-h plan made beside it (its rows at the finer segments' starts), as the script did
+before the planner made the two searches itself: the two must agree.
 """
 
 import argparse

@@ -14,6 +14,7 @@ import pytest
 import aether_fdm as ae
 from aether_fdm.errors import InputError
 from aether_fdm.planning import guidance as gd
+from aether_fdm.planning import planner
 from aether_fdm.planning.control import ScheduleCommands
 from aether_fdm.planning.schedule import PatternSchedule, planning_block, repeated, schedule_from_dict
 
@@ -217,6 +218,24 @@ def test_a_dawn_and_dusk_plan_flies_what_it_planned_and_writes_its_hours(tmp_pat
     assert len(doc["segments"]) == len(layout.cells) and min(seg["hours"] for seg in doc["segments"]) == 0.25
     back = ae.load_schedule(path, sc)
     assert back.runs == s.runs and np.all(back.rows[:, gd.K_KIND] != gd.HEADING)  # orbits and racetracks
+
+
+def test_a_dawn_and_dusk_plan_starts_from_the_1h_plan_and_is_never_worse_on_its_cost():
+    coarse = ae.load_scenario("zephyr-class", NOON_FULL).with_options(particles=8, iterations=2)
+    fine = ae.load_scenario("zephyr-class", DAWN_DUSK).with_options(particles=8, iterations=2)
+    one_hour = ae.optimize_schedule(coarse, seed=3, refine_rounds=1)
+    calls = []
+    plan = ae.optimize_schedule(fine, seed=3, refine_rounds=1, callback=lambda i, best: calls.append((i, best)))
+    # the 1-h plan flown on the finer grid is the same flight: the search starts there
+    assert ae.compute_metrics(fine, ae.simulate_schedule(fine, one_hour.schedule))["cost"] == pytest.approx(
+        one_hour.fun, rel=1e-9
+    )
+    assert plan.fun <= one_hour.fun + 1e-12 and plan.pso_fun <= one_hour.fun + 1e-12
+    assert plan.nfev > one_hour.nfev and plan.nit == 2 * one_hour.nit  # both stages counted
+    # the progress runs on through the second stage, to the two stages' iterations
+    steps = [i for i, _ in calls]
+    assert steps == list(range(1, 2 * (2 + 1) + 1))
+    assert planner.plan_stages(fine) == 2 and planner.plan_stages(coarse) == 1
 
 
 def test_dawn_and_dusk_off_plans_as_before():

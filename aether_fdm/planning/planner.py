@@ -42,7 +42,7 @@ planner, on the central forecast.
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -442,6 +442,13 @@ def energy_swarm(scenario, n_segments, rng, start=None, warm_start=None, n_parti
     return guided
 
 
+def plan_stages(scenario):
+    """How many searches ``optimize_schedule`` makes of the scenario's budget from no warm start: 2
+    for an energy plan with dawn and dusk segments (the mission's own segments first), else 1."""
+    s = scenario.optimizer
+    return 2 if s.plan == "energy" and s.dawn_dusk_minutes else 1
+
+
 def optimize_schedule(
     scenario,
     seed=0,
@@ -488,6 +495,7 @@ def optimize_schedule(
         n_seg, hours = max(1, math.ceil((offset_h + horizon_h) / seg_h - 1e-9)), float(horizon_h)
     energy = s.plan == "energy"
     layout, cells, fly_h, n_var = None, None, seg_h, n_seg  # the planned segments, as the kernel flies them
+    first = None  # the first stage of a dawn and dusk plan: the mission's own segments
     if energy and s.dawn_dusk_minutes:
         t0 = (scenario.mission.start_time_h if start is None else start.time_h) - offset_h
         layout = segment_layout(scenario, t0, n_seg, seg_h)
@@ -497,6 +505,16 @@ def optimize_schedule(
                 f"{scenario.source or scenario.name}: optimizer.dawn_dusk_minutes: a periodic plan with dawn and dusk "
                 f"segments spans {PERIODIC_DAY_H:g} h (the mission is {n_seg * seg_h:g} h)"
             )
+        if warm_start is None:
+            # without a plan to start from, the mission's own segments are planned first and the
+            # finer search starts from that plan (every 1-h plan is one of its plans): cold, its
+            # 6x more variables get the same budget and the search may not find what the 1-h one did
+            coarse = replace(scenario, optimizer=s._replace(dawn_dusk_minutes=0))
+            first = optimize_schedule(coarse, seed, callback, members, risk, wind, start, horizon_h, None, terminal,
+                                      n_it, n_refine, central, offset_h, particles)  # fmt: skip
+            warm_start = first.schedule.rows[np.floor(layout.starts_h / seg_h + 1e-9).astype(int)]
+            if callback is not None:
+                callback = (lambda cb, done: lambda i, best: cb(done + i, best))(callback, n_it + n_refine)
     lower, upper, circular = energy_box(scenario, n_var) if energy else search_box(scenario, n_seg)
     cost = swarm_cost(
         scenario, fly_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h,
@@ -535,19 +553,20 @@ def optimize_schedule(
         schedule = PatternSchedule(seg_h, energy_rows(scenario, x[None])[0])
     else:
         schedule = Schedule.from_controls(x.reshape(-1, 3), seg_h)
+    before_nit, before_nfev = (0, 0) if first is None else (first.nit, first.nfev)  # the first stage's
     return PlanResult(
         schedule=schedule,
         x=x,
         fun=f,
         pso_fun=pso.fun,
-        nit=n_it + n_refine,
-        nfev=pso.nfev + nfev_refine,
+        nit=before_nit + n_it + n_refine,
+        nfev=before_nfev + pso.nfev + nfev_refine,
         success=pso.success and bool(np.isfinite(f)),
         message=pso.message,
         history=np.concatenate([pso.history, refine_history]),
         mean_history=np.concatenate([pso.mean_history, np.full(len(refine_history), np.nan)]),
         phase=("pso",) * len(pso.history) + ("refine",) * len(refine_history),
-        nfev_history=np.concatenate([pso_nfev, refine_nfev]),
+        nfev_history=before_nfev + np.concatenate([pso_nfev, refine_nfev]),
         seed=int(seed),
         wall_s=time.perf_counter() - t_wall,
         scenario=scenario,
