@@ -507,8 +507,9 @@ def optimize_schedule(
             )
         if warm_start is None:
             # without a plan to start from, the mission's own segments are planned first and the
-            # finer search starts from that plan (every 1-h plan is one of its plans): cold, its
-            # 6x more variables get the same budget and the search may not find what the 1-h one did
+            # finer search starts from that plan (every 1-h plan is one of its plans): cold, twice
+            # the variables (zephyr-class: 300 against 144) got the same budget and the search did
+            # not always find what the 1-h one did
             coarse = replace(scenario, optimizer=s._replace(dawn_dusk_minutes=0))
             first = optimize_schedule(coarse, seed, callback, members, risk, wind, start, horizon_h, None, terminal,
                                       n_it, n_refine, central, offset_h, particles)  # fmt: skip
