@@ -17,8 +17,6 @@ import argparse
 import json
 import time
 
-import numpy as np
-
 import aether_fdm as ae
 from aether_fdm.planning.planner import segment_layout
 from aether_fdm.planning.rules import rule_schedule
@@ -53,7 +51,7 @@ def main():
     print(json.dumps({"plan": "gravity", **outcome(coarse, rule_schedule(coarse, "gravity"))}), flush=True)
     ae.optimize_schedule(coarse, seed=0, iterations=1, refine_rounds=0)  # compile before the clock runs
     layout = segment_layout(fine, fine.mission.start_time_h, fine.mission.n_segments)
-    in_coarse = np.floor(layout.starts_h / coarse.segment_h + 1e-9).astype(int)  # the 1-h segment each starts in
+    in_coarse = layout.within(coarse.segment_h)  # the 1-h segment each starts in
     for seed in args.seeds:
         runs = [("1h", coarse), (f"{args.minutes}min", fine)]
         runs = runs if seed % 2 == 0 else runs[::-1]

@@ -129,10 +129,9 @@ def main():
 
     for hold in args.hold:
         rows = col_rows.copy()
-        for k in (gd.K_AIRSPEED, gd.K_ALTITUDE):
-            blocks = np.array_split(np.arange(n), int(np.ceil(n / hold)))
-            for b in blocks:
-                rows[b, k] = rows[b, k].mean() if k == gd.K_AIRSPEED else rows[b[-1], k]
+        for b in np.array_split(np.arange(n), int(np.ceil(n / hold))):
+            rows[b, gd.K_AIRSPEED] = rows[b, gd.K_AIRSPEED].mean()
+            rows[b, gd.K_ALTITUDE] = rows[b[-1], gd.K_ALTITUDE]
         show(f"collocation, profile per {hold} min", measure(PatternSchedule(MINUTE_H, rows, start_h)))
 
 

@@ -174,6 +174,10 @@ class SegmentLayout(NamedTuple):
         """(S,) when each planned segment starts, after the first's start [h]."""
         return np.concatenate([[0], np.cumsum(self.cells[:-1])]) * self.grid_h
 
+    def within(self, segment_h):
+        """(S,) the index of the ``segment_h`` segment (the mission's) each planned segment starts in."""
+        return np.floor(self.starts_h / segment_h + 1e-9).astype(int)
+
 
 def sun_windows(scenario, start_h, end_h):
     """[(from [h], to [h]), ...]: ``dawn_dusk_window`` hours either side of every sunrise and
@@ -513,9 +517,10 @@ def optimize_schedule(
             coarse = replace(scenario, optimizer=s._replace(dawn_dusk_minutes=0))
             first = optimize_schedule(coarse, seed, callback, members, risk, wind, start, horizon_h, None, terminal,
                                       n_it, n_refine, central, offset_h, particles)  # fmt: skip
-            warm_start = first.schedule.rows[np.floor(layout.starts_h / seg_h + 1e-9).astype(int)]
-            if callback is not None:
-                callback = (lambda cb, done: lambda i, best: cb(done + i, best))(callback, n_it + n_refine)
+            warm_start = first.schedule.rows[layout.within(seg_h)]
+            if callback is not None:  # the second search's iterations counted on from the first's
+                report = callback
+                callback = lambda i, best: report(first.nit + i, best)  # noqa: E731
     lower, upper, circular = energy_box(scenario, n_var) if energy else search_box(scenario, n_seg)
     cost = swarm_cost(
         scenario, fly_h, wind=wind, risk=risk, start=start, hours=hours, terminal=terminal, offset_h=offset_h,
